@@ -1,0 +1,15 @@
+"""granulargas: driven, dissipative granular gases in 2D.
+
+Event-driven simulation of inelastic hard disks under uniform or boundary heating, the
+van Zon & MacKintosh mean-field model, the analysis of their velocity distributions and the
+reproduction of the figures of van Zon & MacKintosh, PRL 93, 038001 (2004).
+"""
+
+__version__ = "0.1.0"
+
+from granulargas.api.params import SimulationParams
+from granulargas.api.result import Result
+from granulargas.api.simulate import Simulation, simulate
+from granulargas.io.hdf5 import load, save
+
+__all__ = ["Result", "Simulation", "SimulationParams", "__version__", "load", "save", "simulate"]

@@ -1,0 +1,61 @@
+"""Contact-time prediction and collision rules for hard disks (pure arithmetic, no state)."""
+
+import math
+
+import numba as nb
+
+INF = math.inf
+
+
+@nb.njit(cache=True, inline="always")
+def pair_contact_time(dx, dy, dvx, dvy, diam2):
+    """Time until two disks touch, or inf.
+
+    ``(dx, dy)`` is r_i - r_j and ``(dvx, dvy)`` is v_i - v_j, both at the same instant; ``diam2``
+    is the squared contact distance. The root is taken in the cancellation-free form
+    c / (-b + sqrt(b^2 - a c)). A pair that already overlaps by round-off and is approaching
+    collides at once (0), so round-off can never let disks pass through each other.
+    """
+    b = dx * dvx + dy * dvy
+    if b >= 0.0:
+        return INF
+    c = dx * dx + dy * dy - diam2
+    a = dvx * dvx + dvy * dvy
+    disc = b * b - a * c
+    if disc < 0.0:
+        return INF
+    if c <= 0.0:
+        return 0.0
+    return c / (-b + math.sqrt(disc))
+
+
+@nb.njit(cache=True, inline="always")
+def wall_contact_time(x, y, vx, vy, rwall2):
+    """Time until a disk centre at (x, y) moving with (vx, vy) reaches radius sqrt(rwall2)."""
+    a = vx * vx + vy * vy
+    if a == 0.0:
+        return INF
+    b = x * vx + y * vy
+    c = x * x + y * y - rwall2
+    disc = b * b - a * c
+    if disc < 0.0:
+        disc = 0.0
+    if b > 0.0:
+        if c >= 0.0:
+            return 0.0
+        return -c / (b + math.sqrt(disc))
+    return (-b + math.sqrt(disc)) / a
+
+
+@nb.njit(cache=True, inline="always")
+def normal_impulse(dx, dy, dvx, dvy, restitution):
+    """Eq. (1) of the paper: the velocity change of disk i along the unit normal.
+
+    Returns ``(nx, ny, s)`` with r̂ = (nx, ny) and v_i' = v_i - s r̂, v_j' = v_j + s r̂, where
+    s = (1 + e)/2 (v_i - v_j)·r̂. ``s`` is negative for an approaching pair.
+    """
+    inv = 1.0 / math.sqrt(dx * dx + dy * dy)
+    nx = dx * inv
+    ny = dy * inv
+    gn = dvx * nx + dvy * ny
+    return nx, ny, 0.5 * (1.0 + restitution) * gn, gn

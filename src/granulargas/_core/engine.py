@@ -1,0 +1,438 @@
+"""The event loop of the event-driven engine.
+
+One call of :func:`run_events` processes events in time order until the simulated time reaches
+``t_stop``, a collision target, or an event budget, and returns a status code. The Python layer
+calls it in chunks, which is what makes progress bars, checkpoints and Ctrl-C possible; since all
+of the engine's state lives in the arrays passed in, chunking never changes the trajectory.
+
+Particle events (pair contacts, cell crossings, wall hits) come from an indexed binary heap with
+one entry per disk; a prediction is stale when the partner's velocity-change counter moved on.
+Global events (uniform-heating steps, sampling instants) are kept outside the heap, as two clocks.
+"""
+
+import math
+
+import numba as nb
+import numpy as np
+
+from granulargas._core.cells import cell_insert, cell_of, cell_remove
+from granulargas._core.collision import INF, normal_impulse
+from granulargas._core.events import predict, rescan_after_crossing
+from granulargas._core.heap import heap_build, heap_update
+from granulargas._core.heating import choose_subset, uniform_kicks, wall_kick_speed
+from granulargas._core.layout import (
+    A_BLOCK_EMA,
+    A_BLOCK_T0,
+    A_DISSIPATED,
+    A_HEAT_NEXT,
+    A_INJECTED,
+    A_KE,
+    A_KE_INT,
+    A_PX,
+    A_PY,
+    A_SAMPLE_NEXT,
+    A_T_KE,
+    A_TIME,
+    A_VIRIAL,
+    A_WALL_IMPULSE,
+    C_BLOCK_EVENTS,
+    C_COLLISIONS,
+    C_CROSSINGS,
+    C_EVENTS,
+    C_HEAT_STEPS,
+    C_KICKS,
+    C_SAMPLES,
+    C_STALE,
+    C_TC,
+    C_TRACE,
+    C_WALL,
+    F_BOX,
+    F_CELL_W,
+    F_ETA,
+    F_HEAT_DT,
+    F_HIST_INVW,
+    F_HIST_LO,
+    F_KICK,
+    F_ORIGIN,
+    F_PROF_DR,
+    F_RING_IN2,
+    F_RING_OUT2,
+    F_SAMPLE_DT,
+    F_STALL_RATIO,
+    F_TC,
+    F_WALL_KICK,
+    GEOM_CIRCLE,
+    GEOM_PERIODIC,
+    I_GEOM,
+    I_HEAT,
+    I_HEAT_K,
+    I_M,
+    I_RING,
+    I_SAMPLING,
+    I_STALL_BLOCK,
+    I_TRACE,
+    I_WALL_KICK,
+    KIND_PAIR,
+    KIND_WALL,
+    PF_CAND_T,
+    PF_CROSS_T,
+    PF_TLAST,
+    PF_TLOC,
+    PF_WALL_T,
+    PI_CAND_C,
+    PI_CAND_P,
+    PI_CELL,
+    PI_COUNT,
+    PI_CROSS,
+    S_BUDGET,
+    S_COLLISIONS,
+    S_STALL,
+    S_TIME,
+    S_TRACE_FULL,
+)
+from granulargas._core.sampling import add_velocity_sample
+
+
+@nb.njit(cache=True)
+def build(pos, vel, pf, pi, head, ev_t, heap, slot, fpar, ipar, acc):
+    """(Re)build cells, all predictions and the heap for positions valid at ``acc[A_TIME]``."""
+    n = pos.shape[0]
+    m = ipar[I_M]
+    inv_w = 1.0 / fpar[F_CELL_W]
+    t = acc[A_TIME]
+    head[:] = -1
+    for i in range(n):
+        pf[i, PF_TLOC] = t
+        cell_insert(pi, head, i, cell_of(pos[i, 0], pos[i, 1], fpar[F_ORIGIN], inv_w, m))
+    for i in range(n):
+        predict(i, pos, vel, pf, pi, head, ev_t, fpar, ipar)
+    heap_build(heap, slot, ev_t)
+
+
+@nb.njit(cache=True)
+def positions_at(pos, vel, pf, t, fpar, ipar, out):
+    """Positions of all disks at time t, written to ``out`` (the state itself is not touched)."""
+    periodic = ipar[I_GEOM] == GEOM_PERIODIC
+    box = fpar[F_BOX]
+    for i in range(pos.shape[0]):
+        dt = t - pf[i, PF_TLOC]
+        x = pos[i, 0] + vel[i, 0] * dt
+        y = pos[i, 1] + vel[i, 1] * dt
+        if periodic:
+            x -= box * math.floor(x / box)
+            y -= box * math.floor(y / box)
+        out[i, 0] = x
+        out[i, 1] = y
+
+
+@nb.njit(cache=True, inline="always")
+def _advance(i, t, pos, vel, pf):
+    dt = t - pf[i, PF_TLOC]
+    pos[i, 0] += vel[i, 0] * dt
+    pos[i, 1] += vel[i, 1] * dt
+    pf[i, PF_TLOC] = t
+
+
+@nb.njit(cache=True, inline="always")
+def _integrate_energy(acc, t, n):
+    """Add the c.o.m.-frame kinetic energy held since the last velocity change to its integral."""
+    ke_com = acc[A_KE] - 0.5 * (acc[A_PX] * acc[A_PX] + acc[A_PY] * acc[A_PY]) / n
+    acc[A_KE_INT] += ke_com * (t - acc[A_T_KE])
+    acc[A_T_KE] = t
+
+
+@nb.njit(cache=True)
+def _sample(t, pos, vel, pf, hist, moments, prof, fpar, ipar):
+    n = pos.shape[0]
+    cx = 0.0
+    cy = 0.0
+    for i in range(n):
+        cx += vel[i, 0]
+        cy += vel[i, 1]
+    cx /= n
+    cy /= n
+    lo = fpar[F_HIST_LO]
+    inv_w = fpar[F_HIST_INVW]
+    ring = ipar[I_RING] == 1
+    r_in2 = fpar[F_RING_IN2]
+    r_out2 = fpar[F_RING_OUT2]
+    nprof = prof.shape[0]
+    need_r = ring or nprof > 0
+    inv_dr = 1.0 / fpar[F_PROF_DR] if nprof > 0 else 0.0
+    for i in range(n):
+        vx = vel[i, 0] - cx
+        vy = vel[i, 1] - cy
+        if need_r:
+            dt = t - pf[i, PF_TLOC]
+            x = pos[i, 0] + vel[i, 0] * dt
+            y = pos[i, 1] + vel[i, 1] * dt
+            r2 = x * x + y * y
+            if nprof > 0:
+                k = int(math.sqrt(r2) * inv_dr)
+                if k < nprof:
+                    prof[k, 0] += 1.0
+                    prof[k, 1] += vx * vx + vy * vy
+            if ring and not (r_in2 < r2 <= r_out2):
+                continue
+        add_velocity_sample(vx, vy, hist, lo, inv_w, moments)
+
+
+@nb.njit(cache=True)
+def _move_cell(i, code, pos, pi, head, fpar, ipar):
+    """Put disk i into the cell beyond face ``code``, wrapping its position in the periodic box."""
+    m = ipar[I_M]
+    c = pi[i, PI_CELL]
+    cx = c % m
+    cy = c // m
+    box = fpar[F_BOX]
+    periodic = ipar[I_GEOM] == GEOM_PERIODIC
+    if code == 0:
+        cx += 1
+        if cx == m:
+            cx = 0
+            pos[i, 0] -= box
+    elif code == 1:
+        cx -= 1
+        if cx < 0:
+            cx = m - 1
+            pos[i, 0] += box
+    elif code == 2:
+        cy += 1
+        if cy == m:
+            cy = 0
+            pos[i, 1] -= box
+    else:
+        cy -= 1
+        if cy < 0:
+            cy = m - 1
+            pos[i, 1] += box
+    if not periodic and (cx < 0 or cx >= m or cy < 0 or cy >= m):
+        return  # cannot happen: the wall is hit first; kept as a guard against round-off
+    cell_remove(pi, head, i)
+    cell_insert(pi, head, i, cx + m * cy)
+
+
+@nb.njit(cache=True)
+def run_events(
+    pos, vel, pf, pi, head, ev_t, heap, slot, perm, kick_buf, hist, moments, prof, trace,
+    fpar, ipar, acc, cnt, rng, t_stop, collision_target, event_budget,
+):
+    """Process events until ``t_stop``, ``collision_target`` or ``event_budget``.
+
+    Parameters
+    ----------
+    pos, vel : (N, 2) float64 ndarray
+        Positions (valid at each disk's local time) and velocities.
+    pf, pi : (N, PF_COLS) float64 and (N, PI_COLS) int64 ndarray
+        Per-disk event data (see :mod:`granulargas._core.layout`).
+    head : (m*m,) int64 ndarray
+        First disk of each cell, -1 if empty.
+    ev_t, heap, slot : (N,) ndarray
+        Event time of each disk, and the indexed heap over them.
+    perm, kick_buf : (N,) int64 and (N, 2) float64 ndarray
+        Scratch space for uniform heating.
+    hist, moments, prof : ndarray
+        Velocity histogram and power sums, radial profile (0 rows when unused).
+    trace : (K, 4) float64 ndarray
+        Event trace buffer (time, kind, i, j), used when ``ipar[I_TRACE]`` is 1.
+    fpar, ipar, acc, cnt : ndarray
+        Parameters, running sums and counters.
+    rng : numpy.random.Generator
+        Source of all randomness (kicks, heated subsets).
+    t_stop : float
+        Simulated time at which to stop.
+    collision_target : int
+        Stop right after the collision counter reaches this value.
+    event_budget : int
+        Stop after this many particle events in this call.
+
+    Returns
+    -------
+    int
+        Status: S_TIME, S_COLLISIONS, S_BUDGET, S_TRACE_FULL or S_STALL.
+    """
+    n = pos.shape[0]
+    eta = fpar[F_ETA]
+    tc = fpar[F_TC]
+    heat_mode = ipar[I_HEAT]
+    heat_dt = fpar[F_HEAT_DT]
+    wall_mode = ipar[I_WALL_KICK]
+    wall_scale = fpar[F_WALL_KICK]
+    box = fpar[F_BOX]
+    periodic = ipar[I_GEOM] == GEOM_PERIODIC
+    tracing = ipar[I_TRACE] == 1
+    block = ipar[I_STALL_BLOCK]
+    stall_ratio = fpar[F_STALL_RATIO]
+    done = 0
+    while True:
+        i = heap[0]
+        t_part = ev_t[i]
+        t_heat = acc[A_HEAT_NEXT] if heat_mode > 0 else INF
+        t_samp = acc[A_SAMPLE_NEXT] if ipar[I_SAMPLING] == 1 else INF
+        t_glob = min(t_heat, t_samp)
+        if min(t_part, t_glob) > t_stop:
+            acc[A_TIME] = t_stop
+            return S_TIME
+        if t_glob <= t_part:
+            t = t_glob
+            acc[A_TIME] = t
+            if t_samp <= t_heat:
+                _sample(t, pos, vel, pf, hist, moments, prof, fpar, ipar)
+                cnt[C_SAMPLES] += 1
+                acc[A_SAMPLE_NEXT] = t + fpar[F_SAMPLE_DT]
+            else:
+                _integrate_energy(acc, t, n)
+                if heat_mode == 1:
+                    uniform_kicks(perm, n, t, pos, vel, pf, pi, kick_buf, fpar[F_KICK], acc, rng)
+                    cnt[C_KICKS] += n
+                    # every prediction is now stale: redo all and heapify in O(N)
+                    for k in range(n):
+                        predict(k, pos, vel, pf, pi, head, ev_t, fpar, ipar)
+                    heap_build(heap, slot, ev_t)
+                else:
+                    k_heat = ipar[I_HEAT_K]
+                    choose_subset(perm, k_heat, rng)
+                    uniform_kicks(perm, k_heat, t, pos, vel, pf, pi, kick_buf, fpar[F_KICK],
+                                  acc, rng)
+                    cnt[C_KICKS] += k_heat
+                    for a in range(k_heat):
+                        k = perm[a]
+                        predict(k, pos, vel, pf, pi, head, ev_t, fpar, ipar)
+                        heap_update(heap, slot, ev_t, k)
+                cnt[C_HEAT_STEPS] += 1
+                acc[A_HEAT_NEXT] = t + heat_dt
+            continue
+
+        t = t_part
+        acc[A_TIME] = t
+        cnt[C_EVENTS] += 1
+        done += 1
+        if t == pf[i, PF_CAND_T]:
+            j = pi[i, PI_CAND_P]
+            _advance(i, t, pos, vel, pf)
+            if j < 0 or pi[j, PI_COUNT] != pi[i, PI_CAND_C]:
+                cnt[C_STALE] += 1
+                predict(i, pos, vel, pf, pi, head, ev_t, fpar, ipar)
+                heap_update(heap, slot, ev_t, i)
+            else:
+                _advance(j, t, pos, vel, pf)
+                dx = pos[i, 0] - pos[j, 0]
+                dy = pos[i, 1] - pos[j, 1]
+                if periodic:
+                    dx -= box * round(dx / box)
+                    dy -= box * round(dy / box)
+                e = eta
+                if tc > 0.0 and (t - pf[i, PF_TLAST] < tc or t - pf[j, PF_TLAST] < tc):
+                    e = 1.0
+                    cnt[C_TC] += 1
+                dvx = vel[i, 0] - vel[j, 0]
+                dvy = vel[i, 1] - vel[j, 1]
+                nx, ny, s, gn = normal_impulse(dx, dy, dvx, dvy, e)
+                if gn < 0.0:
+                    _integrate_energy(acc, t, n)
+                    vel[i, 0] -= s * nx
+                    vel[i, 1] -= s * ny
+                    vel[j, 0] += s * nx
+                    vel[j, 1] += s * ny
+                    loss = 0.25 * (1.0 - e * e) * gn * gn
+                    acc[A_DISSIPATED] += loss
+                    acc[A_KE] -= loss
+                    acc[A_VIRIAL] -= s * math.sqrt(dx * dx + dy * dy)
+                pf[i, PF_TLAST] = t
+                pf[j, PF_TLAST] = t
+                pi[i, PI_COUNT] += 1
+                pi[j, PI_COUNT] += 1
+                cnt[C_COLLISIONS] += 1
+                predict(i, pos, vel, pf, pi, head, ev_t, fpar, ipar)
+                heap_update(heap, slot, ev_t, i)
+                predict(j, pos, vel, pf, pi, head, ev_t, fpar, ipar)
+                heap_update(heap, slot, ev_t, j)
+                if tracing:
+                    w = cnt[C_TRACE]
+                    trace[w, 0] = t
+                    trace[w, 1] = KIND_PAIR
+                    trace[w, 2] = min(i, j)
+                    trace[w, 3] = max(i, j)
+                    cnt[C_TRACE] = w + 1
+                    if w + 1 >= trace.shape[0]:
+                        return S_TRACE_FULL
+                if cnt[C_COLLISIONS] >= collision_target:
+                    return S_COLLISIONS
+        elif t == pf[i, PF_WALL_T]:
+            _advance(i, t, pos, vel, pf)
+            x = pos[i, 0]
+            y = pos[i, 1]
+            inv = 1.0 / math.sqrt(x * x + y * y)
+            nx = x * inv
+            ny = y * inv
+            vx = vel[i, 0]
+            vy = vel[i, 1]
+            vn = vx * nx + vy * ny
+            if vn > 0.0:
+                _integrate_energy(acc, t, n)
+                kick = wall_kick_speed(wall_mode, wall_scale, rng)
+                dvn = -2.0 * vn - kick
+                nvx = vx + dvn * nx
+                nvy = vy + dvn * ny
+                de = 0.5 * (nvx * nvx + nvy * nvy - vx * vx - vy * vy)
+                acc[A_KE] += de
+                acc[A_INJECTED] += de
+                acc[A_PX] += nvx - vx
+                acc[A_PY] += nvy - vy
+                acc[A_WALL_IMPULSE] -= dvn
+                vel[i, 0] = nvx
+                vel[i, 1] = nvy
+                pi[i, PI_COUNT] += 1
+                cnt[C_WALL] += 1
+                if wall_mode > 0:
+                    cnt[C_KICKS] += 1
+            predict(i, pos, vel, pf, pi, head, ev_t, fpar, ipar)
+            heap_update(heap, slot, ev_t, i)
+            if tracing:
+                w = cnt[C_TRACE]
+                trace[w, 0] = t
+                trace[w, 1] = KIND_WALL
+                trace[w, 2] = i
+                trace[w, 3] = -1
+                cnt[C_TRACE] = w + 1
+                if w + 1 >= trace.shape[0]:
+                    return S_TRACE_FULL
+        else:
+            code = pi[i, PI_CROSS]
+            _advance(i, t, pos, vel, pf)
+            _move_cell(i, code, pos, pi, head, fpar, ipar)
+            cnt[C_CROSSINGS] += 1
+            rescan_after_crossing(i, code, pos, vel, pf, pi, head, ev_t, fpar, ipar)
+            heap_update(heap, slot, ev_t, i)
+
+        cnt[C_BLOCK_EVENTS] += 1
+        if cnt[C_BLOCK_EVENTS] >= block:
+            # Inelastic collapse shows as a block of events taking ever less simulated time.
+            span = t - acc[A_BLOCK_T0]
+            ema = acc[A_BLOCK_EMA]
+            if span <= 0.0 or (ema > 0.0 and span < stall_ratio * ema):
+                return S_STALL
+            acc[A_BLOCK_EMA] = span if ema == 0.0 else 0.8 * ema + 0.2 * span
+            acc[A_BLOCK_T0] = t
+            cnt[C_BLOCK_EVENTS] = 0
+        if done >= event_budget:
+            return S_BUDGET
+
+
+def new_tables(n, m):
+    """Allocate the engine's per-disk tables for n disks on an m x m grid."""
+    from granulargas._core.layout import PF_COLS, PI_COLS
+
+    pf = np.zeros((n, PF_COLS))
+    pf[:, PF_TLAST] = -np.inf
+    pf[:, PF_CAND_T] = np.inf
+    pf[:, PF_CROSS_T] = np.inf
+    pf[:, PF_WALL_T] = np.inf
+    pi = np.zeros((n, PI_COLS), dtype=np.int64)
+    pi[:, PI_CAND_P] = -1
+    pi[:, PI_CAND_C] = 0
+    pi[:, PI_CROSS] = -1
+    return pf, pi, np.full(m * m, -1, dtype=np.int64)
+
+
+__all__ = ["GEOM_CIRCLE", "build", "new_tables", "positions_at", "run_events"]

@@ -1,0 +1,70 @@
+"""Energy input: uniform-heating kicks and the inward kick at a wall hit."""
+
+import math
+
+import numba as nb
+
+from granulargas._core.layout import A_INJECTED, A_KE, A_PX, A_PY, PF_TLOC, PI_COUNT
+
+
+@nb.njit(cache=True)
+def choose_subset(perm, k, rng):
+    """Move k distinct random particles to the front of ``perm`` (partial Fisher-Yates, O(k))."""
+    n = perm.shape[0]
+    for a in range(k):
+        # floor(u * (n - a)) has a bias of order n / 2**53: far below any statistical error here.
+        b = a + int(rng.random() * (n - a))
+        tmp = perm[a]
+        perm[a] = perm[b]
+        perm[b] = tmp
+
+
+@nb.njit(cache=True)
+def uniform_kicks(idx, k, t, pos, vel, pf, pi, kick_buf, kick_std, acc, rng):
+    """Give the disks ``idx[:k]`` Gaussian kicks that sum to zero momentum, at time t.
+
+    Each disk is first brought to time t (its trajectory changes there). The mean of the k raw
+    kicks is subtracted so that the heating never moves the centre of mass; this multiplies the
+    per-component kick variance by (1 - 1/k), which the energy bookkeeping accounts for exactly
+    because it sums the actual kinetic-energy changes.
+    """
+    mx = 0.0
+    my = 0.0
+    for a in range(k):
+        kx = kick_std * rng.standard_normal()
+        ky = kick_std * rng.standard_normal()
+        kick_buf[a, 0] = kx
+        kick_buf[a, 1] = ky
+        mx += kx
+        my += ky
+    mx /= k
+    my /= k
+    de = 0.0
+    for a in range(k):
+        i = idx[a]
+        dt = t - pf[i, PF_TLOC]
+        pos[i, 0] += vel[i, 0] * dt
+        pos[i, 1] += vel[i, 1] * dt
+        pf[i, PF_TLOC] = t
+        vx = vel[i, 0]
+        vy = vel[i, 1]
+        nvx = vx + kick_buf[a, 0] - mx
+        nvy = vy + kick_buf[a, 1] - my
+        de += 0.5 * (nvx * nvx + nvy * nvy - vx * vx - vy * vy)
+        acc[A_PX] += nvx - vx
+        acc[A_PY] += nvy - vy
+        vel[i, 0] = nvx
+        vel[i, 1] = nvy
+        pi[i, PI_COUNT] += 1
+    acc[A_KE] += de
+    acc[A_INJECTED] += de
+
+
+@nb.njit(cache=True, inline="always")
+def wall_kick_speed(mode, scale, rng):
+    """Inward normal speed added at a wall hit: half-normal(scale) (mode 1) or fixed (mode 2)."""
+    if mode == 1:
+        return scale * math.fabs(rng.standard_normal())
+    if mode == 2:
+        return scale
+    return 0.0

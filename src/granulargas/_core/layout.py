@@ -1,0 +1,100 @@
+"""Column and slot numbers of the engine's packed arrays.
+
+The engine keeps per-particle data in two row-major tables, so that everything about one disk
+sits in one or two cache lines: ``pf`` (N, PF_COLS) float64 and ``pi`` (N, PI_COLS) int64. Scalar
+parameters travel in ``fpar``/``ipar``, running sums in ``acc`` and counters in ``cnt``.
+"""
+
+# pf: per-particle floats
+PF_TLOC = 0  # local time at which pos/vel of the disk are valid
+PF_TLAST = 1  # time of the disk's last pair collision (TC model)
+PF_CAND_T = 2  # best predicted pair-collision time
+PF_CROSS_T = 3  # next cell-crossing time
+PF_WALL_T = 4  # next wall-hit time (circle)
+PF_COLS = 5
+
+# pi: per-particle integers
+PI_COUNT = 0  # velocity-change counter; a prediction made against an older value is stale
+PI_CELL = 1
+PI_NEXT = 2  # doubly linked cell list
+PI_PREV = 3
+PI_CAND_P = 4  # partner of the best pair candidate (-1 none)
+PI_CAND_C = 5  # partner's counter when the candidate was predicted
+PI_CROSS = 6  # crossing code: 0 = +x, 1 = -x, 2 = +y, 3 = -y, -1 none
+PI_COLS = 7
+
+# fpar: float parameters
+F_BOX = 0  # periodic: side L; circle: container radius R
+F_RADIUS = 1
+F_CELL_W = 2
+F_ORIGIN = 3  # coordinate of the cell grid's lower-left corner
+F_ETA = 4
+F_TC = 5
+F_HEAT_DT = 6
+F_KICK = 7  # std of a uniform-heating kick per component
+F_WALL_KICK = 8  # scale of the inward wall kick
+F_SAMPLE_DT = 9
+F_RING_IN2 = 10  # squared inner/outer radius of the sampling ring
+F_RING_OUT2 = 11
+F_HIST_LO = 12
+F_HIST_INVW = 13
+F_PROF_DR = 14  # radial-profile bin width
+F_STALL_RATIO = 15
+F_COLS = 16
+
+# ipar: integer parameters
+I_GEOM = 0  # 0 periodic, 1 circle
+I_M = 1  # cells per side
+I_HEAT = 2  # 0 none, 1 uniform (all disks), 2 uniform (random subset of I_HEAT_K disks)
+I_HEAT_K = 3
+I_WALL_KICK = 4  # 0 elastic wall, 1 half-normal inward kick, 2 fixed inward kick
+I_SAMPLING = 5  # 1 while velocity sampling is on
+I_RING = 6  # 1: sample only the ring; 0: every disk
+I_STALL_BLOCK = 7  # events per stall-detection block
+I_TRACE = 8  # 1: record pair and wall events in the trace buffer
+I_COLS = 9
+
+GEOM_PERIODIC = 0
+GEOM_CIRCLE = 1
+
+# acc: running float sums and clocks
+A_TIME = 0  # global simulated time
+A_KE = 1  # kinetic energy (lab frame), updated incrementally
+A_PX = 2  # total momentum, updated incrementally
+A_PY = 3
+A_KE_INT = 4  # time integral of the c.o.m.-frame kinetic energy since A_MEAS_T0
+A_T_KE = 5  # time up to which A_KE_INT is integrated
+A_MEAS_T0 = 6  # start of the measurement window
+A_DISSIPATED = 7  # energy lost in collisions
+A_INJECTED = 8  # energy given by kicks (uniform and wall)
+A_VIRIAL = 9  # sum over collisions of r_ij . (momentum given to i), for the pressure
+A_WALL_IMPULSE = 10  # sum of |normal momentum change| at the wall
+A_HEAT_NEXT = 11  # time of the next uniform-heating step
+A_SAMPLE_NEXT = 12  # time of the next sampling instant
+A_BLOCK_T0 = 13  # stall detection: time at the start of the current block
+A_BLOCK_EMA = 14  # stall detection: moving average of block durations
+A_COLS = 15
+
+# cnt: int64 counters
+C_EVENTS = 0  # processed particle events (all kinds, stale ones included)
+C_COLLISIONS = 1
+C_WALL = 2
+C_CROSSINGS = 3
+C_TC = 4
+C_STALE = 5
+C_KICKS = 6  # heatings given (uniform kicks and wall kicks)
+C_HEAT_STEPS = 7
+C_SAMPLES = 8  # sampling instants
+C_BLOCK_EVENTS = 9
+C_TRACE = 10  # entries written to the trace buffer
+C_COLS = 11
+
+# kernel exit status
+S_TIME = 0  # reached t_stop
+S_COLLISIONS = 1  # reached the collision target
+S_BUDGET = 2  # event budget of this call used up
+S_TRACE_FULL = 3
+S_STALL = 4
+
+KIND_PAIR = 0
+KIND_WALL = 1

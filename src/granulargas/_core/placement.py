@@ -1,0 +1,136 @@
+"""Non-overlapping initial positions: random sequential addition, then a jittered lattice.
+
+The acceptance grid has cells of width sqrt(2) r, so that one cell holds at most one disk centre
+and a trial position is checked against the 5 x 5 block of cells around it in O(1).
+"""
+
+import math
+
+import numba as nb
+import numpy as np
+
+
+@nb.njit(cache=True)
+def _fits(x, y, pos, grid, g, gw, go, periodic, box, diam2):
+    gx = int((x - go) / gw)
+    gy = int((y - go) / gw)
+    for dy in range(-2, 3):
+        for dx in range(-2, 3):
+            cx = gx + dx
+            cy = gy + dy
+            if periodic:
+                cx %= g
+                cy %= g
+            elif cx < 0 or cy < 0 or cx >= g or cy >= g:
+                continue
+            k = grid[cx + g * cy]
+            if k >= 0:
+                ddx = x - pos[k, 0]
+                ddy = y - pos[k, 1]
+                if periodic:
+                    ddx -= box * round(ddx / box)
+                    ddy -= box * round(ddy / box)
+                if ddx * ddx + ddy * ddy < diam2:
+                    return False
+    return True
+
+
+@nb.njit(cache=True)
+def random_sequential(n, radius, periodic, box, max_attempts, rng, pos):
+    """Place up to n disks uniformly at random without overlap; return how many were placed.
+
+    Periodic: positions in [0, box)^2. Circle: centres within box - radius of the origin.
+    A small relative margin keeps initial gaps above round-off.
+    """
+    diam2 = (2.0 * radius * (1.0 + 1e-9)) ** 2
+    if periodic:
+        side = box
+        go = 0.0
+    else:
+        side = 2.0 * box
+        go = -box
+    g = max(1, int(side / (math.sqrt(2.0) * radius)))
+    if periodic and g < 5:
+        g = 5  # the 5 x 5 neighbourhood must not wrap onto itself
+    gw = side / g
+    grid = np.full(g * g, -1, dtype=np.int64)
+    rw = box - radius * (1.0 + 1e-9)
+    placed = 0
+    attempts = 0
+    while placed < n and attempts < max_attempts:
+        attempts += 1
+        if periodic:
+            x = rng.random() * box
+            y = rng.random() * box
+        else:
+            x = (2.0 * rng.random() - 1.0) * rw
+            y = (2.0 * rng.random() - 1.0) * rw
+            if x * x + y * y > rw * rw:
+                continue
+        if _fits(x, y, pos, grid, g, gw, go, periodic, box, diam2):
+            pos[placed, 0] = x
+            pos[placed, 1] = y
+            gx = min(int((x - go) / gw), g - 1)
+            gy = min(int((y - go) / gw), g - 1)
+            if grid[gx + g * gy] >= 0:
+                continue  # two centres in one cell would mean overlap; cannot pass _fits
+            grid[gx + g * gy] = placed
+            placed += 1
+    return placed
+
+
+@nb.njit(cache=True)
+def min_gap(pos, radius, periodic, box):
+    """Smallest surface-to-surface distance between any two disks (O(N) with a cell grid)."""
+    n = pos.shape[0]
+    if periodic:
+        side = box
+        go = 0.0
+    else:
+        side = 2.0 * box
+        go = -box
+    g = max(1, int(side / (2.0 * radius)))
+    if periodic and g < 3:
+        g = 1
+    gw = side / g
+    head = np.full(g * g, -1, dtype=np.int64)
+    nxt = np.full(n, -1, dtype=np.int64)
+    for i in range(n):
+        cx = min(max(int((pos[i, 0] - go) / gw), 0), g - 1)
+        cy = min(max(int((pos[i, 1] - go) / gw), 0), g - 1)
+        c = cx + g * cy
+        nxt[i] = head[c]
+        head[c] = i
+    best = np.inf
+    for c in range(g * g):
+        cx = c % g
+        cy = c // g
+        i = head[c]
+        while i >= 0:
+            for dy in range(-1, 2):
+                for dx in range(-1, 2):
+                    nx = cx + dx
+                    ny = cy + dy
+                    if periodic:
+                        nx %= g
+                        ny %= g
+                    elif nx < 0 or ny < 0 or nx >= g or ny >= g:
+                        continue
+                    j = head[nx + g * ny]
+                    while j >= 0:
+                        if j > i:
+                            ddx = pos[i, 0] - pos[j, 0]
+                            ddy = pos[i, 1] - pos[j, 1]
+                            if periodic:
+                                ddx -= box * round(ddx / box)
+                                ddy -= box * round(ddy / box)
+                            d = math.sqrt(ddx * ddx + ddy * ddy) - 2.0 * radius
+                            if d < best:
+                                best = d
+                        j = nxt[j]
+                    if g == 1:
+                        break
+                if g == 1:
+                    break
+            i = nxt[i]
+    return best

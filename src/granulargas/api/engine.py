@@ -1,0 +1,360 @@
+"""A thin, stateful Python handle on the compiled event-driven engine.
+
+:class:`Engine` owns every array the kernel works on, so its whole state is data: ``to_state``
+returns a dict of arrays (plus the generator's state), ``from_state`` rebuilds an identical
+engine, and continuing from that gives the same trajectory as never stopping.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from granulargas._core import engine as _eng
+from granulargas._core import layout as L
+from granulargas._core.placement import min_gap, random_sequential
+from granulargas.api.params import SimulationParams
+
+
+class StallError(RuntimeError):
+    """The event rate blew up (inelastic collapse) or simulated time stopped advancing."""
+
+
+def enskog_collision_rate(n_density: float, radius: float, phi: float, temperature: float):
+    """Enskog collision frequency of one disk, 2 sigma n chi(phi) sqrt(pi T) (m = 1).
+
+    ``chi`` is Henderson's contact value of the pair correlation for hard disks,
+    (1 - 7 phi / 16) / (1 - phi)^2.
+    """
+    chi = (1.0 - 7.0 * phi / 16.0) / (1.0 - phi) ** 2
+    return 2.0 * (2.0 * radius) * n_density * chi * math.sqrt(math.pi * temperature)
+
+
+def _grid(params: SimulationParams) -> tuple[int, float, float]:
+    """Cells per side, cell width and grid origin for the geometry."""
+    r = params.radius
+    if params.geometry == "periodic":
+        side, origin = params.box, 0.0
+    else:
+        side, origin = 2.0 * params.box, -params.box
+    m = int(side / (2.0 * r * (1.0 + 1e-9)))
+    # At low density cells of one diameter are mostly empty and crossings dominate; cap the
+    # number of cells near 2 N (the benchmark's optimum), which keeps scans short as well.
+    m = max(1, min(m, int(math.sqrt(2.0 * params.n)) + 1))
+    if params.geometry == "periodic" and m < 3:
+        raise ValueError(
+            f"periodic box too small for its cell list: L = {params.box:.3g} r, need L >= 6 r; "
+            f"increase n (now {params.n}) or decrease phi (now {params.phi})"
+        )
+    return m, side / m, origin
+
+
+def place_disks(params: SimulationParams, rng: np.random.Generator) -> np.ndarray:
+    """Random non-overlapping positions, falling back to a jittered triangular lattice."""
+    periodic = params.geometry == "periodic"
+    r = params.radius
+    pos = np.zeros((params.n, 2))
+    placed = random_sequential(params.n, r, periodic, params.box, 200 * params.n + 10_000, rng,
+                               pos)
+    if placed == params.n:
+        return pos
+    lattice = _lattice(params, rng)
+    if lattice is None:
+        raise ValueError(
+            f"phi={params.phi} cannot be placed for n={params.n} in the {params.geometry} "
+            "geometry (random placement and the lattice fallback both failed); use a smaller phi"
+        )
+    return lattice
+
+
+def _lattice(params: SimulationParams, rng: np.random.Generator) -> np.ndarray | None:
+    """A jittered triangular lattice with the largest spacing that still holds n disks."""
+    periodic = params.geometry == "periodic"
+    r, box, n = params.radius, params.box, params.n
+
+    def sites(a: float) -> np.ndarray:
+        if periodic:
+            ncol = int(box / a)
+            nrow = int(box / (a * math.sqrt(3) / 2))
+            nrow -= nrow % 2  # an even number of rows keeps the stagger periodic
+            if ncol < 1 or nrow < 2:
+                return np.zeros((0, 2))
+            dx, dy = box / ncol, box / nrow
+            if dx < 2 * r or math.hypot(dx / 2, dy) < 2 * r:
+                return np.zeros((0, 2))
+            j, i = np.mgrid[0:nrow, 0:ncol]
+            return np.column_stack(((i + 0.5 * (j % 2) + 0.25) * dx, (j + 0.5) * dy))
+        rw = box - r
+        k = int(rw / a) + 1
+        j, i = np.mgrid[-2 * k:2 * k + 1, -2 * k:2 * k + 1]
+        x = (i + 0.5 * (j % 2)) * a
+        y = j * a * math.sqrt(3) / 2
+        keep = x**2 + y**2 <= (rw * (1 - 1e-9)) ** 2
+        return np.column_stack((x[keep], y[keep]))
+
+    lo, hi = 2 * r * (1 + 1e-7), 2 * box
+    if len(sites(lo)) < n:
+        return None
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if len(sites(mid)) >= n:
+            lo = mid
+        else:
+            hi = mid
+    pts = sites(lo)
+    pts = pts[rng.permutation(len(pts))[:n]]
+    jitter = 0.45 * (lo - 2 * r)
+    if jitter > 0:
+        ang = rng.random(n) * 2 * np.pi
+        rad = jitter * rng.random(n)
+        trial = pts + np.column_stack((rad * np.cos(ang), rad * np.sin(ang)))
+        if not periodic:
+            inside = np.hypot(trial[:, 0], trial[:, 1]) <= (box - r) * (1 - 1e-9)
+            trial[~inside] = pts[~inside]
+        else:
+            trial %= box
+        pts = trial
+    if min_gap(pts, r, periodic, box) <= 0:
+        return None
+    return pts
+
+
+def maxwellian(n: int, temperature: float, rng: np.random.Generator) -> np.ndarray:
+    """Gaussian velocities with zero total momentum and kinetic energy exactly n * temperature."""
+    vel = rng.standard_normal((n, 2))
+    vel -= vel.mean(axis=0)
+    vel *= math.sqrt(temperature / (0.5 * np.sum(vel**2) / n))
+    return vel
+
+
+_STATE_ARRAYS = ("pos", "vel", "pf", "pi", "head", "ev_t", "heap", "slot", "perm", "kick_buf",
+                 "hist", "moments", "prof", "fpar", "ipar", "acc", "cnt")
+
+
+class Engine:
+    """Event-driven engine for one system; see :func:`Engine.create`.
+
+    Attributes
+    ----------
+    params : SimulationParams
+    pos, vel : (N, 2) ndarray
+        Raw state; positions are valid at each disk's local time, use :meth:`positions`.
+    """
+
+    def __init__(self, params: SimulationParams, arrays: dict, rng: np.random.Generator):
+        self.params = params
+        for name in _STATE_ARRAYS:
+            setattr(self, name, arrays[name])
+        self.rng = rng
+        self.trace = np.zeros((1, 4))
+        self.kernel_seconds = 0.0
+
+    # -- construction ------------------------------------------------------------------------
+    @classmethod
+    def create(cls, params: SimulationParams, rng: np.random.Generator,
+               positions: np.ndarray | None = None,
+               velocities: np.ndarray | None = None) -> Engine:
+        """A new engine with random (or given) positions and a Maxwellian at ``temperature``."""
+        n = params.n
+        m, w, origin = _grid(params)
+        if positions is None:
+            positions = place_disks(params, rng)
+        else:
+            positions = np.array(positions, dtype=np.float64)
+            if positions.shape != (n, 2):
+                raise ValueError(f"positions must have shape ({n}, 2), got {positions.shape}")
+            _check_inside(params, positions)
+        if velocities is None:
+            velocities = maxwellian(n, params.temperature, rng)
+        else:
+            velocities = np.array(velocities, dtype=np.float64)
+            if velocities.shape != (n, 2):
+                raise ValueError(f"velocities must have shape ({n}, 2), got {velocities.shape}")
+        pf, pi, head = _eng.new_tables(n, m)
+        arrays = dict(
+            pos=positions, vel=velocities, pf=pf, pi=pi, head=head,
+            ev_t=np.full(n, np.inf), heap=np.arange(n, dtype=np.int64),
+            slot=np.arange(n, dtype=np.int64), perm=np.arange(n, dtype=np.int64),
+            kick_buf=np.zeros((n, 2)), hist=np.zeros(1, dtype=np.int64),
+            moments=np.zeros(10), prof=np.zeros((0, 2)),
+            fpar=np.zeros(L.F_COLS), ipar=np.zeros(L.I_COLS, dtype=np.int64),
+            acc=np.zeros(L.A_COLS), cnt=np.zeros(L.C_COLS, dtype=np.int64),
+        )
+        fp, ip = arrays["fpar"], arrays["ipar"]
+        p = params
+        fp[L.F_BOX] = p.box
+        fp[L.F_RADIUS] = p.radius
+        fp[L.F_CELL_W] = w
+        fp[L.F_ORIGIN] = origin
+        fp[L.F_ETA] = p.eta
+        fp[L.F_TC] = p.tc if p.tc is not None else 1e-5 / enskog_collision_rate(
+            n / p.box_area, p.radius, p.phi, p.temperature)
+        fp[L.F_HEAT_DT] = p.dt if p.dt is not None else np.inf
+        fp[L.F_KICK] = p.kick
+        fp[L.F_WALL_KICK] = p.kick
+        fp[L.F_RING_IN2] = p.ring[0] ** 2
+        fp[L.F_RING_OUT2] = p.ring[1] ** 2
+        fp[L.F_HIST_INVW] = 1.0
+        fp[L.F_PROF_DR] = p.box / p.profile_bins
+        fp[L.F_STALL_RATIO] = p.stall_ratio
+        fp[L.F_SAMPLE_DT] = np.inf
+        ip[L.I_GEOM] = L.GEOM_PERIODIC if p.geometry == "periodic" else L.GEOM_CIRCLE
+        ip[L.I_M] = m
+        if p.heating == "uniform":
+            ip[L.I_HEAT] = 1 if p.fraction >= 1.0 else 2
+            ip[L.I_HEAT_K] = n if p.fraction >= 1.0 else p.heated_per_step
+        ip[L.I_WALL_KICK] = (0 if p.heating != "boundary"
+                             else 1 if p.wall_kick == "halfnormal" else 2)
+        ip[L.I_RING] = 1 if p.heating == "boundary" else 0
+        ip[L.I_STALL_BLOCK] = max(10_000, 20 * n)
+        acc = arrays["acc"]
+        acc[L.A_HEAT_NEXT] = p.dt if p.heating == "uniform" else np.inf
+        acc[L.A_SAMPLE_NEXT] = np.inf
+        engine = cls(params, arrays, rng)
+        engine.reset_energy_sums()
+        _eng.build(engine.pos, engine.vel, engine.pf, engine.pi, engine.head, engine.ev_t,
+                   engine.heap, engine.slot, engine.fpar, engine.ipar, engine.acc)
+        return engine
+
+    # -- state as data -----------------------------------------------------------------------
+    def to_state(self) -> dict:
+        """Copy of every array of the engine, plus the generator state (for checkpoints)."""
+        out = {name: getattr(self, name).copy() for name in _STATE_ARRAYS}
+        out["rng_state"] = self.rng.bit_generator.state
+        return out
+
+    @classmethod
+    def from_state(cls, params: SimulationParams, state: dict) -> Engine:
+        arrays = {name: np.array(state[name]) for name in _STATE_ARRAYS}
+        rng = np.random.Generator(np.random.PCG64())
+        rng.bit_generator.state = state["rng_state"]
+        return cls(params, arrays, rng)
+
+    # -- running -----------------------------------------------------------------------------
+    def advance(self, t_stop: float = np.inf, collision_target: int | None = None,
+                event_budget: int = 2_000_000) -> int:
+        """Run the kernel once; returns the kernel's status code (see ``layout.S_*``)."""
+        if collision_target is None:
+            collision_target = np.iinfo(np.int64).max
+        start = time.perf_counter()
+        status = _eng.run_events(
+            self.pos, self.vel, self.pf, self.pi, self.head, self.ev_t, self.heap, self.slot,
+            self.perm, self.kick_buf, self.hist, self.moments, self.prof, self.trace,
+            self.fpar, self.ipar, self.acc, self.cnt, self.rng,
+            float(t_stop), int(collision_target), int(event_budget),
+        )
+        self.kernel_seconds += time.perf_counter() - start
+        if status == L.S_STALL:
+            raise StallError(
+                f"inelastic collapse at t = {self.time:.6g}: a block of "
+                f"{int(self.ipar[L.I_STALL_BLOCK])} events took less than "
+                f"{self.params.stall_ratio:g} of the usual simulated time. Use the TC model "
+                f"(tc > 0; now tc = {self.fpar[L.F_TC]:.3g}) or a larger tc."
+            )
+        return int(status)
+
+    def run_until(self, t_stop: float = np.inf, collision_target: int | None = None,
+                  on_chunk=None, event_budget: int = 2_000_000) -> int:
+        """Advance until ``t_stop`` or ``collision_target``; ``on_chunk()`` after every chunk."""
+        while True:
+            status = self.advance(t_stop, collision_target, event_budget)
+            if on_chunk is not None:
+                on_chunk()
+            if status != L.S_BUDGET:
+                return status
+
+    def reset_energy_sums(self) -> None:
+        """Restart the measurement window: energy integral, virial and wall impulse."""
+        acc = self.acc
+        acc[L.A_KE] = 0.5 * float(np.sum(self.vel**2))
+        acc[L.A_PX], acc[L.A_PY] = self.vel.sum(axis=0)
+        acc[L.A_KE_INT] = 0.0
+        acc[L.A_T_KE] = acc[L.A_TIME]
+        acc[L.A_MEAS_T0] = acc[L.A_TIME]
+        acc[L.A_VIRIAL] = 0.0
+        acc[L.A_WALL_IMPULSE] = 0.0
+
+    # -- observables -------------------------------------------------------------------------
+    @property
+    def n(self) -> int:
+        return self.params.n
+
+    @property
+    def time(self) -> float:
+        return float(self.acc[L.A_TIME])
+
+    def counter(self, index: int) -> int:
+        return int(self.cnt[index])
+
+    def positions(self) -> np.ndarray:
+        """Positions of all disks at the current time (periodic: wrapped into the box)."""
+        out = np.empty_like(self.pos)
+        _eng.positions_at(self.pos, self.vel, self.pf, self.time, self.fpar, self.ipar, out)
+        return out
+
+    def kinetic_energy(self, com_frame: bool = True) -> float:
+        v = self.vel - self.vel.mean(axis=0) if com_frame else self.vel
+        return 0.5 * float(np.sum(v**2))
+
+    def temperature(self) -> float:
+        """Kinetic energy per disk in the centre-of-mass frame."""
+        return self.kinetic_energy() / self.n
+
+    def mean_temperature(self) -> float:
+        """Time average of the c.o.m. temperature since the measurement window started."""
+        acc = self.acc
+        span = acc[L.A_TIME] - acc[L.A_MEAS_T0]
+        if span <= 0:
+            return self.temperature()
+        ke_int = acc[L.A_KE_INT] + (acc[L.A_KE] - 0.5 * (acc[L.A_PX] ** 2 + acc[L.A_PY] ** 2)
+                                    / self.n) * (acc[L.A_TIME] - acc[L.A_T_KE])
+        return float(ke_int / span / self.n)
+
+    def min_gap(self) -> float:
+        """Smallest surface gap between two disks now (negative means overlap)."""
+        return float(min_gap(self.positions(), self.params.radius,
+                             self.params.geometry == "periodic", self.params.box))
+
+    def max_radius(self) -> float:
+        """Largest distance of a disk centre from the origin (circle)."""
+        return float(np.max(np.hypot(*self.positions().T)))
+
+    # -- sampling ----------------------------------------------------------------------------
+    def start_sampling(self, vmax: float, nbins: int, sample_dt: float) -> None:
+        """Switch velocity sampling on, every ``sample_dt`` from now, on ``[-vmax, vmax]``."""
+        self.hist = np.zeros(nbins, dtype=np.int64)
+        self.moments = np.zeros(10)
+        self.fpar[L.F_HIST_LO] = -vmax
+        self.fpar[L.F_HIST_INVW] = nbins / (2.0 * vmax)
+        self.fpar[L.F_SAMPLE_DT] = sample_dt
+        if self.params.geometry == "circle":
+            self.prof = np.zeros((self.params.profile_bins, 2))
+        self.ipar[L.I_SAMPLING] = 1
+        self.acc[L.A_SAMPLE_NEXT] = self.time + sample_dt
+
+
+def _check_inside(params: SimulationParams, positions: np.ndarray) -> None:
+    if params.geometry == "circle":
+        rmax = float(np.max(np.hypot(positions[:, 0], positions[:, 1])))
+        if rmax > params.box - params.radius:
+            raise ValueError(f"positions: a disk centre lies at r = {rmax:.6g} > R - r")
+    elif np.any(positions < 0) or np.any(positions >= params.box):
+        raise ValueError(f"positions must lie in [0, L) with L = {params.box:.6g}")
+    gap = min_gap(positions, params.radius, params.geometry == "periodic", params.box)
+    if gap < 0:
+        raise ValueError(f"positions: disks overlap (smallest gap {gap:.3g})")
+
+
+def warm_up_compiler() -> float:
+    """Compile (or load from cache) every kernel on a tiny system; returns the seconds it took."""
+    start = time.perf_counter()
+    for geometry, heating in (("periodic", "uniform"), ("circle", "boundary")):
+        p = SimulationParams(n=16, phi=0.1, geometry=geometry, heating=heating, dt=0.1,
+                             eta=0.9)
+        e = Engine.create(p, np.random.default_rng(0))
+        e.start_sampling(5.0, 10, 0.1)
+        e.advance(collision_target=5, event_budget=1000)
+        e.positions()
+    return time.perf_counter() - start

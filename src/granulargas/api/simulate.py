@@ -1,0 +1,496 @@
+"""Running an event-driven simulation from parameters to a :class:`Result`.
+
+A run has two phases.
+
+Warm-up
+    With ``warmup="auto"`` and heating on, the run proceeds in windows of 10 collisions per disk
+    and records the time-averaged c.o.m. temperature of each window; the warm-up ends at the
+    first window k >= 3 for which the mean of windows k-1, k differs from the mean of windows
+    k-3, k-2 by less than ``WARMUP_TOL`` (5 %), i.e. once no drift is left at that level. It
+    gives up after ``WARMUP_MAX_WINDOWS`` windows and records ``warmup_converged = False``.
+    Without heating, "auto" means no warm-up. A number is a warm-up time to simulate instead.
+Sampling
+    Velocities are sampled every ``sample_dt`` of simulated time into a histogram on
+    ``[-vmax, vmax]``, vmax = ``vmax_sigma`` x the sigma of the sampled population at the end of
+    the warm-up. Energy, collisions and a cluster measure are recorded once per collision per
+    disk (every N/2 pair collisions) throughout.
+
+Every decision of the driver is taken at a collision count or a simulated time fixed in advance,
+so that a run stopped and resumed from its checkpoint ends bit for bit where an uninterrupted run
+ends.
+"""
+
+from __future__ import annotations
+
+import math
+import signal
+import time
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from granulargas import __version__
+from granulargas._core import layout as L
+from granulargas._core.structure import neighbour_counts
+from granulargas.api.engine import Engine, enskog_collision_rate, warm_up_compiler
+from granulargas.api.histogram import VelocityHistogram
+from granulargas.api.params import SimulationParams
+from granulargas.api.result import Result
+
+WARMUP_WINDOW = 10.0  # collisions per disk
+WARMUP_TOL = 0.05
+WARMUP_MIN_WINDOWS = 3
+WARMUP_MAX_WINDOWS = 200
+#: A disk belongs to a cluster when this many other centres lie within CLUSTER_CUTOFF radii.
+CLUSTER_NEIGHBOURS = 4
+CLUSTER_CUTOFF = 2.5
+SERIES_MAX = 20_000
+
+
+class Interrupted(KeyboardInterrupt):
+    """A run was interrupted (Ctrl-C or SIGTERM); ``checkpoint`` names where it was saved."""
+
+    def __init__(self, checkpoint=None):
+        super().__init__("interrupted")
+        self.checkpoint = checkpoint
+
+
+@dataclass
+class Driver:
+    """The driver's own state (everything besides the engine), saved in checkpoints."""
+
+    phase: str = "warmup"
+    windows: list = field(default_factory=list)
+    window_end: int = 0
+    warmup_time: float = 0.0
+    warmup_collisions: int = 0
+    warmup_converged: bool = True
+    sample_t0: float = 0.0
+    sample_dt: float = 0.0
+    start_counts: list = field(default_factory=list)
+    end_collisions: int = 0
+    end_time: float = math.inf
+    next_series: int = 0
+    series_every: int = 1
+    series: dict = field(default_factory=dict)
+    snap_index: int = 0
+    snapshots: dict = field(default_factory=dict)
+    kinetic_energy_initial: float = 0.0
+    kernel_seconds: float = 0.0
+
+    def to_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+def _cluster_fraction(engine: Engine, positions: np.ndarray) -> float:
+    counts = np.empty(engine.n, dtype=np.int64)
+    p = engine.params
+    neighbour_counts(positions, CLUSTER_CUTOFF * p.radius, p.geometry == "periodic", p.box,
+                     counts)
+    return float(np.mean(counts >= CLUSTER_NEIGHBOURS))
+
+
+class Simulation:
+    """Step-by-step driver of one run; :func:`simulate` is the one-call interface.
+
+    Parameters
+    ----------
+    params : SimulationParams
+    seed : int, optional
+        Root seed; None draws one from the operating system (and records it).
+    """
+
+    def __init__(self, params: SimulationParams, seed: int | None = None):
+        if seed is None:
+            seed = int(np.random.SeedSequence().entropy % (2**63))
+        if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+            raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+        self.params = params
+        self.seed = int(seed)
+        self.compile_seconds = warm_up_compiler()
+        rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(self.seed)))
+        self.engine = Engine.create(params, rng)
+        self.driver = Driver(kinetic_energy_initial=self.engine.kinetic_energy())
+        self.driver.series_every = max(1, params.n // 2)
+        self.driver.next_series = 0
+        for key in ("time", "collisions", "kinetic_energy", "cluster_fraction", "sampling"):
+            self.driver.series[key] = []
+        self._begin_warmup()
+
+    # -- phases ------------------------------------------------------------------------------
+    def _window_collisions(self) -> int:
+        return max(1, round(WARMUP_WINDOW * self.params.n / 2))
+
+    def _begin_warmup(self) -> None:
+        p, d = self.params, self.driver
+        if (p.warmup == "auto" and p.heating == "none") or p.warmup == 0.0:
+            self._begin_sampling()
+            return
+        d.phase = "warmup"
+        d.window_end = self._window_collisions() if p.warmup == "auto" else np.iinfo(np.int64).max
+        self.engine.reset_energy_sums()
+
+    def _finish_window(self) -> bool:
+        """Record the window just finished; True when the warm-up has converged."""
+        d, e = self.driver, self.engine
+        d.windows.append(e.mean_temperature())
+        e.reset_energy_sums()
+        k = len(d.windows)
+        if k >= WARMUP_MIN_WINDOWS + 1:
+            recent = 0.5 * (d.windows[-1] + d.windows[-2])
+            earlier = 0.5 * (d.windows[-3] + d.windows[-4])
+            if abs(recent - earlier) < WARMUP_TOL * recent:
+                return True
+        if k >= WARMUP_MAX_WINDOWS:
+            d.warmup_converged = False
+            return True
+        d.window_end = e.counter(L.C_COLLISIONS) + self._window_collisions()
+        return False
+
+    def _begin_sampling(self) -> None:
+        p, d, e = self.params, self.driver, self.engine
+        d.phase = "sampling"
+        d.warmup_time = e.time
+        d.warmup_collisions = e.counter(L.C_COLLISIONS)
+        vel = e.vel - e.vel.mean(axis=0)
+        if p.heating == "boundary":
+            r = np.hypot(*e.positions().T)
+            inside = (r > p.ring[0]) & (r <= p.ring[1])
+            if inside.sum() >= 2:
+                vel = vel[inside]
+        sigma = math.sqrt(np.mean(vel**2))
+        if not sigma > 0:
+            sigma = math.sqrt(p.temperature)
+        if p.sample_dt is not None:
+            d.sample_dt = p.sample_dt
+        elif p.heating == "uniform":
+            d.sample_dt = p.dt
+        elif d.warmup_collisions > 0:
+            d.sample_dt = 0.5 * p.n * d.warmup_time / (2.0 * d.warmup_collisions)
+        else:
+            d.sample_dt = 0.5 / enskog_collision_rate(p.n / p.box_area, p.radius, p.phi,
+                                                      e.temperature())
+        e.reset_energy_sums()
+        e.start_sampling(p.vmax_sigma * sigma, p.nbins, d.sample_dt)
+        d.sample_t0 = e.time
+        d.start_counts = [int(c) for c in e.cnt]
+        c0 = e.counter(L.C_COLLISIONS)
+        d.end_collisions = np.iinfo(np.int64).max
+        d.end_time = math.inf
+        if p.time is not None:
+            d.end_time = e.time + p.time
+        elif p.samples is not None:
+            pass
+        elif p.collisions is not None:
+            d.end_collisions = c0 + p.collisions
+        else:
+            per_disk = 100.0 if p.collisions_per_disk is None else p.collisions_per_disk
+            d.end_collisions = c0 + round(per_disk * p.n / 2)
+        d.snap_index = 0
+        d.snapshots = {"time": [], "positions": [], "velocities": []}
+
+    # -- the loop ----------------------------------------------------------------------------
+    def _finished(self) -> bool:
+        d, e, p = self.driver, self.engine, self.params
+        if d.phase != "sampling":
+            return False
+        if p.samples is not None:
+            return e.moments[0] >= p.samples
+        return e.counter(L.C_COLLISIONS) >= d.end_collisions or e.time >= d.end_time
+
+    def _snapshot_due(self) -> tuple[float, int]:
+        """(time, collision count) of the next snapshot, inf/max when none is pending."""
+        d, p = self.driver, self.params
+        big = np.iinfo(np.int64).max
+        if d.phase != "sampling" or d.snap_index >= p.snapshots or p.samples is not None:
+            return math.inf, big
+        frac = (d.snap_index + 1) / p.snapshots
+        if math.isfinite(d.end_time):
+            return d.sample_t0 + frac * (d.end_time - d.sample_t0), big
+        c0 = d.start_counts[L.C_COLLISIONS]
+        return math.inf, c0 + round(frac * (d.end_collisions - c0))
+
+    def _record_series(self) -> None:
+        d, e = self.driver, self.engine
+        pos = e.positions()
+        s = d.series
+        s["time"].append(e.time)
+        s["collisions"].append(e.counter(L.C_COLLISIONS))
+        s["kinetic_energy"].append(e.kinetic_energy())
+        s["cluster_fraction"].append(_cluster_fraction(e, pos))
+        s["sampling"].append(1 if d.phase == "sampling" else 0)
+        if len(s["time"]) >= SERIES_MAX:  # keep memory bounded: halve the resolution
+            for key in s:
+                s[key] = s[key][::2]
+            d.series_every *= 2
+
+    def _record_snapshot(self) -> None:
+        d, e = self.driver, self.engine
+        d.snapshots["time"].append(e.time)
+        d.snapshots["positions"].append(e.positions())
+        d.snapshots["velocities"].append(e.vel.copy())
+        d.snap_index += 1
+
+    def step(self, event_budget: int = 2_000_000) -> bool:
+        """Advance by one kernel call (at most ``event_budget`` events); False once finished."""
+        d, e = self.driver, self.engine
+        if d.phase == "done":
+            return False
+        if self._finished():
+            self._finish()
+            return False
+        snap_t, snap_c = self._snapshot_due()
+        auto = self.params.warmup == "auto"
+        target = d.next_series
+        t_stop = snap_t
+        if d.phase == "warmup":
+            if auto:
+                target = min(target, d.window_end)
+            else:
+                t_stop = float(self.params.warmup)
+        else:
+            target = min(target, d.end_collisions, snap_c)
+            t_stop = min(t_stop, d.end_time)
+        if e.counter(L.C_COLLISIONS) < target and e.time < t_stop:
+            e.advance(t_stop, target, event_budget)
+        c = e.counter(L.C_COLLISIONS)
+        if c >= d.next_series:
+            self._record_series()
+            d.next_series = c + d.series_every
+        if d.phase == "warmup":
+            if auto and c >= d.window_end and self._finish_window():
+                self._begin_sampling()
+            elif not auto and e.time >= t_stop:
+                self._begin_sampling()
+        elif d.phase == "sampling" and (c >= snap_c or e.time >= snap_t):
+            self._record_snapshot()
+        return True
+
+    def _finish(self) -> None:
+        d = self.driver
+        while d.phase == "sampling" and d.snap_index < self.params.snapshots:
+            self._record_snapshot()  # run-length by samples: snapshots at the end
+        d.phase = "done"
+
+    @property
+    def progress(self) -> tuple[float, float]:
+        """(done, total) of the sampling phase in its own unit; total is nan in the warm-up."""
+        d, e, p = self.driver, self.engine, self.params
+        if d.phase == "warmup":
+            return 0.0, math.nan
+        if p.samples is not None:
+            return float(e.moments[0]), float(p.samples)
+        if math.isfinite(d.end_time):
+            return e.time - d.sample_t0, d.end_time - d.sample_t0
+        c0 = d.start_counts[L.C_COLLISIONS]
+        return float(e.counter(L.C_COLLISIONS) - c0), float(d.end_collisions - c0)
+
+    # -- output ------------------------------------------------------------------------------
+    def result(self, wall_time: float | None = None) -> Result:
+        """Collect everything measured so far into a :class:`Result`."""
+        p, d, e = self.params, self.driver, self.engine
+        cnt = e.cnt
+        start = d.start_counts or [0] * len(cnt)
+        span = e.time - d.sample_t0
+        coll_s = int(cnt[L.C_COLLISIONS] - start[L.C_COLLISIONS])
+        kicks_s = int(cnt[L.C_KICKS] - start[L.C_KICKS])
+        t_mean = e.mean_temperature()
+        area = p.box_area
+        scalars = {
+            "collisions": int(cnt[L.C_COLLISIONS]),
+            "wall_collisions": int(cnt[L.C_WALL]),
+            "cell_crossings": int(cnt[L.C_CROSSINGS]),
+            "events": int(cnt[L.C_EVENTS]),
+            "stale_events": int(cnt[L.C_STALE]),
+            "tc_events": int(cnt[L.C_TC]),
+            "heatings": int(cnt[L.C_KICKS]),
+            "heating_steps": int(cnt[L.C_HEAT_STEPS]),
+            "sim_time": e.time,
+            "warmup_time": d.warmup_time,
+            "warmup_collisions": d.warmup_collisions,
+            "warmup_converged": d.warmup_converged,
+            "time_sampled": span,
+            "collisions_sampled": coll_s,
+            "tc": float(e.fpar[L.F_TC]),
+            "sample_dt": d.sample_dt,
+            "temperature": t_mean,
+            "temperature_final": e.temperature(),
+            "collision_rate": 2.0 * coll_s / (p.n * span) if span > 0 else math.nan,
+            "kinetic_energy_initial": d.kinetic_energy_initial,
+            "kinetic_energy_final": e.kinetic_energy(),
+            "energy_dissipated": float(e.acc[L.A_DISSIPATED]),
+            "energy_injected": float(e.acc[L.A_INJECTED]),
+            "kernel_time_s": e.kernel_seconds,
+            "collisions_per_s": (int(cnt[L.C_COLLISIONS]) / e.kernel_seconds
+                                 if e.kernel_seconds > 0 else math.nan),
+        }
+        if p.heating != "none":
+            q_pair = kicks_s / coll_s if coll_s > 0 else math.inf
+            scalars["q"] = 0.5 * q_pair
+            scalars["q_pair"] = q_pair
+            scalars["heatings_sampled"] = kicks_s
+        if p.geometry == "periodic":
+            pressure = (p.n * t_mean + e.acc[L.A_VIRIAL] / (2.0 * span)) / area if span > 0 \
+                else math.nan
+            scalars["pressure"] = pressure
+            scalars["compressibility"] = pressure * area / (p.n * t_mean) if t_mean > 0 \
+                else math.nan
+        else:
+            scalars["pressure"] = (e.acc[L.A_WALL_IMPULSE] / (2 * math.pi * p.box * span)
+                                   if span > 0 else math.nan)
+        hist = None
+        if d.phase in ("sampling", "done"):
+            frames = int(cnt[L.C_SAMPLES] - start[L.C_SAMPLES])
+            hist = VelocityHistogram(e.hist.copy(), float(e.fpar[L.F_HIST_LO]),
+                                     1.0 / float(e.fpar[L.F_HIST_INVW]), e.moments.copy(),
+                                     frames)
+        profiles = {}
+        if e.prof.shape[0] > 0 and hist is not None and hist.frames > 0:
+            edges = np.linspace(0.0, p.box, p.profile_bins + 1)
+            counts = e.prof[:, 0]
+            ring_area = np.pi * np.diff(edges**2)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                profiles = {
+                    "r_edges": edges,
+                    "counts": counts.copy(),
+                    "area_fraction": counts * np.pi * p.radius**2 / (hist.frames * ring_area),
+                    "temperature": 0.5 * e.prof[:, 1] / counts,
+                }
+        series = {k: np.asarray(v) for k, v in d.series.items()}
+        snaps = {}
+        if d.snapshots.get("time"):
+            snaps = {k: np.asarray(v) for k, v in d.snapshots.items()}
+        meta = {
+            "version": __version__,
+            "seed": self.seed,
+            "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+            "compile_time_s": self.compile_seconds,
+        }
+        if wall_time is not None:
+            meta["wall_time_s"] = wall_time
+        params = p.to_dict()
+        params["seed"] = self.seed
+        return Result(
+            kind="edmd", params=params, scalars=scalars, histogram=hist, series=series,
+            profiles=profiles,
+            state={"positions": e.positions(), "velocities": e.vel.copy(),
+                   "time": np.array(e.time)},
+            snapshots=snaps, meta=meta,
+        )
+
+
+@contextmanager
+def _sigterm_as_interrupt():
+    """Deliver SIGTERM as KeyboardInterrupt, so that a killed run still checkpoints."""
+    def handler(signum, frame):
+        raise KeyboardInterrupt
+
+    try:
+        old = signal.signal(signal.SIGTERM, handler)
+    except ValueError:  # not in the main thread: leave signals alone
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
+
+
+def simulate(params: SimulationParams | None = None, seed: int | None = None, *,
+             progress: bool = False, checkpoint=None, checkpoint_every: float = 300.0,
+             resume: bool = False, output=None, **kwargs) -> Result:
+    """Run an event-driven simulation and return its :class:`Result`.
+
+    Parameters
+    ----------
+    params : SimulationParams, optional
+        The run's parameters; alternatively give them as keyword arguments.
+    seed : int, optional
+        Root seed (None: drawn from the OS and recorded in the result).
+    progress : bool
+        Show a progress bar (collisions/s, simulated time, ETA).
+    checkpoint : path, optional
+        Checkpoint file, written every ``checkpoint_every`` wall-clock seconds and when the run
+        is interrupted (Ctrl-C, SIGTERM).
+    resume : bool
+        Continue from ``checkpoint`` if it exists; the final result is bit-identical to an
+        uninterrupted run with the same parameters and seed.
+    output : path, optional
+        Write the result file here (atomically) when the run ends.
+
+    Returns
+    -------
+    Result
+    """
+    from granulargas.io.checkpoint import load_checkpoint, save_checkpoint
+
+    if params is None:
+        params = SimulationParams(**kwargs)
+    elif kwargs:
+        params = params.replace(**kwargs)
+    sim = None
+    if resume and checkpoint is not None:
+        sim = load_checkpoint(checkpoint, params, seed)
+    if sim is None:
+        sim = Simulation(params, seed)
+    bar = _ProgressBar(sim) if progress else None
+    wall0 = time.perf_counter()
+    last_ckpt = wall0
+    try:
+        with _sigterm_as_interrupt():
+            while sim.step():
+                if bar is not None:
+                    bar.update()
+                if checkpoint is not None and time.perf_counter() - last_ckpt > checkpoint_every:
+                    save_checkpoint(sim, checkpoint)
+                    last_ckpt = time.perf_counter()
+    except KeyboardInterrupt:
+        if checkpoint is not None:
+            save_checkpoint(sim, checkpoint)
+        raise Interrupted(checkpoint) from None
+    except Exception:
+        if checkpoint is not None:
+            save_checkpoint(sim, checkpoint)
+        raise
+    finally:
+        if bar is not None:
+            bar.close()
+    result = sim.result(wall_time=time.perf_counter() - wall0)
+    if output is not None:
+        from granulargas.io.hdf5 import save
+
+        save(result, output)
+        result.scalars["output"] = str(output)
+    return result
+
+
+class _ProgressBar:
+    def __init__(self, sim: Simulation):
+        from tqdm import tqdm
+
+        self.sim = sim
+        self.bar = tqdm(total=None, unit="", dynamic_ncols=True, leave=False,
+                        desc="warm-up")
+        self.t0 = time.perf_counter()
+        self.c0 = sim.engine.counter(L.C_COLLISIONS)
+        self.last = 0.0
+
+    def update(self):
+        now = time.perf_counter()
+        if now - self.last < 0.2:
+            return
+        self.last = now
+        done, total = self.sim.progress
+        e = self.sim.engine
+        if math.isfinite(total):
+            if self.bar.total != total:
+                self.bar.reset(total=total)
+                self.bar.set_description("sampling")
+            self.bar.n = min(done, total)
+        rate = (e.counter(L.C_COLLISIONS) - self.c0) / max(now - self.t0, 1e-9)
+        self.bar.set_postfix_str(f"coll/s={rate:.3g} t={e.time:.4g}", refresh=False)
+        self.bar.refresh()
+
+    def close(self):
+        self.bar.close()

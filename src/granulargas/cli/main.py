@@ -1,0 +1,34 @@
+"""Entry point of the ``granulargas`` command."""
+
+from __future__ import annotations
+
+import click
+
+from granulargas import __version__
+from granulargas.cli.output import cli_errors, print_summary
+from granulargas.cli.run import run_command
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="granulargas")
+def cli():
+    """Driven, dissipative granular gases: event-driven simulation and mean-field model."""
+
+
+@cli.command("analyze")
+@click.argument("path", type=click.Path(dir_okay=False))
+@click.option("--json", "as_json", is_flag=True, help="Print JSON.")
+@cli_errors
+def analyze_command(path, as_json):
+    """Print the summary of a result file (with apparent exponents)."""
+    from granulargas.analysis.summary import summarize
+    from granulargas.io.hdf5 import load
+
+    print_summary(summarize(load(path)), as_json, title=f"granulargas analyze {path}")
+
+
+cli.add_command(run_command)
+
+
+def main():
+    cli()

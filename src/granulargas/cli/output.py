@@ -1,0 +1,45 @@
+"""How the CLI prints summaries and errors."""
+
+from __future__ import annotations
+
+import functools
+import json
+import math
+import sys
+
+import click
+
+
+def _fmt(value) -> str:
+    if isinstance(value, float):
+        if math.isnan(value) or math.isinf(value):
+            return str(value)
+        if value != 0 and (abs(value) < 1e-3 or abs(value) >= 1e6):
+            return f"{value:.6e}"
+        return f"{value:.6g}"
+    return str(value)
+
+
+def print_summary(summary: dict, as_json: bool, title: str = "summary") -> None:
+    """Print ``summary`` as one JSON object on stdout, or as an aligned two-column table."""
+    if as_json:
+        click.echo(json.dumps(summary, allow_nan=True, sort_keys=False))
+        return
+    width = max((len(k) for k in summary), default=0)
+    click.echo(title)
+    for key, value in summary.items():
+        click.echo(f"  {key:<{width}}  {_fmt(value)}")
+
+
+def cli_errors(func):
+    """Turn the API's ValueError / OSError into a one-line message and exit status 2."""
+
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        try:
+            return func(*args, **kwargs)
+        except (ValueError, OSError) as exc:
+            click.echo(f"error: {exc}", err=True)
+            sys.exit(2)
+
+    return wrapper

@@ -1,0 +1,85 @@
+"""The command line: summaries, JSON keys, result files, errors without tracebacks."""
+
+import json
+
+import pytest
+from click.testing import CliRunner
+
+from granulargas.cli.main import cli
+
+ENGINE_KEYS = {
+    "n", "phi", "eta", "geometry", "radius", "box_area", "seed", "collisions",
+    "wall_collisions", "events", "sim_time", "wall_time_s", "collisions_per_s", "temperature",
+    "collision_rate", "pressure", "tc_events", "kinetic_energy_initial",
+    "kinetic_energy_final",
+}
+HEATING_KEYS = {"heating", "q", "q_pair", "heatings", "sigma_x", "kurtosis", "a2", "samples",
+                "warmup_time"}
+
+
+def _run(args):
+    result = CliRunner().invoke(cli, args)
+    return result.exit_code, result.output
+
+
+def test_run_json_has_the_engine_keys():
+    code, out = _run(["run", "--geometry", "periodic", "--n", "100", "--phi", "0.1",
+                      "--eta", "1", "--collisions", "2000", "--seed", "3", "--json"])
+    assert code == 0, out
+    s = json.loads(out)
+    assert ENGINE_KEYS <= set(s)
+    assert "compressibility" in s
+    assert s["collisions"] == 2000 and s["seed"] == 3 and s["n"] == 100
+    assert s["kinetic_energy_final"] == pytest.approx(s["kinetic_energy_initial"], rel=1e-10)
+    assert s["collision_rate"] == pytest.approx(2 * s["collisions"] / (100 * s["sim_time"]))
+
+
+def test_run_boundary_heating_writes_a_result_file(tmp_path):
+    out_file = tmp_path / "run.h5"
+    code, out = _run(["run", "--geometry", "circle", "--heating", "boundary", "--n", "60",
+                      "--phi", "0.05", "--eta", "0.8", "--collisions-per-disk", "40",
+                      "--seed", "1", "--json", "-o", str(out_file)])
+    assert code == 0, out
+    s = json.loads(out)
+    assert (ENGINE_KEYS | HEATING_KEYS) <= set(s)
+    assert s["output"] == str(out_file)
+    assert s["q_pair"] == pytest.approx(2 * s["q"])
+    code, out = _run(["analyze", str(out_file), "--json"])
+    assert code == 0, out
+    assert json.loads(out)["q"] == s["q"]
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["--eta", "1.5"], "eta must be in [0.0, 1.0]"),
+    (["--n", "1"], "n must be an integer >= 2"),
+    (["--phi", "0"], "phi must be in (0.0, 0.85]"),
+    (["--phi", "0.84"], "phi=0.84 cannot be placed"),
+    (["--collisions", "-5"], "collisions must be an integer >= 0"),
+    (["--time", "-1"], "time must be in"),
+    (["--heating", "boundary"], "heating='boundary' needs geometry='circle'"),
+    (["--heating", "uniform", "--dt", "-1"], "dt must be in (0.0, inf]"),
+    (["--geometry", "circle", "--heating", "boundary", "--ring", "0.5,1.5"], "ring outer radius"),
+])
+def test_bad_input_is_a_clear_error(args, needle):
+    code, out = _run(["run", "--n", "50", "--phi", "0.1", *args])
+    assert code == 2
+    assert needle in out
+    assert "Traceback" not in out
+
+
+def test_unknown_geometry_is_refused():
+    code, out = _run(["run", "--geometry", "hexagon"])
+    assert code != 0 and "hexagon" in out
+
+
+def test_config_file(tmp_path):
+    cfg = tmp_path / "run.toml"
+    cfg.write_text('n = 80\nphi = 0.1\neta = 0.9\nheating = "uniform"\ndt = 0.5\n'
+                   'collisions = 3000\nseed = 2\n')
+    code, out = _run(["run", str(cfg), "--json"])
+    assert code == 0, out
+    s = json.loads(out)
+    assert s["n"] == 80 and s["heating"] == "uniform"
+    cfg.write_text("n = 80\nbogus = 1\n")
+    code, out = _run(["run", str(cfg)])
+    assert code == 2 and "bogus" in out
