@@ -33,16 +33,27 @@ def compile_times() -> tuple[float, float]:
     return cold, warm
 
 
-def bench_one(n: int, phi: float, eta: float, per_disk: float, seed: int = 1) -> dict:
+def bench_one(n: int, phi: float, eta: float, per_disk: float, seed: int = 1,
+              segments: int = 5) -> dict:
+    """Equilibrate, then time ``segments`` equal pieces; report the best piece.
+
+    The best of several pieces is the most repeatable figure on a shared machine: other load
+    only ever makes a piece slower.
+    """
     p = SimulationParams(n=n, phi=phi, eta=eta)
     e = Engine.create(p, np.random.default_rng(seed))
     e.run_until(collision_target=int(40 * n / 2))
-    c0, ev0 = e.counter(L.C_COLLISIONS), e.counter(L.C_EVENTS)
-    k0 = e.kernel_seconds
-    e.run_until(collision_target=c0 + int(per_disk * n / 2))
-    secs = e.kernel_seconds - k0
-    coll = e.counter(L.C_COLLISIONS) - c0
-    events = e.counter(L.C_EVENTS) - ev0
+    piece = max(1, int(per_disk * n / 2 / segments))
+    best = None
+    for _ in range(segments):
+        c0, ev0, k0 = e.counter(L.C_COLLISIONS), e.counter(L.C_EVENTS), e.kernel_seconds
+        e.run_until(collision_target=c0 + piece)
+        secs = e.kernel_seconds - k0
+        coll = e.counter(L.C_COLLISIONS) - c0
+        events = e.counter(L.C_EVENTS) - ev0
+        if best is None or secs < best[0]:
+            best = (secs, coll, events)
+    secs, coll, events = best
     return dict(n=n, phi=phi, eta=eta, collisions=coll, seconds=secs,
                 collisions_per_s=coll / secs, events_per_s=events / secs,
                 ns_per_collision=1e9 * secs / coll, events_per_collision=events / coll)

@@ -83,3 +83,40 @@ def test_config_file(tmp_path):
     cfg.write_text("n = 80\nbogus = 1\n")
     code, out = _run(["run", str(cfg)])
     assert code == 2 and "bogus" in out
+
+
+def test_sigterm_then_resume_equals_uninterrupted_run(tmp_path):
+    """A run killed with SIGTERM saves its checkpoint; --resume finishes it bit for bit."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    import numpy as np
+
+    import granulargas as gg
+
+    args = ["run", "--geometry", "circle", "--heating", "boundary", "--n", "200", "--phi",
+            "0.05", "--eta", "0.8", "--collisions-per-disk", "8000", "--seed", "4"]
+    ckpt = tmp_path / "run.ckpt"
+    cmd = [sys.executable, "-m", "granulargas", *args, "--checkpoint", str(ckpt),
+           "--checkpoint-every", "0.2", "-o", str(tmp_path / "resumed.h5"), "--no-progress"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 120
+    while not ckpt.exists() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.02)  # the first periodic checkpoint proves the run is under way
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    if proc.returncode == 0:
+        pytest.skip("the run finished before it could be interrupted")
+    assert proc.returncode == 130, err
+    assert b"checkpoint saved" in err and ckpt.exists()
+    code, out = _run([*args, "--checkpoint", str(ckpt), "--resume",
+                      "-o", str(tmp_path / "resumed.h5")])
+    assert code == 0, out
+    code, out = _run([*args, "-o", str(tmp_path / "full.h5")])
+    assert code == 0, out
+    a, b = gg.load(tmp_path / "full.h5"), gg.load(tmp_path / "resumed.h5")
+    np.testing.assert_array_equal(a.histogram.counts, b.histogram.counts)
+    np.testing.assert_array_equal(a.state["velocities"], b.state["velocities"])
+    assert a.scalars["collisions"] == b.scalars["collisions"]

@@ -17,7 +17,7 @@ import numpy as np
 
 from granulargas._core.cells import cell_insert, cell_of, cell_remove
 from granulargas._core.collision import INF, normal_impulse
-from granulargas._core.events import predict, rescan_after_crossing
+from granulargas._core.events import predict, predict_all_before, rescan_after_crossing
 from granulargas._core.heap import heap_build, heap_update
 from granulargas._core.heating import choose_subset, uniform_kicks, wall_kick_speed
 from granulargas._core.layout import (
@@ -76,9 +76,12 @@ from granulargas._core.layout import (
     KIND_WALL,
     PF_CAND_T,
     PF_CROSS_T,
-    PF_TLAST,
     PF_TLOC,
+    PF_VX,
+    PF_VY,
     PF_WALL_T,
+    PF_X,
+    PF_Y,
     PI_CAND_C,
     PI_CAND_P,
     PI_CELL,
@@ -94,30 +97,30 @@ from granulargas._core.sampling import add_velocity_sample
 
 
 @nb.njit(cache=True)
-def build(pos, vel, pf, pi, head, ev_t, heap, slot, fpar, ipar, acc):
+def build(pf, pi, head, ev_t, heap, slot, fpar, ipar, acc):
     """(Re)build cells, all predictions and the heap for positions valid at ``acc[A_TIME]``."""
-    n = pos.shape[0]
+    n = pf.shape[0]
     m = ipar[I_M]
     inv_w = 1.0 / fpar[F_CELL_W]
     t = acc[A_TIME]
     head[:] = -1
     for i in range(n):
         pf[i, PF_TLOC] = t
-        cell_insert(pi, head, i, cell_of(pos[i, 0], pos[i, 1], fpar[F_ORIGIN], inv_w, m))
+        cell_insert(pi, head, i, cell_of(pf[i, PF_X], pf[i, PF_Y], fpar[F_ORIGIN], inv_w, m))
     for i in range(n):
-        predict(i, pos, vel, pf, pi, head, ev_t, fpar, ipar)
+        predict(i, pf, pi, head, ev_t, fpar, ipar)
     heap_build(heap, slot, ev_t)
 
 
 @nb.njit(cache=True)
-def positions_at(pos, vel, pf, t, fpar, ipar, out):
+def positions_at(pf, t, fpar, ipar, out):
     """Positions of all disks at time t, written to ``out`` (the state itself is not touched)."""
     periodic = ipar[I_GEOM] == GEOM_PERIODIC
     box = fpar[F_BOX]
-    for i in range(pos.shape[0]):
+    for i in range(pf.shape[0]):
         dt = t - pf[i, PF_TLOC]
-        x = pos[i, 0] + vel[i, 0] * dt
-        y = pos[i, 1] + vel[i, 1] * dt
+        x = pf[i, PF_X] + pf[i, PF_VX] * dt
+        y = pf[i, PF_Y] + pf[i, PF_VY] * dt
         if periodic:
             x -= box * math.floor(x / box)
             y -= box * math.floor(y / box)
@@ -126,10 +129,10 @@ def positions_at(pos, vel, pf, t, fpar, ipar, out):
 
 
 @nb.njit(cache=True, inline="always")
-def _advance(i, t, pos, vel, pf):
+def _advance(i, t, pf):
     dt = t - pf[i, PF_TLOC]
-    pos[i, 0] += vel[i, 0] * dt
-    pos[i, 1] += vel[i, 1] * dt
+    pf[i, PF_X] += pf[i, PF_VX] * dt
+    pf[i, PF_Y] += pf[i, PF_VY] * dt
     pf[i, PF_TLOC] = t
 
 
@@ -142,13 +145,13 @@ def _integrate_energy(acc, t, n):
 
 
 @nb.njit(cache=True)
-def _sample(t, pos, vel, pf, hist, moments, prof, fpar, ipar):
-    n = pos.shape[0]
+def _sample(t, pf, hist, moments, prof, fpar, ipar):
+    n = pf.shape[0]
     cx = 0.0
     cy = 0.0
     for i in range(n):
-        cx += vel[i, 0]
-        cy += vel[i, 1]
+        cx += pf[i, PF_VX]
+        cy += pf[i, PF_VY]
     cx /= n
     cy /= n
     lo = fpar[F_HIST_LO]
@@ -160,12 +163,12 @@ def _sample(t, pos, vel, pf, hist, moments, prof, fpar, ipar):
     need_r = ring or nprof > 0
     inv_dr = 1.0 / fpar[F_PROF_DR] if nprof > 0 else 0.0
     for i in range(n):
-        vx = vel[i, 0] - cx
-        vy = vel[i, 1] - cy
+        vx = pf[i, PF_VX] - cx
+        vy = pf[i, PF_VY] - cy
         if need_r:
             dt = t - pf[i, PF_TLOC]
-            x = pos[i, 0] + vel[i, 0] * dt
-            y = pos[i, 1] + vel[i, 1] * dt
+            x = pf[i, PF_X] + pf[i, PF_VX] * dt
+            y = pf[i, PF_Y] + pf[i, PF_VY] * dt
             r2 = x * x + y * y
             if nprof > 0:
                 k = int(math.sqrt(r2) * inv_dr)
@@ -178,7 +181,7 @@ def _sample(t, pos, vel, pf, hist, moments, prof, fpar, ipar):
 
 
 @nb.njit(cache=True)
-def _move_cell(i, code, pos, pi, head, fpar, ipar):
+def _move_cell(i, code, pf, pi, head, fpar, ipar):
     """Put disk i into the cell beyond face ``code``, wrapping its position in the periodic box."""
     m = ipar[I_M]
     c = pi[i, PI_CELL]
@@ -190,22 +193,22 @@ def _move_cell(i, code, pos, pi, head, fpar, ipar):
         cx += 1
         if cx == m:
             cx = 0
-            pos[i, 0] -= box
+            pf[i, PF_X] -= box
     elif code == 1:
         cx -= 1
         if cx < 0:
             cx = m - 1
-            pos[i, 0] += box
+            pf[i, PF_X] += box
     elif code == 2:
         cy += 1
         if cy == m:
             cy = 0
-            pos[i, 1] -= box
+            pf[i, PF_Y] -= box
     else:
         cy -= 1
         if cy < 0:
             cy = m - 1
-            pos[i, 1] += box
+            pf[i, PF_Y] += box
     if not periodic and (cx < 0 or cx >= m or cy < 0 or cy >= m):
         return  # cannot happen: the wall is hit first; kept as a guard against round-off
     cell_remove(pi, head, i)
@@ -214,17 +217,18 @@ def _move_cell(i, code, pos, pi, head, fpar, ipar):
 
 @nb.njit(cache=True)
 def run_events(
-    pos, vel, pf, pi, head, ev_t, heap, slot, perm, kick_buf, hist, moments, prof, trace,
+    pf, tlast, pi, head, ev_t, heap, slot, perm, kick_buf, hist, moments, prof, trace,
     fpar, ipar, acc, cnt, rng, t_stop, collision_target, event_budget,
 ):
     """Process events until ``t_stop``, ``collision_target`` or ``event_budget``.
 
     Parameters
     ----------
-    pos, vel : (N, 2) float64 ndarray
-        Positions (valid at each disk's local time) and velocities.
     pf, pi : (N, PF_COLS) float64 and (N, PI_COLS) int64 ndarray
-        Per-disk event data (see :mod:`granulargas._core.layout`).
+        Per-disk state and event data: positions (valid at each disk's local time),
+        velocities, local times, predictions (see :mod:`granulargas._core.layout`).
+    tlast : (N,) float64 ndarray
+        Time of each disk's last pair collision (TC model).
     head : (m*m,) int64 ndarray
         First disk of each cell, -1 if empty.
     ev_t, heap, slot : (N,) ndarray
@@ -251,7 +255,7 @@ def run_events(
     int
         Status: S_TIME, S_COLLISIONS, S_BUDGET, S_TRACE_FULL or S_STALL.
     """
-    n = pos.shape[0]
+    n = pf.shape[0]
     eta = fpar[F_ETA]
     tc = fpar[F_TC]
     heat_mode = ipar[I_HEAT]
@@ -277,27 +281,26 @@ def run_events(
             t = t_glob
             acc[A_TIME] = t
             if t_samp <= t_heat:
-                _sample(t, pos, vel, pf, hist, moments, prof, fpar, ipar)
+                _sample(t, pf, hist, moments, prof, fpar, ipar)
                 cnt[C_SAMPLES] += 1
                 acc[A_SAMPLE_NEXT] = t + fpar[F_SAMPLE_DT]
             else:
                 _integrate_energy(acc, t, n)
                 if heat_mode == 1:
-                    uniform_kicks(perm, n, t, pos, vel, pf, pi, kick_buf, fpar[F_KICK], acc, rng)
+                    uniform_kicks(perm, n, t, pf, pi, kick_buf, fpar[F_KICK], acc, rng)
                     cnt[C_KICKS] += n
-                    # every prediction is now stale: redo all and heapify in O(N)
-                    for k in range(n):
-                        predict(k, pos, vel, pf, pi, head, ev_t, fpar, ipar)
+                    # every prediction is now stale: redo all up to the next step, heapify
+                    predict_all_before(t + heat_dt, pf, pi, head, ev_t, fpar, ipar)
                     heap_build(heap, slot, ev_t)
                 else:
                     k_heat = ipar[I_HEAT_K]
                     choose_subset(perm, k_heat, rng)
-                    uniform_kicks(perm, k_heat, t, pos, vel, pf, pi, kick_buf, fpar[F_KICK],
+                    uniform_kicks(perm, k_heat, t, pf, pi, kick_buf, fpar[F_KICK],
                                   acc, rng)
                     cnt[C_KICKS] += k_heat
                     for a in range(k_heat):
                         k = perm[a]
-                        predict(k, pos, vel, pf, pi, head, ev_t, fpar, ipar)
+                        predict(k, pf, pi, head, ev_t, fpar, ipar)
                         heap_update(heap, slot, ev_t, k)
                 cnt[C_HEAT_STEPS] += 1
                 acc[A_HEAT_NEXT] = t + heat_dt
@@ -309,43 +312,43 @@ def run_events(
         done += 1
         if t == pf[i, PF_CAND_T]:
             j = pi[i, PI_CAND_P]
-            _advance(i, t, pos, vel, pf)
+            _advance(i, t, pf)
             if j < 0 or pi[j, PI_COUNT] != pi[i, PI_CAND_C]:
                 cnt[C_STALE] += 1
-                predict(i, pos, vel, pf, pi, head, ev_t, fpar, ipar)
+                predict(i, pf, pi, head, ev_t, fpar, ipar)
                 heap_update(heap, slot, ev_t, i)
             else:
-                _advance(j, t, pos, vel, pf)
-                dx = pos[i, 0] - pos[j, 0]
-                dy = pos[i, 1] - pos[j, 1]
+                _advance(j, t, pf)
+                dx = pf[i, PF_X] - pf[j, PF_X]
+                dy = pf[i, PF_Y] - pf[j, PF_Y]
                 if periodic:
                     dx -= box * round(dx / box)
                     dy -= box * round(dy / box)
                 e = eta
-                if tc > 0.0 and (t - pf[i, PF_TLAST] < tc or t - pf[j, PF_TLAST] < tc):
+                if tc > 0.0 and (t - tlast[i] < tc or t - tlast[j] < tc):
                     e = 1.0
                     cnt[C_TC] += 1
-                dvx = vel[i, 0] - vel[j, 0]
-                dvy = vel[i, 1] - vel[j, 1]
+                dvx = pf[i, PF_VX] - pf[j, PF_VX]
+                dvy = pf[i, PF_VY] - pf[j, PF_VY]
                 nx, ny, s, gn = normal_impulse(dx, dy, dvx, dvy, e)
                 if gn < 0.0:
                     _integrate_energy(acc, t, n)
-                    vel[i, 0] -= s * nx
-                    vel[i, 1] -= s * ny
-                    vel[j, 0] += s * nx
-                    vel[j, 1] += s * ny
+                    pf[i, PF_VX] -= s * nx
+                    pf[i, PF_VY] -= s * ny
+                    pf[j, PF_VX] += s * nx
+                    pf[j, PF_VY] += s * ny
                     loss = 0.25 * (1.0 - e * e) * gn * gn
                     acc[A_DISSIPATED] += loss
                     acc[A_KE] -= loss
                     acc[A_VIRIAL] -= s * math.sqrt(dx * dx + dy * dy)
-                pf[i, PF_TLAST] = t
-                pf[j, PF_TLAST] = t
+                tlast[i] = t
+                tlast[j] = t
                 pi[i, PI_COUNT] += 1
                 pi[j, PI_COUNT] += 1
                 cnt[C_COLLISIONS] += 1
-                predict(i, pos, vel, pf, pi, head, ev_t, fpar, ipar)
+                predict(i, pf, pi, head, ev_t, fpar, ipar)
                 heap_update(heap, slot, ev_t, i)
-                predict(j, pos, vel, pf, pi, head, ev_t, fpar, ipar)
+                predict(j, pf, pi, head, ev_t, fpar, ipar)
                 heap_update(heap, slot, ev_t, j)
                 if tracing:
                     w = cnt[C_TRACE]
@@ -359,14 +362,14 @@ def run_events(
                 if cnt[C_COLLISIONS] >= collision_target:
                     return S_COLLISIONS
         elif t == pf[i, PF_WALL_T]:
-            _advance(i, t, pos, vel, pf)
-            x = pos[i, 0]
-            y = pos[i, 1]
+            _advance(i, t, pf)
+            x = pf[i, PF_X]
+            y = pf[i, PF_Y]
             inv = 1.0 / math.sqrt(x * x + y * y)
             nx = x * inv
             ny = y * inv
-            vx = vel[i, 0]
-            vy = vel[i, 1]
+            vx = pf[i, PF_VX]
+            vy = pf[i, PF_VY]
             vn = vx * nx + vy * ny
             if vn > 0.0:
                 _integrate_energy(acc, t, n)
@@ -380,13 +383,13 @@ def run_events(
                 acc[A_PX] += nvx - vx
                 acc[A_PY] += nvy - vy
                 acc[A_WALL_IMPULSE] -= dvn
-                vel[i, 0] = nvx
-                vel[i, 1] = nvy
+                pf[i, PF_VX] = nvx
+                pf[i, PF_VY] = nvy
                 pi[i, PI_COUNT] += 1
                 cnt[C_WALL] += 1
                 if wall_mode > 0:
                     cnt[C_KICKS] += 1
-            predict(i, pos, vel, pf, pi, head, ev_t, fpar, ipar)
+            predict(i, pf, pi, head, ev_t, fpar, ipar)
             heap_update(heap, slot, ev_t, i)
             if tracing:
                 w = cnt[C_TRACE]
@@ -399,10 +402,10 @@ def run_events(
                     return S_TRACE_FULL
         else:
             code = pi[i, PI_CROSS]
-            _advance(i, t, pos, vel, pf)
-            _move_cell(i, code, pos, pi, head, fpar, ipar)
+            _advance(i, t, pf)
+            _move_cell(i, code, pf, pi, head, fpar, ipar)
             cnt[C_CROSSINGS] += 1
-            rescan_after_crossing(i, code, pos, vel, pf, pi, head, ev_t, fpar, ipar)
+            rescan_after_crossing(i, code, pf, pi, head, ev_t, fpar, ipar)
             heap_update(heap, slot, ev_t, i)
 
         cnt[C_BLOCK_EVENTS] += 1
@@ -424,7 +427,6 @@ def new_tables(n, m):
     from granulargas._core.layout import PF_COLS, PI_COLS
 
     pf = np.zeros((n, PF_COLS))
-    pf[:, PF_TLAST] = -np.inf
     pf[:, PF_CAND_T] = np.inf
     pf[:, PF_CROSS_T] = np.inf
     pf[:, PF_WALL_T] = np.inf
@@ -432,7 +434,7 @@ def new_tables(n, m):
     pi[:, PI_CAND_P] = -1
     pi[:, PI_CAND_C] = 0
     pi[:, PI_CROSS] = -1
-    return pf, pi, np.full(m * m, -1, dtype=np.int64)
+    return pf, np.full(n, -np.inf), pi, np.full(m * m, -1, dtype=np.int64)
 
 
 __all__ = ["GEOM_CIRCLE", "build", "new_tables", "positions_at", "run_events"]

@@ -21,7 +21,11 @@ from granulargas._core.layout import (
     PF_CAND_T,
     PF_CROSS_T,
     PF_TLOC,
+    PF_VX,
+    PF_VY,
     PF_WALL_T,
+    PF_X,
+    PF_Y,
     PI_CAND_C,
     PI_CAND_P,
     PI_CELL,
@@ -57,16 +61,16 @@ def neighbour_cell(cx, cy, dx, dy, m, periodic, box):
 
 
 @nb.njit(cache=True, inline="always")
-def scan_cell(i, c, shx, shy, t, xi, yi, vxi, vyi, pos, vel, pf, pi, head, diam2, best_t, best_p):
+def scan_cell(i, c, shx, shy, t, xi, yi, vxi, vyi, pf, pi, head, diam2, best_t, best_p):
     """Earliest contact of disk i (at time t) with the disks of cell c, seen through a shift."""
     k = head[c]
     while k >= 0:
         if k != i:
             dtk = t - pf[k, PF_TLOC]
-            vxk = vel[k, 0]
-            vyk = vel[k, 1]
-            dx = xi - (pos[k, 0] + vxk * dtk + shx)
-            dy = yi - (pos[k, 1] + vyk * dtk + shy)
+            vxk = pf[k, PF_VX]
+            vyk = pf[k, PF_VY]
+            dx = xi - (pf[k, PF_X] + vxk * dtk + shx)
+            dy = yi - (pf[k, PF_Y] + vyk * dtk + shy)
             tc = t + pair_contact_time(dx, dy, vxi - vxk, vyi - vyk, diam2)
             if tc < best_t:
                 best_t = tc
@@ -83,7 +87,7 @@ def _store_candidate(i, best_t, best_p, pf, pi):
 
 
 @nb.njit(cache=True, inline="always")
-def predict_crossing(i, t, pos, vel, pf, pi, fpar, ipar):
+def predict_crossing(i, t, pf, pi, fpar, ipar):
     """Next time disk i (at its local time t) leaves its cell, and through which face."""
     m = ipar[I_M]
     periodic = ipar[I_GEOM] == GEOM_PERIODIC
@@ -92,27 +96,27 @@ def predict_crossing(i, t, pos, vel, pf, pi, fpar, ipar):
     c = pi[i, PI_CELL]
     cx = c % m
     cy = c // m
-    vx = vel[i, 0]
-    vy = vel[i, 1]
+    vx = pf[i, PF_VX]
+    vy = pf[i, PF_VY]
     tx = INF
     cdx = -1
     if vx > 0.0:
         if periodic or cx + 1 < m:
-            tx = (o + (cx + 1) * w - pos[i, 0]) / vx
+            tx = (o + (cx + 1) * w - pf[i, PF_X]) / vx
             cdx = 0
     elif vx < 0.0:
         if periodic or cx > 0:
-            tx = (o + cx * w - pos[i, 0]) / vx
+            tx = (o + cx * w - pf[i, PF_X]) / vx
             cdx = 1
     ty = INF
     cdy = -1
     if vy > 0.0:
         if periodic or cy + 1 < m:
-            ty = (o + (cy + 1) * w - pos[i, 1]) / vy
+            ty = (o + (cy + 1) * w - pf[i, PF_Y]) / vy
             cdy = 2
     elif vy < 0.0:
         if periodic or cy > 0:
-            ty = (o + cy * w - pos[i, 1]) / vy
+            ty = (o + cy * w - pf[i, PF_Y]) / vy
             cdy = 3
     if ty < tx:
         tx = ty
@@ -134,7 +138,7 @@ def event_time(i, pf):
 
 
 @nb.njit(cache=True)
-def predict(i, pos, vel, pf, pi, head, ev_t, fpar, ipar):
+def predict(i, pf, pi, head, ev_t, fpar, ipar):
     """Recompute every part of disk i's next event from scratch (i must be at its local time)."""
     t = pf[i, PF_TLOC]
     m = ipar[I_M]
@@ -142,10 +146,10 @@ def predict(i, pos, vel, pf, pi, head, ev_t, fpar, ipar):
     box = fpar[F_BOX]
     r = fpar[F_RADIUS]
     diam2 = 4.0 * r * r
-    xi = pos[i, 0]
-    yi = pos[i, 1]
-    vxi = vel[i, 0]
-    vyi = vel[i, 1]
+    xi = pf[i, PF_X]
+    yi = pf[i, PF_Y]
+    vxi = pf[i, PF_VX]
+    vyi = pf[i, PF_VY]
     c = pi[i, PI_CELL]
     cx = c % m
     cy = c // m
@@ -156,11 +160,11 @@ def predict(i, pos, vel, pf, pi, head, ev_t, fpar, ipar):
             nc, shx, shy = neighbour_cell(cx, cy, dx, dy, m, periodic, box)
             if nc >= 0:
                 best_t, best_p = scan_cell(
-                    i, nc, shx, shy, t, xi, yi, vxi, vyi, pos, vel, pf, pi, head, diam2,
+                    i, nc, shx, shy, t, xi, yi, vxi, vyi, pf, pi, head, diam2,
                     best_t, best_p,
                 )
     _store_candidate(i, best_t, best_p, pf, pi)
-    predict_crossing(i, t, pos, vel, pf, pi, fpar, ipar)
+    predict_crossing(i, t, pf, pi, fpar, ipar)
     if ipar[I_GEOM] == GEOM_CIRCLE:
         rw = box - r
         pf[i, PF_WALL_T] = t + wall_contact_time(xi, yi, vxi, vyi, rw * rw)
@@ -170,7 +174,7 @@ def predict(i, pos, vel, pf, pi, head, ev_t, fpar, ipar):
 
 
 @nb.njit(cache=True)
-def rescan_after_crossing(i, code, pos, vel, pf, pi, head, ev_t, fpar, ipar):
+def rescan_after_crossing(i, code, pf, pi, head, ev_t, fpar, ipar):
     """Update disk i's prediction after it entered a new cell through face ``code``.
 
     Only the three cells that have just become adjacent are scanned, unless the stored pair
@@ -179,7 +183,7 @@ def rescan_after_crossing(i, code, pos, vel, pf, pi, head, ev_t, fpar, ipar):
     """
     p = pi[i, PI_CAND_P]
     if p >= 0 and pi[p, PI_COUNT] != pi[i, PI_CAND_C]:
-        predict(i, pos, vel, pf, pi, head, ev_t, fpar, ipar)
+        predict(i, pf, pi, head, ev_t, fpar, ipar)
         return
     t = pf[i, PF_TLOC]
     m = ipar[I_M]
@@ -187,10 +191,10 @@ def rescan_after_crossing(i, code, pos, vel, pf, pi, head, ev_t, fpar, ipar):
     box = fpar[F_BOX]
     r = fpar[F_RADIUS]
     diam2 = 4.0 * r * r
-    xi = pos[i, 0]
-    yi = pos[i, 1]
-    vxi = vel[i, 0]
-    vyi = vel[i, 1]
+    xi = pf[i, PF_X]
+    yi = pf[i, PF_Y]
+    vxi = pf[i, PF_VX]
+    vyi = pf[i, PF_VY]
     c = pi[i, PI_CELL]
     cx = c % m
     cy = c // m
@@ -208,9 +212,83 @@ def rescan_after_crossing(i, code, pos, vel, pf, pi, head, ev_t, fpar, ipar):
         nc, shx, shy = neighbour_cell(cx, cy, dx, dy, m, periodic, box)
         if nc >= 0:
             best_t, best_p = scan_cell(
-                i, nc, shx, shy, t, xi, yi, vxi, vyi, pos, vel, pf, pi, head, diam2,
+                i, nc, shx, shy, t, xi, yi, vxi, vyi, pf, pi, head, diam2,
                 best_t, best_p,
             )
     _store_candidate(i, best_t, best_p, pf, pi)
-    predict_crossing(i, t, pos, vel, pf, pi, fpar, ipar)
+    predict_crossing(i, t, pf, pi, fpar, ipar)
     ev_t[i] = event_time(i, pf)
+
+
+@nb.njit(cache=True)
+def predict_all_before(horizon, pf, pi, head, ev_t, fpar, ipar):
+    """Predict every disk's events afresh, ignoring anything later than ``horizon``.
+
+    Used right after a heating step that kicked every disk: all old predictions are stale, and
+    the next heating step (at ``horizon``) will make these stale too, so only events before it
+    matter. That allows two savings over calling :func:`predict` N times: each pair is tested
+    once (a half shell of neighbour cells), and cell crossings after the horizon are not
+    scheduled at all. Every disk must be at the current local time.
+    """
+    n = pf.shape[0]
+    m = ipar[I_M]
+    periodic = ipar[I_GEOM] == GEOM_PERIODIC
+    box = fpar[F_BOX]
+    r = fpar[F_RADIUS]
+    diam2 = 4.0 * r * r
+    for i in range(n):
+        pf[i, PF_CAND_T] = INF
+        pi[i, PI_CAND_P] = -1
+    for c in range(m * m):
+        cx = c % m
+        cy = c // m
+        i = head[c]
+        while i >= 0:
+            t = pf[i, PF_TLOC]
+            xi = pf[i, PF_X]
+            yi = pf[i, PF_Y]
+            vxi = pf[i, PF_VX]
+            vyi = pf[i, PF_VY]
+            # the rest of the own cell, then the cells E, NE, N, NW: each pair exactly once
+            for s in range(5):
+                if s == 0:
+                    k = pi[i, PI_NEXT]
+                    shx = 0.0
+                    shy = 0.0
+                else:
+                    dx = 1 if s == 1 else (1 if s == 2 else (0 if s == 3 else -1))
+                    dy = 0 if s == 1 else 1
+                    nc, shx, shy = neighbour_cell(cx, cy, dx, dy, m, periodic, box)
+                    if nc < 0:
+                        continue
+                    k = head[nc]
+                while k >= 0:
+                    dtk = t - pf[k, PF_TLOC]
+                    vxk = pf[k, PF_VX]
+                    vyk = pf[k, PF_VY]
+                    ddx = xi - (pf[k, PF_X] + vxk * dtk + shx)
+                    ddy = yi - (pf[k, PF_Y] + vyk * dtk + shy)
+                    tc = t + pair_contact_time(ddx, ddy, vxi - vxk, vyi - vyk, diam2)
+                    if tc < horizon:
+                        if tc < pf[i, PF_CAND_T]:
+                            pf[i, PF_CAND_T] = tc
+                            pi[i, PI_CAND_P] = k
+                        if tc < pf[k, PF_CAND_T]:
+                            pf[k, PF_CAND_T] = tc
+                            pi[k, PI_CAND_P] = i
+                    k = pi[k, PI_NEXT]
+            i = pi[i, PI_NEXT]
+    for i in range(n):
+        p = pi[i, PI_CAND_P]
+        pi[i, PI_CAND_C] = pi[p, PI_COUNT] if p >= 0 else 0
+        predict_crossing(i, pf[i, PF_TLOC], pf, pi, fpar, ipar)
+        if pf[i, PF_CROSS_T] >= horizon:
+            pf[i, PF_CROSS_T] = INF
+            pi[i, PI_CROSS] = -1
+        if ipar[I_GEOM] == GEOM_CIRCLE:
+            rw = box - r
+            pf[i, PF_WALL_T] = pf[i, PF_TLOC] + wall_contact_time(
+                pf[i, PF_X], pf[i, PF_Y], pf[i, PF_VX], pf[i, PF_VY], rw * rw)
+        else:
+            pf[i, PF_WALL_T] = INF
+        ev_t[i] = event_time(i, pf)

@@ -4,7 +4,18 @@ import math
 
 import numba as nb
 
-from granulargas._core.layout import A_INJECTED, A_KE, A_PX, A_PY, PF_TLOC, PI_COUNT
+from granulargas._core.layout import (
+    A_INJECTED,
+    A_KE,
+    A_PX,
+    A_PY,
+    PF_TLOC,
+    PF_VX,
+    PF_VY,
+    PF_X,
+    PF_Y,
+    PI_COUNT,
+)
 
 
 @nb.njit(cache=True)
@@ -20,7 +31,7 @@ def choose_subset(perm, k, rng):
 
 
 @nb.njit(cache=True)
-def uniform_kicks(idx, k, t, pos, vel, pf, pi, kick_buf, kick_std, acc, rng):
+def uniform_kicks(idx, k, t, pf, pi, kick_buf, kick_std, acc, rng):
     """Give the disks ``idx[:k]`` Gaussian kicks that sum to zero momentum, at time t.
 
     Each disk is first brought to time t (its trajectory changes there). The mean of the k raw
@@ -43,18 +54,18 @@ def uniform_kicks(idx, k, t, pos, vel, pf, pi, kick_buf, kick_std, acc, rng):
     for a in range(k):
         i = idx[a]
         dt = t - pf[i, PF_TLOC]
-        pos[i, 0] += vel[i, 0] * dt
-        pos[i, 1] += vel[i, 1] * dt
+        pf[i, PF_X] += pf[i, PF_VX] * dt
+        pf[i, PF_Y] += pf[i, PF_VY] * dt
         pf[i, PF_TLOC] = t
-        vx = vel[i, 0]
-        vy = vel[i, 1]
+        vx = pf[i, PF_VX]
+        vy = pf[i, PF_VY]
         nvx = vx + kick_buf[a, 0] - mx
         nvy = vy + kick_buf[a, 1] - my
         de += 0.5 * (nvx * nvx + nvy * nvy - vx * vx - vy * vy)
         acc[A_PX] += nvx - vx
         acc[A_PY] += nvy - vy
-        vel[i, 0] = nvx
-        vel[i, 1] = nvy
+        pf[i, PF_VX] = nvx
+        pf[i, PF_VY] = nvy
         pi[i, PI_COUNT] += 1
     acc[A_KE] += de
     acc[A_INJECTED] += de

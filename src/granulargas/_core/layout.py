@@ -5,13 +5,17 @@ sits in one or two cache lines: ``pf`` (N, PF_COLS) float64 and ``pi`` (N, PI_CO
 parameters travel in ``fpar``/``ipar``, running sums in ``acc`` and counters in ``cnt``.
 """
 
-# pf: per-particle floats
-PF_TLOC = 0  # local time at which pos/vel of the disk are valid
-PF_TLAST = 1  # time of the disk's last pair collision (TC model)
-PF_CAND_T = 2  # best predicted pair-collision time
-PF_CROSS_T = 3  # next cell-crossing time
-PF_WALL_T = 4  # next wall-hit time (circle)
-PF_COLS = 5
+# pf: per-particle floats, one 64-byte row per disk; the first five columns are all that a
+# neighbour scan reads, so a neighbour costs one cache line.
+PF_X = 0  # position, valid at the disk's local time
+PF_Y = 1
+PF_VX = 2
+PF_VY = 3
+PF_TLOC = 4  # local time at which the position is valid
+PF_CAND_T = 5  # best predicted pair-collision time
+PF_CROSS_T = 6  # next cell-crossing time
+PF_WALL_T = 7  # next wall-hit time (circle)
+PF_COLS = 8
 
 # pi: per-particle integers
 PI_COUNT = 0  # velocity-change counter; a prediction made against an older value is stale

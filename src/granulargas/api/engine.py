@@ -129,7 +129,7 @@ def maxwellian(n: int, temperature: float, rng: np.random.Generator) -> np.ndarr
     return vel
 
 
-_STATE_ARRAYS = ("pos", "vel", "pf", "pi", "head", "ev_t", "heap", "slot", "perm", "kick_buf",
+_STATE_ARRAYS = ("pf", "tlast", "pi", "head", "ev_t", "heap", "slot", "perm", "kick_buf",
                  "hist", "moments", "prof", "fpar", "ipar", "acc", "cnt")
 
 
@@ -139,8 +139,8 @@ class Engine:
     Attributes
     ----------
     params : SimulationParams
-    pos, vel : (N, 2) ndarray
-        Raw state; positions are valid at each disk's local time, use :meth:`positions`.
+    pf : (N, PF_COLS) ndarray
+        Per-disk table holding positions, velocities, local times and predictions.
     """
 
     def __init__(self, params: SimulationParams, arrays: dict, rng: np.random.Generator):
@@ -150,6 +150,16 @@ class Engine:
         self.rng = rng
         self.trace = np.zeros((1, 4))
         self.kernel_seconds = 0.0
+
+    @property
+    def pos(self) -> np.ndarray:
+        """(N, 2) view of the raw positions, each valid at its disk's local time."""
+        return self.pf[:, L.PF_X:L.PF_Y + 1]
+
+    @property
+    def vel(self) -> np.ndarray:
+        """(N, 2) view of the velocities."""
+        return self.pf[:, L.PF_VX:L.PF_VY + 1]
 
     # -- construction ------------------------------------------------------------------------
     @classmethod
@@ -172,9 +182,11 @@ class Engine:
             velocities = np.array(velocities, dtype=np.float64)
             if velocities.shape != (n, 2):
                 raise ValueError(f"velocities must have shape ({n}, 2), got {velocities.shape}")
-        pf, pi, head = _eng.new_tables(n, m)
+        pf, tlast, pi, head = _eng.new_tables(n, m)
+        pf[:, L.PF_X:L.PF_Y + 1] = positions
+        pf[:, L.PF_VX:L.PF_VY + 1] = velocities
         arrays = dict(
-            pos=positions, vel=velocities, pf=pf, pi=pi, head=head,
+            pf=pf, tlast=tlast, pi=pi, head=head,
             ev_t=np.full(n, np.inf), heap=np.arange(n, dtype=np.int64),
             slot=np.arange(n, dtype=np.int64), perm=np.arange(n, dtype=np.int64),
             kick_buf=np.zeros((n, 2)), hist=np.zeros(1, dtype=np.int64),
@@ -214,7 +226,7 @@ class Engine:
         acc[L.A_SAMPLE_NEXT] = np.inf
         engine = cls(params, arrays, rng)
         engine.reset_energy_sums()
-        _eng.build(engine.pos, engine.vel, engine.pf, engine.pi, engine.head, engine.ev_t,
+        _eng.build(engine.pf, engine.pi, engine.head, engine.ev_t,
                    engine.heap, engine.slot, engine.fpar, engine.ipar, engine.acc)
         return engine
 
@@ -240,7 +252,7 @@ class Engine:
             collision_target = np.iinfo(np.int64).max
         start = time.perf_counter()
         status = _eng.run_events(
-            self.pos, self.vel, self.pf, self.pi, self.head, self.ev_t, self.heap, self.slot,
+            self.pf, self.tlast, self.pi, self.head, self.ev_t, self.heap, self.slot,
             self.perm, self.kick_buf, self.hist, self.moments, self.prof, self.trace,
             self.fpar, self.ipar, self.acc, self.cnt, self.rng,
             float(t_stop), int(collision_target), int(event_budget),
@@ -291,7 +303,7 @@ class Engine:
     def positions(self) -> np.ndarray:
         """Positions of all disks at the current time (periodic: wrapped into the box)."""
         out = np.empty_like(self.pos)
-        _eng.positions_at(self.pos, self.vel, self.pf, self.time, self.fpar, self.ipar, out)
+        _eng.positions_at(self.pf, self.time, self.fpar, self.ipar, out)
         return out
 
     def kinetic_energy(self, com_frame: bool = True) -> float:

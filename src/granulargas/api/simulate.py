@@ -460,8 +460,8 @@ def simulate(params: SimulationParams | None = None, seed: int | None = None, *,
     if output is not None:
         from granulargas.io.hdf5 import save
 
-        save(result, output)
         result.scalars["output"] = str(output)
+        save(result, output)
     return result
 
 

@@ -16,7 +16,7 @@ _PARAM_OPTIONS = (
     "temperature", "collisions", "collisions_per_disk", "time", "samples", "sample_dt",
     "nbins", "vmax_sigma", "profile_bins", "snapshots", "box_radius",
 )
-_RUN_OPTIONS = ("seed", "output", "checkpoint", "resume", "progress", "json", "warmup", "ring")
+_RUN_OPTIONS = ("seed", "output", "checkpoint", "checkpoint_every", "resume", "progress", "json", "warmup", "ring")
 
 
 def read_config(path: str) -> dict:
@@ -91,6 +91,8 @@ def parse_warmup(value):
               help="Write the result file (HDF5) here.")
 @click.option("--checkpoint", type=click.Path(dir_okay=False), default=None,
               help="Checkpoint file (written periodically and on Ctrl-C/SIGTERM).")
+@click.option("--checkpoint-every", type=float, default=None,
+              help="Seconds of wall time between checkpoints. [300]")
 @click.option("--resume", is_flag=True, default=None, help="Continue from --checkpoint.")
 @click.option("--progress/--no-progress", default=None, help="Progress bar on stderr.")
 @click.option("--json", "as_json", is_flag=True, default=False, help="Print JSON.")
@@ -124,6 +126,7 @@ def run_command(config, as_json, **options):
     try:
         result = simulate(p, values.get("seed"), progress=progress,
                           checkpoint=values.get("checkpoint"), resume=resume,
+                          checkpoint_every=float(values.get("checkpoint_every", 300.0)),
                           output=values.get("output"))
     except Interrupted as exc:
         where = f"; checkpoint saved to {exc.checkpoint} (continue with --resume)" \

@@ -1,0 +1,440 @@
+"""Numba kernels of the van Zon & MacKintosh mean-field model (velocities only, no positions).
+
+The model (PRL 2004, Fig. 5): ``N`` disks carry velocities only. Events are drawn one at a time;
+each is a *heating* with probability ``p_heat = q_pair / (1 + q_pair)`` and otherwise a *pair
+collision*, so that heatings / collisions converges to ``q_pair`` (the paper's ``H / C``).
+
+Collision geometry
+------------------
+Let ``g = v_i - v_j``, ``g_hat = g / |g|`` and ``g_perp = (-g_hat_y, g_hat_x)``. In the rest frame
+of ``j`` the centre of ``i`` moves along ``b g_perp + t g_hat`` (``t`` increasing): ``b`` is the
+impact parameter. The disks touch when the centres are ``2r`` apart, at ``t = -sqrt(4r^2 - b^2)``,
+so the line of centres is ``r_hat = r_ij / 2r = -(cos(theta) g_hat - sin(theta) g_perp)`` with
+``sin(theta) = b / 2r``: ``theta`` is the angle between ``r_hat`` and ``-g``. Drawing ``b``
+uniformly in ``(-2r, 2r)`` means ``s = sin(theta) = b / 2r`` is uniform in ``(-1, 1)``, and ``r``
+drops out. (For hard disks this is exactly the collision flux, which is uniform in ``b`` across
+the ``4r`` wide collision cylinder.) Eq. (1) contains ``r_hat`` twice, so its sign is irrelevant:
+
+    (g . r_hat) r_hat = |g| cos(theta) (cos(theta) g_hat - sin(theta) g_perp)
+                      = c2 g + cs (g_y, -g_x),     c2 = 1 - s^2,  cs = s sqrt(1 - s^2),
+
+    v_i' = v_i - k (c2 g + cs (g_y, -g_x)),   v_j' = v_j + (the same),   k = (1 + eta) / 2:
+
+no normalisation of ``g`` and one square root per collision. Momentum is conserved and the energy
+lost is ``(1 - eta^2) / 4 * (g . r_hat)^2 = (1 - eta^2) / 4 * |g|^2 c2`` exactly.
+
+Pair selection
+--------------
+``KERNEL_MAXWELL``: the pair is uniform over distinct pairs (the paper's rule; the "Maxwell
+molecule" collision rate, independent of ``|g|``). ``KERNEL_HARD_DISK``: candidates are uniform
+pairs accepted with probability ``|g| / B`` (DSMC of the homogeneous 2D Boltzmann equation for
+hard disks). ``B = 2 S`` where ``S`` bounds ``|v_k - c|`` for *every* particle ``k`` around a fixed
+reference velocity ``c``, so ``|g| <= |v_i - c| + |v_j - c| <= B`` always holds: there is never an
+``|g| > B`` candidate whose acceptance would have to be clipped (the bias of NTC's running
+maximum). ``S`` is raised whenever a velocity moves outside it and is recomputed exactly (``c`` =
+centre-of-mass velocity) every ``bound_every`` collisions, at fixed collision counts so that the
+random stream does not depend on how a run is cut into chunks. ``B`` only changes when the state
+changes, so within the selection of one collision every candidate sees the same ``B`` and the
+accepted pair has probability exactly proportional to ``|g|``. Rejected candidates change nothing
+and are counted separately (``I_CANDIDATES``).
+
+Random numbers
+--------------
+All randomness comes from the ``numpy.random.Generator`` passed in (Numba shares its state and
+reproduces NumPy's stream). Integers are drawn as ``int(u * n)`` with ``u = rng.random()`` (about
+5 ns instead of about 50 ns for ``rng.integers`` inside Numba). ``u`` is ``m / 2**53`` with ``m``
+uniform, so each index receives either ``floor`` or ``ceil`` of ``2**53 / n`` values of ``m``: a
+relative bias of at most ``n / 2**53`` (1e-10 for n = 10^6). The event uniform ``x`` is reused:
+given ``x < p`` the value ``x / p`` is again uniform and picks the heated particle; given
+``x >= p``, ``(x - p) / (1 - p)`` picks the first collision partner. The grid of these rescaled
+values is ``2**-53 / min(p, 1 - p)``, so the index bias is at most ``n 2**-53 / min(p, 1 - p)``
+(below 1e-5 for n <= 10^7 and 1e-4 <= p <= 1 - 1e-4), and it concerns only *which label* is
+chosen, independently of the velocities; particles are exchangeable, so its effect on any pooled
+observable is of second order in that bias.
+
+Sampling
+--------
+A frame is taken just *before* the collision whose zero-based number equals ``I_NEXT_SAMPLE``,
+i.e. after all heatings that followed the previous collision. Read as a continuous-time process
+(collisions and heatings as independent Poisson streams), this is a Poisson sampling instant, so
+frame averages are time averages (PASTA); for the Maxwell kernel the frame-averaged centre-of-mass
+energy then equals the exact steady value derived in ``docs/meanfield.md``.
+"""
+
+import numba as nb
+import numpy as np
+
+from granulargas._core import sampling as _s
+
+KERNEL_MAXWELL = 0
+KERNEL_HARD_DISK = 1
+
+# Layout of the int64 state vector ``istate``.
+I_COLLISIONS = 0  # pair collisions performed (accepted ones only)
+I_HEATINGS = 1  # heating kicks performed
+I_CANDIDATES = 2  # hard-disk kernel: candidate pairs examined (accepted + rejected)
+I_FRAMES = 3  # sampling frames taken (rows of ``series`` filled)
+I_NEXT_SAMPLE = 4  # collision count at which the next frame is taken; < 0: not sampling
+I_NEXT_BOUND = 5  # collision count at which the hard-disk speed bound is recomputed
+N_ISTATE = 6
+
+# Layout of the float64 state vector ``fstate``.
+F_PX = 0  # total momentum, maintained incrementally (only kicks change it)
+F_PY = 1
+F_CX = 2  # reference velocity c of the hard-disk speed bound
+F_CY = 3
+F_S2 = 4  # S^2: upper bound on |v_k - c|^2 for every particle k
+F_INJECTED = 5  # energy injected by kicks, centre-of-mass frame
+F_DISSIPATED = 6  # energy lost in collisions (the same in every frame)
+N_FSTATE = 7
+
+# Columns of the float64 ``series`` array (one row per sampling frame).
+S_COLLISIONS = 0
+S_HEATINGS = 1
+S_KINETIC_ENERGY = 2  # centre-of-mass kinetic energy at the frame
+S_SUM_V4 = 3  # sum over particles of |v - V|^4 at the frame
+N_SERIES = 4
+
+# The hard-disk bound is padded by this relative amount so that rounding in |g|^2 can never
+# push a candidate above it.
+_BOUND_PAD = 1.0 + 1e-12
+
+
+def new_state():
+    """Zeroed ``(istate, fstate)`` vectors of lengths ``N_ISTATE`` and ``N_FSTATE``."""
+    return np.zeros(N_ISTATE, dtype=np.int64), np.zeros(N_FSTATE, dtype=np.float64)
+
+
+@nb.njit(cache=True)
+def init_state(vel, istate, fstate, next_sample, bound_every):
+    """Set the derived parts of the state from the velocities ``vel`` (N, 2).
+
+    Counters and energy sums are left as they are; momentum and the hard-disk bound are computed
+    from ``vel``; the next sampling frame is set to ``next_sample`` (< 0: none).
+    """
+    n = vel.shape[0]
+    px = 0.0
+    py = 0.0
+    for i in range(n):
+        px += vel[i, 0]
+        py += vel[i, 1]
+    fstate[F_PX] = px
+    fstate[F_PY] = py
+    istate[I_NEXT_SAMPLE] = next_sample
+    _reset_bound(vel, fstate)
+    istate[I_NEXT_BOUND] = istate[I_COLLISIONS] + bound_every
+
+
+@nb.njit(cache=True)
+def _reset_bound(vel, fstate):
+    # Exact max of |v - c|^2 around the current centre-of-mass velocity c.
+    n = vel.shape[0]
+    cx = 0.0
+    cy = 0.0
+    for i in range(n):
+        cx += vel[i, 0]
+        cy += vel[i, 1]
+    cx /= n
+    cy /= n
+    s2 = 0.0
+    for i in range(n):
+        dx = vel[i, 0] - cx
+        dy = vel[i, 1] - cy
+        d2 = dx * dx + dy * dy
+        if d2 > s2:
+            s2 = d2
+    fstate[F_CX] = cx
+    fstate[F_CY] = cy
+    fstate[F_S2] = s2
+
+
+@nb.njit(cache=True)
+def accumulate_frame(vel, hist, lo, inv_width, moments):
+    """Add all velocities, in the centre-of-mass frame, to ``hist`` and ``moments``.
+
+    Bit-for-bit the same update as :func:`granulargas._core.sampling.accumulate_all` (same
+    binning expression, same order of every floating-point addition), but the power sums are
+    carried in local scalars and written back once. Updating ``moments[k]`` in the loop, next to
+    the ``hist[k] += 1`` stores that the compiler cannot prove to be elsewhere in memory, costs
+    about 60-100 ns per particle here instead of about 4 ns; at the default of one frame every
+    N/2 collisions that alone would cap the model at a few million collisions per second.
+
+    Returns
+    -------
+    sum_v2, sum_v4 : float
+        ``sum |v - V|^2`` and ``sum |v - V|^4`` of this frame alone (``sum_v2 / 2`` is the
+        centre-of-mass kinetic energy, summed in the order of ``kinetic_energy_com``).
+    """
+    cx, cy = _s.centre_of_mass_velocity(vel)
+    nbins = hist.shape[0]
+    m_count = moments[_s.M_COUNT]
+    m_vx = moments[_s.M_VX]
+    m_vy = moments[_s.M_VY]
+    m_vx2 = moments[_s.M_VX2]
+    m_vy2 = moments[_s.M_VY2]
+    m_vx4 = moments[_s.M_VX4]
+    m_vy4 = moments[_s.M_VY4]
+    m_v2 = moments[_s.M_V2]
+    m_v4 = moments[_s.M_V4]
+    m_out = moments[_s.M_OUTSIDE]
+    f_v2 = 0.0
+    f_v4 = 0.0
+    for i in range(vel.shape[0]):
+        vx = vel[i, 0] - cx
+        vy = vel[i, 1] - cy
+        k = int(np.floor((vx - lo) * inv_width))
+        if 0 <= k < nbins:
+            hist[k] += 1
+        else:
+            m_out += 1.0
+        k = int(np.floor((vy - lo) * inv_width))
+        if 0 <= k < nbins:
+            hist[k] += 1
+        else:
+            m_out += 1.0
+        vx2 = vx * vx
+        vy2 = vy * vy
+        v2 = vx2 + vy2
+        m_count += 1.0
+        m_vx += vx
+        m_vy += vy
+        m_vx2 += vx2
+        m_vy2 += vy2
+        m_vx4 += vx2 * vx2
+        m_vy4 += vy2 * vy2
+        m_v2 += v2
+        m_v4 += v2 * v2
+        f_v2 += v2
+        f_v4 += v2 * v2
+    moments[_s.M_COUNT] = m_count
+    moments[_s.M_VX] = m_vx
+    moments[_s.M_VY] = m_vy
+    moments[_s.M_VX2] = m_vx2
+    moments[_s.M_VY2] = m_vy2
+    moments[_s.M_VX4] = m_vx4
+    moments[_s.M_VY4] = m_vy4
+    moments[_s.M_V2] = m_v2
+    moments[_s.M_V4] = m_v4
+    moments[_s.M_OUTSIDE] = m_out
+    return f_v2, f_v4
+
+
+@nb.njit(cache=True)
+def run_events(
+    vel,
+    rng,
+    max_collisions,
+    p_heat,
+    kick,
+    eta,
+    kernel,
+    bound_every,
+    sample_every,
+    istate,
+    fstate,
+    hist,
+    lo,
+    inv_width,
+    moments,
+    series,
+):
+    """Run events until ``max_collisions`` more pair collisions have happened, then return.
+
+    Parameters
+    ----------
+    vel : (N, 2) float64 ndarray
+        Velocities, updated in place.
+    rng : numpy.random.Generator
+        Source of all randomness (its state advances).
+    max_collisions : int
+        Pair collisions to perform in this call (heatings are interleaved and not counted).
+    p_heat : float
+        Probability that an event is a heating, ``q_pair / (1 + q_pair)``, in ``[0, 1)``.
+    kick : float
+        Standard deviation of each component of a heating kick.
+    eta : float
+        Coefficient of restitution.
+    kernel : int
+        ``KERNEL_MAXWELL`` or ``KERNEL_HARD_DISK``.
+    bound_every : int
+        The hard-disk speed bound is recomputed every ``bound_every`` collisions.
+    sample_every : int
+        Collisions between sampling frames.
+    istate : (N_ISTATE,) int64 ndarray
+        Counters, updated in place (see the ``I_*`` constants).
+    fstate : (N_FSTATE,) float64 ndarray
+        Momentum, bound and energy sums, updated in place (see the ``F_*`` constants).
+    hist : (nbins,) int64 ndarray
+        Velocity-component histogram (shared accumulator), updated at each frame.
+    lo, inv_width : float
+        Histogram lower edge and inverse bin width.
+    moments : (N_MOMENTS,) float64 ndarray
+        Raw power sums (shared accumulator), updated at each frame.
+    series : (F, N_SERIES) float64 ndarray
+        One row per frame (see the ``S_*`` constants).
+
+    Raises
+    ------
+    IndexError
+        If a frame is due and ``series`` has no free row.
+    """
+    n = vel.shape[0]
+    nf = float(n)
+    inv_n = 1.0 / nf
+    k_coll = 0.5 * (1.0 + eta)
+    loss = 0.25 * (1.0 - eta * eta)
+    # Kick energy in the c.o.m. frame: u.d + |d|^2 (1 - 1/N) / 2, see docs/meanfield.md.
+    half_com = 0.5 * (1.0 - inv_n)
+    # Rescale the event uniform into an index (see module docstring). p_heat == 0 never heats.
+    scale_h = nf / p_heat if p_heat > 0.0 else 0.0
+    scale_c = nf / (1.0 - p_heat)
+    nm1 = float(n - 1)
+    hard = kernel == KERNEL_HARD_DISK
+
+    px = fstate[F_PX]
+    py = fstate[F_PY]
+    cx = fstate[F_CX]
+    cy = fstate[F_CY]
+    s2 = fstate[F_S2]
+    bsq = 4.0 * s2 * _BOUND_PAD
+    injected = fstate[F_INJECTED]
+    dissipated = fstate[F_DISSIPATED]
+    collisions = istate[I_COLLISIONS]
+    heatings = istate[I_HEATINGS]
+    candidates = istate[I_CANDIDATES]
+    next_sample = istate[I_NEXT_SAMPLE]
+    next_bound = istate[I_NEXT_BOUND]
+    end = collisions + max_collisions
+
+    while collisions < end:
+        x = rng.random()
+        if x < p_heat:
+            # --- heating: Gaussian kick of std ``kick`` per component on a random particle.
+            kp = int(x * scale_h)
+            if kp >= n:
+                kp = n - 1
+            dx = kick * rng.standard_normal()
+            dy = kick * rng.standard_normal()
+            ux = vel[kp, 0] - px * inv_n
+            uy = vel[kp, 1] - py * inv_n
+            injected += ux * dx + uy * dy + half_com * (dx * dx + dy * dy)
+            wx = vel[kp, 0] + dx
+            wy = vel[kp, 1] + dy
+            vel[kp, 0] = wx
+            vel[kp, 1] = wy
+            px += dx
+            py += dy
+            heatings += 1
+            if hard:
+                ex = wx - cx
+                ey = wy - cy
+                e2 = ex * ex + ey * ey
+                if e2 > s2:
+                    s2 = e2
+                    bsq = 4.0 * s2 * _BOUND_PAD
+            continue
+
+        # --- a pair collision. Frames are taken just before it (see module docstring).
+        if collisions == next_sample:
+            frame = istate[I_FRAMES]
+            if frame >= series.shape[0]:
+                raise IndexError("meanfield: series capacity exceeded")
+            sum_v2, sum_v4 = accumulate_frame(vel, hist, lo, inv_width, moments)
+            series[frame, S_COLLISIONS] = collisions
+            series[frame, S_HEATINGS] = heatings
+            series[frame, S_KINETIC_ENERGY] = 0.5 * sum_v2
+            series[frame, S_SUM_V4] = sum_v4
+            istate[I_FRAMES] = frame + 1
+            next_sample += sample_every
+
+        i = int((x - p_heat) * scale_c)
+        if i >= n:
+            i = n - 1
+        if hard:
+            if collisions >= next_bound:
+                fstate[F_S2] = s2
+                _reset_bound(vel, fstate)
+                cx = fstate[F_CX]
+                cy = fstate[F_CY]
+                s2 = fstate[F_S2]
+                bsq = 4.0 * s2 * _BOUND_PAD
+                next_bound += bound_every
+            # Candidate pairs accepted with probability |g| / B (B^2 = bsq); the first
+            # candidate's i comes from the event uniform, later ones from fresh uniforms.
+            while True:
+                y = rng.random() * nm1
+                j = int(y)
+                frac = y - j
+                if j > n - 2:  # cannot happen (see module docstring); keeps j valid anyway
+                    j = n - 2
+                    frac = 0.0
+                if j >= i:
+                    j += 1
+                gx = vel[i, 0] - vel[j, 0]
+                gy = vel[i, 1] - vel[j, 1]
+                g2 = gx * gx + gy * gy
+                candidates += 1
+                u = rng.random()
+                # u <= |g| / B without a square root; ``<=`` also ends the loop in the
+                # degenerate state where every velocity is equal (B = 0).
+                if u * u * bsq <= g2:
+                    break
+                i = int(rng.random() * nf)
+                if i >= n:
+                    i = n - 1
+        else:
+            y = rng.random() * nm1
+            j = int(y)
+            frac = y - j
+            if j > n - 2:
+                j = n - 2
+                frac = 0.0
+            if j >= i:
+                j += 1
+            gx = vel[i, 0] - vel[j, 0]
+            gy = vel[i, 1] - vel[j, 1]
+            g2 = gx * gx + gy * gy
+            candidates += 1
+
+        # sin(theta) = b / 2r, uniform in (-1, 1), from the fractional part of the uniform that
+        # chose j: it is independent of j and has at least 53 - log2(N) bits (module docstring).
+        s = 2.0 * frac - 1.0
+        c2 = 1.0 - s * s
+        cs = s * np.sqrt(c2)
+        ddx = k_coll * (c2 * gx + cs * gy)
+        ddy = k_coll * (c2 * gy - cs * gx)
+        ax = vel[i, 0] - ddx
+        ay = vel[i, 1] - ddy
+        bx = vel[j, 0] + ddx
+        by = vel[j, 1] + ddy
+        vel[i, 0] = ax
+        vel[i, 1] = ay
+        vel[j, 0] = bx
+        vel[j, 1] = by
+        dissipated += loss * g2 * c2
+        collisions += 1
+        if hard:
+            ex = ax - cx
+            ey = ay - cy
+            e2 = ex * ex + ey * ey
+            if e2 > s2:
+                s2 = e2
+            ex = bx - cx
+            ey = by - cy
+            e2 = ex * ex + ey * ey
+            if e2 > s2:
+                s2 = e2
+            bsq = 4.0 * s2 * _BOUND_PAD
+
+    fstate[F_PX] = px
+    fstate[F_PY] = py
+    fstate[F_CX] = cx
+    fstate[F_CY] = cy
+    fstate[F_S2] = s2
+    fstate[F_INJECTED] = injected
+    fstate[F_DISSIPATED] = dissipated
+    istate[I_COLLISIONS] = collisions
+    istate[I_HEATINGS] = heatings
+    istate[I_CANDIDATES] = candidates
+    istate[I_NEXT_SAMPLE] = next_sample
+    istate[I_NEXT_BOUND] = next_bound

@@ -1,0 +1,600 @@
+"""The mean-field model of van Zon & MacKintosh (PRL 2004, Fig. 5): parameters, run, theory.
+
+``N`` disks carry velocities only. Each event is a heating (a Gaussian kick of standard deviation
+``kick`` per component on a random particle) with probability ``q_pair / (1 + q_pair)`` and
+otherwise an inelastic collision of a pair, eq. (1) of the paper with a random impact parameter.
+Conventions (shared by the whole project): ``m = k_B = 1``; the temperature is the kinetic energy
+per disk in the centre-of-mass frame, ``T = <|v - V|^2> / 2``; the user's ``q`` is per particle,
+``q = heatings / (2 collisions)``, and ``q_pair = 2 q`` is the paper's ``H / C``.
+
+See ``docs/meanfield.md`` for the geometry and the derivations of the theory functions here.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import operator
+import sys
+import time
+from dataclasses import dataclass
+from datetime import UTC, datetime
+
+import numpy as np
+
+from granulargas._core import meanfield as _k
+from granulargas._core import sampling as _s
+from granulargas.api.histogram import VelocityHistogram
+from granulargas.api.result import Result
+
+KERNELS = {"maxwell": _k.KERNEL_MAXWELL, "hard-disk": _k.KERNEL_HARD_DISK}
+INITIAL_STATES = ("gaussian", "monokinetic")
+
+# Above this q the collision probability per event, 1 / (1 + 2q), is too small to be worth
+# simulating (and p_heat rounds towards 1).
+Q_MAX = 1e9
+# Pair collisions per kernel call; fixed, so that chunking (and hence the progress bar) never
+# changes a result.
+CHUNK_COLLISIONS = 1 << 20
+# Default sampling-phase length and minimum warm-up, in collisions per particle.
+DEFAULT_COLLISIONS_PER_PARTICLE = 1000
+MIN_WARMUP_PER_PARTICLE = 40
+# Warm-up length in units of the energy relaxation time 3 / (1 - eta^2) (collisions/particle).
+WARMUP_RELAXATION_TIMES = 10
+# Batches for the batch-means error bars of the temperature and a2.
+N_BATCHES = 20
+# The first-Sonine a2 of the hard-disk kernel is quoted only for kicks small against the
+# thermal speed, kick^2 / 2T <= this (large q); beyond it the linear Sonine theory does not apply.
+SONINE_EPS_MAX = 0.1
+
+
+def _int(name: str, value, minimum: int) -> int:
+    if isinstance(value, bool):
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    try:
+        out = operator.index(value)
+    except TypeError:
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}") from None
+    if out < minimum:
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    return int(out)
+
+
+def _float(name: str, value, allowed: str, ok) -> float:
+    if isinstance(value, bool):
+        raise ValueError(f"{name} must be a real number {allowed}, got {value!r}")
+    try:
+        out = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a real number {allowed}, got {value!r}") from None
+    if not (math.isfinite(out) and ok(out)):
+        raise ValueError(f"{name} must be {allowed}, got {value!r}")
+    return out
+
+
+@dataclass(frozen=True)
+class MeanFieldParams:
+    """Validated parameters of one mean-field run.
+
+    Parameters
+    ----------
+    n : int
+        Number of disks, >= 2.
+    eta : float
+        Coefficient of restitution, in [0, 1].
+    q : float
+        Heatings per particle collision, ``heatings / (2 pair collisions)``, in (0, 1e9]. ``q = 0``
+        is allowed only with ``eta = 1`` (the undriven elastic gas); ``eta = 1`` with ``q > 0``
+        has no steady state and is refused.
+    kick : float
+        Standard deviation of each velocity component of a heating kick, > 0.
+    kernel : {"maxwell", "hard-disk"}
+        Pair selection: uniform over pairs (the paper's rule) or with probability proportional to
+        the relative speed (DSMC of the hard-disk Boltzmann equation).
+    collisions : int or None
+        Pair collisions in the sampling phase, >= 0. None: 1000 per particle, ``500 n``.
+    sample_every : int or None
+        Pair collisions between sampling frames, >= 1. None: ``max(1, n // 2)`` (one collision per
+        particle).
+    warmup : int or None
+        Pair collisions before sampling starts, >= 0. None: ``ceil(w n / 2)`` with ``w = max(40,
+        10 * 3 / (1 - eta^2))`` collisions per particle, i.e. ten energy relaxation times (40 for
+        ``eta = 1``).
+    nbins : int
+        Histogram bins, >= 2.
+    vmax_sigmas : float
+        Histogram half-width in units of the predicted ``sigma_x = sqrt(T)``, > 0.
+    initial : {"gaussian", "monokinetic"}
+        Initial velocities: Gaussian, or all of one speed in random directions; either way
+        shifted to zero total momentum and scaled to the initial temperature exactly.
+    initial_temperature : float or None
+        Initial temperature, > 0. None: the predicted steady temperature (1 for ``q = 0``).
+    """
+
+    n: int = 1000
+    eta: float = 0.8
+    q: float = 1.0
+    kick: float = 1.0
+    kernel: str = "maxwell"
+    collisions: int | None = None
+    sample_every: int | None = None
+    warmup: int | None = None
+    nbins: int = 400
+    vmax_sigmas: float = 10.0
+    initial: str = "gaussian"
+    initial_temperature: float | None = None
+
+    def __post_init__(self):
+        set_ = object.__setattr__
+        set_(self, "n", _int("n", self.n, 2))
+        set_(self, "eta", _float("eta", self.eta, "in [0, 1]", lambda x: 0.0 <= x <= 1.0))
+        q = _float("q", self.q, f"in (0, {Q_MAX:g}]", lambda x: 0.0 <= x <= Q_MAX)
+        if q == 0.0 and self.eta < 1.0:
+            raise ValueError(
+                f"q must be in (0, {Q_MAX:g}] (q = 0 is allowed only with eta = 1, the undriven "
+                f"elastic gas), got {self.q!r}"
+            )
+        if q > 0.0 and self.eta == 1.0:
+            raise ValueError(
+                f"eta = 1 with q = {self.q!r} > 0 has no steady state (the energy grows without "
+                "bound); use eta in [0, 1), or q = 0 for the undriven elastic gas"
+            )
+        set_(self, "q", q)
+        set_(self, "kick", _float("kick", self.kick, "> 0", lambda x: x > 0.0))
+        if self.kernel not in KERNELS:
+            raise ValueError(
+                f"kernel must be one of {', '.join(map(repr, KERNELS))}, got {self.kernel!r}"
+            )
+        if self.collisions is not None:
+            set_(self, "collisions", _int("collisions", self.collisions, 0))
+        if self.sample_every is not None:
+            set_(self, "sample_every", _int("sample_every", self.sample_every, 1))
+        if self.warmup is not None:
+            set_(self, "warmup", _int("warmup", self.warmup, 0))
+        set_(self, "nbins", _int("nbins", self.nbins, 2))
+        set_(self, "vmax_sigmas", _float("vmax_sigmas", self.vmax_sigmas, "> 0", lambda x: x > 0))
+        if self.initial not in INITIAL_STATES:
+            raise ValueError(
+                f"initial must be one of {', '.join(map(repr, INITIAL_STATES))}, "
+                f"got {self.initial!r}"
+            )
+        if self.initial_temperature is not None:
+            set_(
+                self,
+                "initial_temperature",
+                _float("initial_temperature", self.initial_temperature, "> 0", lambda x: x > 0),
+            )
+
+    # -- derived values ----------------------------------------------------------------------
+    @property
+    def q_pair(self) -> float:
+        """Heatings per pair collision, ``2 q`` (the paper's ``H / C``)."""
+        return 2.0 * self.q
+
+    @property
+    def p_heat(self) -> float:
+        """Probability that an event is a heating, ``q_pair / (1 + q_pair)``."""
+        return self.q_pair / (1.0 + self.q_pair)
+
+    @property
+    def collisions_resolved(self) -> int:
+        if self.collisions is not None:
+            return self.collisions
+        return DEFAULT_COLLISIONS_PER_PARTICLE * self.n // 2
+
+    @property
+    def sample_every_resolved(self) -> int:
+        return self.sample_every if self.sample_every is not None else max(1, self.n // 2)
+
+    @property
+    def warmup_resolved(self) -> int:
+        if self.warmup is not None:
+            return self.warmup
+        per_particle = float(MIN_WARMUP_PER_PARTICLE)
+        if self.eta < 1.0:
+            per_particle = max(per_particle, WARMUP_RELAXATION_TIMES * 3.0 / (1.0 - self.eta**2))
+        return math.ceil(per_particle * self.n / 2)
+
+    @property
+    def bound_every(self) -> int:
+        """Collisions between exact recomputations of the hard-disk speed bound (O(N) each)."""
+        return self.n
+
+    @property
+    def temperature_theory(self) -> float:
+        """Predicted steady temperature: exact for "maxwell", first Sonine for "hard-disk"."""
+        if self.q == 0.0:
+            return float("nan")
+        if self.kernel == "maxwell":
+            return steady_temperature(self.n, self.eta, self.q, self.kick)
+        return hard_disk_temperature(self.n, self.eta, self.q, self.kick)
+
+    def to_dict(self) -> dict:
+        """All parameters with the defaults resolved (what a result file records)."""
+        return {
+            "n": self.n,
+            "eta": self.eta,
+            "q": self.q,
+            "q_pair": self.q_pair,
+            "p_heat": self.p_heat,
+            "kick": self.kick,
+            "kernel": self.kernel,
+            "collisions": self.collisions_resolved,
+            "sample_every": self.sample_every_resolved,
+            "warmup": self.warmup_resolved,
+            "nbins": self.nbins,
+            "vmax_sigmas": self.vmax_sigmas,
+            "initial": self.initial,
+            "initial_temperature": self.initial_temperature,
+            "bound_every": self.bound_every,
+        }
+
+
+# -- theory ----------------------------------------------------------------------------------
+def steady_temperature(n: int, eta: float, q: float, kick: float) -> float:
+    """Exact steady centre-of-mass temperature of the Maxwell-kernel model.
+
+    ``T = 3 q_pair kick^2 (n - 1)^2 / (2 (1 - eta^2) n^2)`` with ``q_pair = 2 q``: every
+    collision removes on average ``2 (1 - eta^2) E / (3 (n - 1))`` of the centre-of-mass energy
+    ``E`` and every kick adds ``kick^2 (n - 1) / n`` to it (derivation in ``docs/meanfield.md``).
+    It is the mean over frames taken just before collisions, i.e. the time average.
+
+    Parameters
+    ----------
+    n : int
+        Number of disks.
+    eta : float
+        Coefficient of restitution, < 1.
+    q : float
+        Heatings per particle collision.
+    kick : float
+        Kick standard deviation per component.
+
+    Returns
+    -------
+    float
+        The temperature ``<|v - V|^2> / 2``.
+    """
+    return 3.0 * (2.0 * q) * kick**2 * (n - 1) ** 2 / (2.0 * (1.0 - eta**2) * n**2)
+
+
+def maxwell_a2(eta: float, q: float) -> float:
+    """Sonine coefficient a2 of the Maxwell-kernel model for N -> infinity, exact.
+
+    For uniform pair selection the fourth-moment equation closes; with Gaussian kicks,
+    ``a2 = (1 + eta) (1 - eta)^2 (2 + 10 / (3 q_pair)) / (10 - 8 eta + eta^2 - eta^3)``,
+    ``q_pair = 2 q`` (derivation in ``docs/meanfield.md``). It grows like ``1 / q`` as q -> 0.
+
+    Parameters
+    ----------
+    eta : float
+        Coefficient of restitution.
+    q : float
+        Heatings per particle collision, > 0.
+
+    Returns
+    -------
+    float
+        ``a2 = <v^4> / (2 <v^2>^2) - 1``; the kurtosis of one component is ``3 (1 + a2)``.
+    """
+    q_pair = 2.0 * q
+    a = eta
+    return (1 + a) * (1 - a) ** 2 * (2.0 + 10.0 / (3.0 * q_pair)) / (10 - 8 * a + a**2 - a**3)
+
+
+def hard_disk_sonine_a2(eta: float, eps: float = 0.0) -> float:
+    """First-Sonine a2 of driven inelastic hard disks (van Noije & Ernst 1998, d = 2).
+
+    ``a2 = 16 (1 - eta) (1 - 2 eta^2 + 8 eps) / (185 - 153 eta + 30 eta^2 (1 - eta)
+    - 24 (1 - eta) eps)``. ``eps = 0`` is white-noise heating, van Noije & Ernst's
+    ``16 (1-a)(1-2a^2) / (73 + 56d - 24 d a - 105 a + 30 (1-a) a^2)`` at d = 2; ``eps =
+    kick^2 / (2 T)`` corrects for discrete Gaussian kicks, whose fourth moment adds
+    ``8 kick^4`` per kick beyond the white-noise value (derivation in ``docs/meanfield.md``).
+
+    Parameters
+    ----------
+    eta : float
+        Coefficient of restitution.
+    eps : float
+        ``kick^2 / (2 T)``; 0 for white noise.
+
+    Returns
+    -------
+    float
+        The Sonine coefficient a2 (linearised first Sonine approximation).
+    """
+    a = eta
+    return (
+        16.0
+        * (1 - a)
+        * (1 - 2 * a**2 + 8 * eps)
+        / (185 - 153 * a + 30 * a**2 * (1 - a) - 24 * (1 - a) * eps)
+    )
+
+
+def hard_disk_temperature(n: int, eta: float, q: float, kick: float) -> float:
+    """Steady temperature of the hard-disk-kernel model in the first Sonine approximation.
+
+    Balance of ``kick^2 (n - 1) / n`` per kick against ``(1 - eta^2) T (1 + 3 a2 / 16) /
+    (1 - a2 / 16)`` per collision (the loss is weighted by ``<|g|^3> / <|g|>``), with a2 from
+    :func:`hard_disk_sonine_a2`; finite-N corrections to pair averages are neglected. Where the
+    kicks are not small (``kick^2 / 2T > SONINE_EPS_MAX``, i.e. small q) the Sonine a2 is
+    meaningless and the Gaussian value (a2 = 0) is used. An estimate for the histogram range and
+    the initial state (within a few per cent at large q), not an exact result.
+    """
+    base = 2.0 * q * kick**2 * (n - 1) / (n * (1.0 - eta**2))
+    t = base
+    for _ in range(4):  # a2 depends on T only through eps = kick^2 / 2T; converges at once
+        eps = kick**2 / (2.0 * t)
+        a2 = hard_disk_sonine_a2(eta, eps) if eps <= SONINE_EPS_MAX else 0.0
+        t = base * (1.0 - a2 / 16.0) / (1.0 + 3.0 * a2 / 16.0)
+    return t
+
+
+# -- the run ---------------------------------------------------------------------------------
+def initial_velocities(params: MeanFieldParams, rng: np.random.Generator) -> np.ndarray:
+    """Initial velocities (n, 2): zero total momentum, exactly the initial temperature.
+
+    Parameters
+    ----------
+    params : MeanFieldParams
+        Uses ``n``, ``initial`` and ``initial_temperature``.
+    rng : numpy.random.Generator
+        Consumed: ``2 n`` normals ("gaussian") or ``n`` uniforms ("monokinetic").
+
+    Returns
+    -------
+    (n, 2) float64 ndarray
+    """
+    n = params.n
+    t0 = params.initial_temperature
+    if t0 is None:
+        t0 = params.temperature_theory if params.q > 0 else 1.0
+    if params.initial == "gaussian":
+        vel = rng.standard_normal((n, 2))
+    else:
+        phi = 2.0 * np.pi * rng.random(n)
+        vel = np.column_stack((np.cos(phi), np.sin(phi)))
+    vel -= vel.mean(axis=0)
+    ke = 0.5 * float(np.sum(vel * vel))
+    if ke > 0.0:
+        vel *= math.sqrt(n * t0 / ke)
+    return np.ascontiguousarray(vel, dtype=np.float64)
+
+
+def _batch_means(x: np.ndarray, nbatches: int = N_BATCHES) -> np.ndarray:
+    """Means of ``nbatches`` equal consecutive blocks of the rows of ``x`` (leftover dropped)."""
+    size = x.shape[0] // nbatches
+    return x[: size * nbatches].reshape(nbatches, size, *x.shape[1:]).mean(axis=1)
+
+
+def _statistics(series: np.ndarray, n: int) -> dict:
+    """Batch-means standard errors of T and a2 from the per-frame sums."""
+    out = {"temperature_stderr": float("nan"), "a2_stderr": float("nan")}
+    if series.shape[0] < 2 * N_BATCHES:
+        return out
+    ke = series[:, _k.S_KINETIC_ENERGY]
+    v4 = series[:, _k.S_SUM_V4]
+    b_ke = _batch_means(ke)
+    b_v4 = _batch_means(v4)
+    t_b = b_ke / n
+    m2 = 2.0 * b_ke / n
+    a2_b = (b_v4 / n) / (2.0 * m2**2) - 1.0
+    out["temperature_stderr"] = float(np.std(t_b, ddof=1) / math.sqrt(N_BATCHES))
+    out["a2_stderr"] = float(np.std(a2_b, ddof=1) / math.sqrt(N_BATCHES))
+    return out
+
+
+def _version() -> str:
+    try:
+        from importlib.metadata import version
+
+        return version("granulargas")
+    except Exception:  # not installed: running from the source tree
+        return "unknown"
+
+
+def meanfield(
+    params: MeanFieldParams | None = None,
+    *,
+    seed: int | None = None,
+    progress: bool = False,
+    **kwargs,
+) -> Result:
+    """Run the van Zon & MacKintosh mean-field model.
+
+    Parameters
+    ----------
+    params : MeanFieldParams, optional
+        Parameters; ``kwargs`` (the fields of :class:`MeanFieldParams`) build them or override
+        fields of ``params``.
+    seed : int, optional
+        Non-negative seed of ``numpy.random.SeedSequence``. None draws fresh entropy; the seed
+        used is recorded in ``result.params["seed"]`` either way.
+    progress : bool
+        Show a progress bar (tqdm, on stderr). It never changes the result.
+    **kwargs
+        Fields of :class:`MeanFieldParams`.
+
+    Returns
+    -------
+    Result
+        ``kind = "meanfield"``. ``scalars``: ``q`` and ``q_pair`` (realised in the sampling
+        phase), ``collisions`` and ``heatings`` (sampling phase), ``warmup_collisions``,
+        ``warmup_heatings``, ``temperature`` (centre-of-mass frame, mean over frames) with
+        ``temperature_stderr`` (batch means) and ``temperature_theory``, ``a2_stderr`` and
+        ``a2_theory``, ``kinetic_energy_initial``, ``kinetic_energy_final``, ``energy_injected``
+        and ``energy_dissipated`` (whole run, centre-of-mass frame, so that final - initial =
+        injected - dissipated), ``candidates`` and ``acceptance`` (pair candidates examined),
+        ``collisions_per_s`` (kernel time of warm-up and sampling, compilation excluded),
+        ``kernel_time_s``, ``wall_time_s``. ``histogram``: pooled v_x, v_y in the c.o.m. frame on
+        ``nbins`` bins over ``±vmax_sigmas * sqrt(temperature_theory)``. ``series`` (one entry per
+        frame): ``collisions``, ``heatings`` (counted from the start of the run),
+        ``kinetic_energy`` and ``sum_v4`` (c.o.m. frame). ``state``: ``velocities`` (n, 2).
+
+    Raises
+    ------
+    ValueError
+        If a parameter is outside its allowed range (the message names it).
+    """
+    t_start = time.perf_counter()
+    if params is None:
+        params = MeanFieldParams(**kwargs)
+    elif kwargs:
+        params = dataclasses.replace(params, **kwargs)
+    if not isinstance(params, MeanFieldParams):
+        raise ValueError(f"params must be a MeanFieldParams, got {type(params).__name__}")
+    if seed is None:
+        seed = int(np.random.SeedSequence().entropy)
+    else:
+        seed = _int("seed", seed, 0)
+    rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed)))
+
+    n = params.n
+    warmup = params.warmup_resolved
+    collisions = params.collisions_resolved
+    every = params.sample_every_resolved
+    t_theory = params.temperature_theory
+    t_scale = t_theory if math.isfinite(t_theory) else (params.initial_temperature or 1.0)
+    vmax = params.vmax_sigmas * math.sqrt(t_scale)
+    hist = VelocityHistogram.empty(vmax, params.nbins)
+    frames = -(-collisions // every)  # ceil: frames at warmup + k * every < warmup + collisions
+    series = np.zeros((frames, _k.N_SERIES), dtype=np.float64)
+
+    vel = initial_velocities(params, rng)
+    ke_initial = float(_s.kinetic_energy_com(vel))
+    istate, fstate = _k.new_state()
+    kernel = KERNELS[params.kernel]
+
+    def run(count: int, bar) -> float:
+        spent = 0.0
+        while count > 0:
+            chunk = min(count, CHUNK_COLLISIONS)
+            t0 = time.perf_counter()
+            _k.run_events(
+                vel,
+                rng,
+                chunk,
+                params.p_heat,
+                params.kick,
+                params.eta,
+                kernel,
+                params.bound_every,
+                every,
+                istate,
+                fstate,
+                hist.counts,
+                hist.lo,
+                hist.inv_width,
+                hist.moments,
+                series,
+            )
+            spent += time.perf_counter() - t0
+            count -= chunk
+            if bar is not None:
+                bar.update(chunk)
+        return spent
+
+    # First calls compile or load the kernels from Numba's cache: timed apart.
+    t0 = time.perf_counter()
+    _k.init_state(vel, istate, fstate, -1, params.bound_every)
+    _k.run_events(
+        vel,
+        rng,
+        0,
+        params.p_heat,
+        params.kick,
+        params.eta,
+        kernel,
+        params.bound_every,
+        every,
+        istate,
+        fstate,
+        hist.counts,
+        hist.lo,
+        hist.inv_width,
+        hist.moments,
+        series,
+    )
+    compile_time = time.perf_counter() - t0
+
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=warmup + collisions, unit="coll", unit_scale=True, file=sys.stderr)
+    try:
+        kernel_time = run(warmup, bar)
+        warmup_heatings = int(istate[_k.I_HEATINGS])
+        istate[_k.I_NEXT_SAMPLE] = istate[_k.I_COLLISIONS] if collisions > 0 else -1
+        kernel_time += run(collisions, bar)
+    finally:
+        if bar is not None:
+            bar.close()
+    if istate[_k.I_FRAMES] != frames:  # the kernel raises on overflow; this catches underflow
+        raise RuntimeError(f"meanfield: {istate[_k.I_FRAMES]} frames taken, {frames} expected")
+    hist.frames = frames
+
+    total_collisions = int(istate[_k.I_COLLISIONS])
+    heatings = int(istate[_k.I_HEATINGS]) - warmup_heatings
+    q_pair = heatings / collisions if collisions > 0 else float("nan")
+    temperature = hist.temperature if hist.samples > 0 else float("nan")
+    candidates = int(istate[_k.I_CANDIDATES])
+    if params.q == 0.0:
+        a2_theory = 0.0  # the undriven elastic gas relaxes to a Maxwellian
+    elif params.kernel == "maxwell":
+        a2_theory = maxwell_a2(params.eta, params.q)
+    elif math.isfinite(temperature) and params.kick**2 / (2.0 * temperature) <= SONINE_EPS_MAX:
+        a2_theory = hard_disk_sonine_a2(params.eta, params.kick**2 / (2.0 * temperature))
+    else:
+        a2_theory = float("nan")  # no theory quoted: Sonine needs small kicks (large q)
+
+    scalars = {
+        "q": q_pair / 2.0,
+        "q_pair": q_pair,
+        "collisions": collisions,
+        "heatings": heatings,
+        "warmup_collisions": warmup,
+        "warmup_heatings": warmup_heatings,
+        "temperature": temperature,
+        **_statistics(series, n),
+        "temperature_theory": t_theory,
+        "a2_theory": a2_theory,
+        "kinetic_energy_initial": ke_initial,
+        "kinetic_energy_final": float(_s.kinetic_energy_com(vel)),
+        "energy_injected": float(fstate[_k.F_INJECTED]),
+        "energy_dissipated": float(fstate[_k.F_DISSIPATED]),
+        "candidates": candidates,
+        "acceptance": total_collisions / candidates if candidates > 0 else float("nan"),
+        "collisions_per_s": total_collisions / kernel_time if kernel_time > 0 else float("nan"),
+        "kernel_time_s": kernel_time,
+    }
+    wall = time.perf_counter() - t_start
+    scalars["wall_time_s"] = wall
+    return Result(
+        kind="meanfield",
+        params={**params.to_dict(), "seed": seed},
+        scalars=scalars,
+        histogram=hist,
+        series={
+            "collisions": series[:, _k.S_COLLISIONS].astype(np.int64),
+            "heatings": series[:, _k.S_HEATINGS].astype(np.int64),
+            "kinetic_energy": series[:, _k.S_KINETIC_ENERGY].copy(),
+            "sum_v4": series[:, _k.S_SUM_V4].copy(),
+        },
+        state={"velocities": vel},
+        meta={
+            "version": _version(),
+            "created": datetime.now(UTC).isoformat(timespec="seconds"),
+            "wall_time_s": wall,
+            "compile_time_s": compile_time,
+            "numba_version": _numba_version(),
+            "numpy_version": np.__version__,
+        },
+    )
+
+
+def _numba_version() -> str:
+    import numba
+
+    return numba.__version__

@@ -1,0 +1,221 @@
+"""Driven runs: steady-state sampling, q, shapes of the distributions, resume, result files."""
+
+import math
+
+import h5py
+import numpy as np
+import pytest
+
+import granulargas as gg
+from granulargas.analysis.scaling import fit_power_law
+from granulargas.api.simulate import Interrupted, Simulation
+from granulargas.io.checkpoint import load_checkpoint, save_checkpoint
+from granulargas.io.hdf5 import ResultFileError
+
+
+def _batch_kurtosis(seeds, **kw):
+    """Mean and standard error of the kurtosis over independent runs."""
+    k = [gg.simulate(seed=s, **kw).summary()["kurtosis"] for s in seeds]
+    return float(np.mean(k)), float(np.std(k, ddof=1) / math.sqrt(len(k)))
+
+
+def test_uniform_heating_with_frequent_kicks_is_nearly_gaussian():
+    """q >> 1: van Noije & Ernst give a2 = -0.013 at eta = 0.8 (kurtosis 3(1 + a2))."""
+    r = gg.simulate(n=400, phi=0.05, eta=0.8, heating="uniform", dt=0.5, kick=0.1,
+                    collisions_per_disk=150, seed=2)
+    s = r.summary()
+    assert s["q"] > 10
+    assert abs(s["a2"]) < 0.04
+    assert abs(s["kurtosis"] - 3) < 0.12
+
+
+def test_boundary_heating_at_eta_06_is_strongly_non_gaussian():
+    mean, err = _batch_kurtosis(range(3), n=350, phi=0.05, eta=0.6, geometry="circle",
+                                heating="boundary", collisions_per_disk=100)
+    # a Gaussian has 3; the paper's boundary-heated eta = 0.6 curve has fat tails
+    assert mean - 3 > 1.0 and mean - 3 > 5 * err
+
+
+def test_q_follows_inverse_sqrt_of_n_phi_at_low_density():
+    points = [(100, 0.001), (100, 0.004), (200, 0.002), (400, 0.001), (400, 0.004)]
+    x, q, q_err = [], [], []
+    for n, phi in points:
+        s = gg.simulate(n=n, phi=phi, eta=0.9, geometry="circle", heating="boundary",
+                        collisions_per_disk=100, seed=n).summary()
+        x.append(n * phi)
+        q.append(s["q"])
+        # counting error of a ratio of (nearly) Poisson counts
+        q_err.append(s["q"] * math.sqrt(1 / s["heatings_sampled"] + 1 / s["collisions_sampled"]))
+    fit = fit_power_law(np.array(x), np.array(q), np.array(q_err))
+    assert abs(fit.exponent + 0.5) < 3 * fit.exponent_err + 0.02, (fit.exponent,
+                                                                    fit.exponent_err)
+    # the prefactor: a uniform-gas estimate gives about 0.35 (per-particle convention)
+    assert 0.25 < fit.prefactor < 0.40
+
+
+def test_shape_does_not_depend_on_the_wall_kick_amplitude():
+    """Without another velocity scale, kick -> lambda * kick only rescales velocity and time."""
+    kw = dict(n=200, phi=0.08, eta=0.7, geometry="circle", heating="boundary",
+              collisions_per_disk=150)
+    k1, e1 = _batch_kurtosis(range(4), kick=1.0, **kw)
+    k2, e2 = _batch_kurtosis(range(10, 14), kick=5.0, temperature=25.0, **kw)
+    assert abs(k1 - k2) < 3 * math.hypot(e1, e2) + 0.02
+    s1 = gg.simulate(kick=1.0, seed=3, **kw).summary()
+    s2 = gg.simulate(kick=5.0, temperature=25.0, seed=3, **kw).summary()
+    assert s2["sigma_x"] / s1["sigma_x"] == pytest.approx(5.0, rel=0.15)
+
+
+def test_profiles_and_ring_sampling():
+    r = gg.simulate(n=300, phi=0.1, eta=0.7, geometry="circle", heating="boundary",
+                    collisions_per_disk=80, seed=4)
+    prof = r.profiles
+    assert len(prof["r_edges"]) == 21
+    # total disks counted per frame equals N (every disk is in some radial bin)
+    assert np.sum(prof["counts"]) / r.histogram.frames == pytest.approx(300)
+    # boundary heating: the gas is hotter near the wall than in the middle
+    t = prof["temperature"]
+    assert t[-2] > t[2]
+    # the ring holds only part of the disks
+    per_frame = r.histogram.samples / r.histogram.frames
+    assert 0 < per_frame < 300
+
+
+def test_clustered_state_is_detected():
+    """Boundary heating at low eta forms a liquid-like cluster (Fig. 1); at eta ~ 1 it does not.
+
+    Cluster fraction: disks with >= 4 other centres within 2.5 r. In a uniform gas at
+    phi = 0.05 the mean number of centres within 2.5 r is 6.25 phi ~ 0.3, so 4 or more is rare.
+    """
+    kw = dict(n=350, phi=0.05, geometry="circle", heating="boundary", collisions_per_disk=300,
+              seed=1)
+    dense = gg.simulate(eta=0.4, **kw).series["cluster_fraction"]
+    dilute = gg.simulate(eta=0.95, **kw).series["cluster_fraction"]
+    tail = slice(-len(dense) // 4, None)
+    assert np.mean(dense[tail]) > 0.1
+    assert np.mean(dilute[tail]) < 0.02
+
+
+def _physics(result):
+    h = result.histogram
+    return (h.counts, h.moments, result.state["positions"], result.state["velocities"],
+            result.series["kinetic_energy"], result.series["time"],
+            result.snapshots["positions"])
+
+
+@pytest.mark.parametrize("kw", [
+    dict(geometry="circle", heating="boundary", eta=0.7, collisions_per_disk=80),
+    dict(heating="uniform", dt=0.3, kick=0.2, eta=0.8, time=300.0),
+])
+def test_interrupted_and_resumed_run_equals_uninterrupted(tmp_path, kw):
+    params = gg.SimulationParams(n=120, phi=0.05, snapshots=3, **kw)
+    full = gg.simulate(params, seed=9)
+    sim = Simulation(params, seed=9)
+    ckpt = tmp_path / "run.ckpt"
+    for k in range(25):  # stop in the middle, after some warm-up and some sampling
+        sim.step(event_budget=3000 + 17 * k)
+    save_checkpoint(sim, ckpt)
+    del sim
+    resumed = gg.simulate(params, seed=9, checkpoint=ckpt, resume=True)
+    for a, b in zip(_physics(full), _physics(resumed), strict=True):
+        np.testing.assert_array_equal(a, b)
+    skip = {"kernel_time_s", "collisions_per_s"}
+    assert {k: v for k, v in full.scalars.items() if k not in skip} == \
+        {k: v for k, v in resumed.scalars.items() if k not in skip}
+
+
+def test_checkpoint_refuses_other_parameters(tmp_path):
+    params = gg.SimulationParams(n=50, phi=0.1, collisions=1000)
+    sim = Simulation(params, seed=1)
+    sim.step()
+    save_checkpoint(sim, tmp_path / "c")
+    with pytest.raises(ResultFileError, match="other parameters"):
+        load_checkpoint(tmp_path / "c", params.replace(eta=0.5), 1)
+    with pytest.raises(ResultFileError, match="seed"):
+        load_checkpoint(tmp_path / "c", params, 2)
+
+
+def test_interrupt_saves_a_checkpoint(tmp_path, monkeypatch):
+    params = gg.SimulationParams(n=60, phi=0.1, collisions=20_000)
+    calls = {"n": 0}
+    original = Simulation.step
+
+    def step_then_interrupt(self, *a, **k):
+        calls["n"] += 1
+        if calls["n"] == 3:
+            raise KeyboardInterrupt
+        return original(self, *a, **k)
+
+    monkeypatch.setattr(Simulation, "step", step_then_interrupt)
+    with pytest.raises(Interrupted):
+        gg.simulate(params, seed=1, checkpoint=tmp_path / "c")
+    assert (tmp_path / "c").exists()
+
+
+def test_result_file_roundtrip_and_corruption(tmp_path):
+    r = gg.simulate(n=60, phi=0.05, eta=0.8, geometry="circle", heating="boundary",
+                    collisions_per_disk=30, seed=5, output=tmp_path / "r.h5")
+    back = gg.load(tmp_path / "r.h5")
+    assert back.scalars == r.scalars and back.params == r.params
+    np.testing.assert_array_equal(back.histogram.counts, r.histogram.counts)
+    np.testing.assert_array_equal(back.state["velocities"], r.state["velocities"])
+    assert back.params["seed"] == 5 and back.meta["version"] == gg.__version__
+    # truncated file
+    data = (tmp_path / "r.h5").read_bytes()
+    (tmp_path / "cut.h5").write_bytes(data[: len(data) // 2])
+    with pytest.raises(ResultFileError):
+        gg.load(tmp_path / "cut.h5")
+    # not HDF5 at all
+    (tmp_path / "junk.h5").write_bytes(b"not a result file")
+    with pytest.raises(ResultFileError):
+        gg.load(tmp_path / "junk.h5")
+    # a file whose writer never finished
+    with h5py.File(tmp_path / "r.h5", "a") as f:
+        f.attrs["complete"] = False
+    with pytest.raises(ResultFileError, match="incomplete"):
+        gg.load(tmp_path / "r.h5")
+    with pytest.raises(ResultFileError, match="no such"):
+        gg.load(tmp_path / "missing.h5")
+
+
+def test_histograms_of_two_seeds_merge_exactly():
+    kw = dict(n=100, phi=0.05, heating="uniform", dt=0.5, eta=0.9, collisions=5000,
+              warmup=0.0)
+    a = gg.simulate(seed=1, **kw).histogram
+    b = gg.simulate(seed=2, **kw).histogram
+    m = a.merge(b)
+    assert m.counts.sum() == a.counts.sum() + b.counts.sum()
+    with pytest.raises(ValueError, match="different edges"):
+        a.merge(gg.simulate(seed=1, **{**kw, "nbins": 100}).histogram)
+
+
+@pytest.mark.parametrize("kw,needle", [
+    (dict(heating="uniform", dt=0.0), "dt must be in"),
+    (dict(heating="uniform", dt=1.0, kick=-1.0), "kick must be in"),
+    (dict(geometry="circle", heating="boundary", ring=(0.4, 1.2)), "ring outer radius"),
+    (dict(heating="boundary"), "needs geometry='circle'"),
+    (dict(geometry="circle", heating="uniform", dt=1.0), "needs geometry='periodic'"),
+    (dict(heating="uniform"), "dt (time between heating steps) is required"),
+    (dict(heating="uniform", dt=1.0, fraction=0.001), "fraction * n must be >= 2"),
+    (dict(collisions=10, time=1.0), "at most one run length"),
+    (dict(samples=-1), "samples must be an integer >= 0"),
+    (dict(eta=-0.1), "eta must be in [0.0, 1.0]"),
+    (dict(geometry="square"), "geometry must be one of"),
+])
+def test_bad_parameters(kw, needle):
+    with pytest.raises(ValueError) as exc:
+        gg.SimulationParams(n=100, phi=0.1, **kw)
+    assert needle in str(exc.value)
+
+
+def test_bad_seed():
+    with pytest.raises(ValueError, match="seed must be a non-negative integer"):
+        gg.simulate(n=20, phi=0.1, collisions=10, seed=-3)
+
+
+def test_partial_uniform_heating_keeps_zero_momentum_and_reports_q():
+    r = gg.simulate(n=200, phi=0.05, eta=0.8, heating="uniform", dt=0.2, fraction=0.1,
+                    collisions_per_disk=40, seed=3)
+    s = r.summary()
+    assert s["heatings"] == s["heating_steps"] * 20
+    assert np.max(np.abs(r.state["velocities"].sum(axis=0))) < 1e-8
+    assert s["q_pair"] == pytest.approx(2 * s["q"])
