@@ -16,7 +16,8 @@ _PARAM_OPTIONS = (
     "temperature", "collisions", "collisions_per_disk", "time", "samples", "sample_dt",
     "nbins", "vmax_sigma", "profile_bins", "snapshots", "box_radius",
 )
-_RUN_OPTIONS = ("seed", "output", "checkpoint", "checkpoint_every", "resume", "progress", "json", "warmup", "ring")
+_RUN_OPTIONS = ("seed", "output", "checkpoint", "checkpoint_every", "resume", "progress", "json",
+                "warmup", "ring")
 
 
 def read_config(path: str) -> dict:
