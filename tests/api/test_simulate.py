@@ -219,3 +219,19 @@ def test_partial_uniform_heating_keeps_zero_momentum_and_reports_q():
     assert s["heatings"] == s["heating_steps"] * 20
     assert np.max(np.abs(r.state["velocities"].sum(axis=0))) < 1e-8
     assert s["q_pair"] == pytest.approx(2 * s["q"])
+
+
+def test_rare_kicks_to_all_disks_stay_gaussian_but_a_small_heated_fraction_does_not():
+    """What reproduces the paper's remark that rare heatings give the crossover.
+
+    Kicking every disk at once, even rarely (q ~ 0.1), leaves P(v) Gaussian: the cooled gas
+    is reset by Gaussian kicks that dwarf its velocities. Kicking a random 2 % of the disks
+    at the same q (a few hot disks whose energy cascades down) gives the overpopulated tail.
+    """
+    kw = dict(n=1000, phi=0.05, eta=0.8, heating="uniform", kick=1.0, collisions_per_disk=150,
+              seed=1)
+    all_disks = gg.simulate(dt=100.0, fraction=1.0, **kw).summary()
+    few_disks = gg.simulate(dt=2.0, fraction=0.02, **kw).summary()
+    assert all_disks["q"] < 0.2 and few_disks["q"] < 0.2
+    assert abs(all_disks["kurtosis"] - 3) < 0.15
+    assert few_disks["kurtosis"] > 3.5
