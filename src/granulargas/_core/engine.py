@@ -97,7 +97,7 @@ from granulargas._core.sampling import add_velocity_sample
 
 
 @nb.njit(cache=True)
-def build(pf, pi, head, ev_t, heap, slot, fpar, ipar, acc):
+def build(pf, pi, head, ev_t, heap, hkey, slot, fpar, ipar, acc):
     """(Re)build cells, all predictions and the heap for positions valid at ``acc[A_TIME]``."""
     n = pf.shape[0]
     m = ipar[I_M]
@@ -109,7 +109,7 @@ def build(pf, pi, head, ev_t, heap, slot, fpar, ipar, acc):
         cell_insert(pi, head, i, cell_of(pf[i, PF_X], pf[i, PF_Y], fpar[F_ORIGIN], inv_w, m))
     for i in range(n):
         predict(i, pf, pi, head, ev_t, fpar, ipar)
-    heap_build(heap, slot, ev_t)
+    heap_build(heap, hkey, slot, ev_t)
 
 
 @nb.njit(cache=True)
@@ -217,22 +217,42 @@ def _move_cell(i, code, pf, pi, head, fpar, ipar):
 
 @nb.njit(cache=True)
 def run_events(
-    pf, tlast, pi, head, ev_t, heap, slot, perm, kick_buf, hist, moments, prof, trace,
-    fpar, ipar, acc, cnt, rng, t_stop, collision_target, event_budget,
+    pf,
+    tlast,
+    pi,
+    head,
+    ev_t,
+    heap,
+    hkey,
+    slot,
+    perm,
+    kick_buf,
+    hist,
+    moments,
+    prof,
+    trace,
+    fpar,
+    ipar,
+    acc,
+    cnt,
+    rng,
+    t_stop,
+    collision_target,
+    event_budget,
 ):
     """Process events until ``t_stop``, ``collision_target`` or ``event_budget``.
 
     Parameters
     ----------
-    pf, pi : (N, PF_COLS) float64 and (N, PI_COLS) int64 ndarray
+    pf, pi : (N, PF_COLS) float64 and (N, PI_COLS) int32 ndarray
         Per-disk state and event data: positions (valid at each disk's local time),
         velocities, local times, predictions (see :mod:`granulargas._core.layout`).
     tlast : (N,) float64 ndarray
         Time of each disk's last pair collision (TC model).
     head : (m*m,) int64 ndarray
         First disk of each cell, -1 if empty.
-    ev_t, heap, slot : (N,) ndarray
-        Event time of each disk, and the indexed heap over them.
+    ev_t, heap, hkey, slot : (N,) ndarray
+        Event time of each disk, and the indexed heap over them (particles, keys, slots).
     perm, kick_buf : (N,) int64 and (N, 2) float64 ndarray
         Scratch space for uniform heating.
     hist, moments, prof : ndarray
@@ -270,7 +290,7 @@ def run_events(
     done = 0
     while True:
         i = heap[0]
-        t_part = ev_t[i]
+        t_part = hkey[0]
         t_heat = acc[A_HEAT_NEXT] if heat_mode > 0 else INF
         t_samp = acc[A_SAMPLE_NEXT] if ipar[I_SAMPLING] == 1 else INF
         t_glob = min(t_heat, t_samp)
@@ -291,7 +311,7 @@ def run_events(
                     cnt[C_KICKS] += n
                     # every prediction is now stale: redo all up to the next step, heapify
                     predict_all_before(t + heat_dt, pf, pi, head, ev_t, fpar, ipar)
-                    heap_build(heap, slot, ev_t)
+                    heap_build(heap, hkey, slot, ev_t)
                 else:
                     k_heat = ipar[I_HEAT_K]
                     choose_subset(perm, k_heat, rng)
@@ -301,7 +321,7 @@ def run_events(
                     for a in range(k_heat):
                         k = perm[a]
                         predict(k, pf, pi, head, ev_t, fpar, ipar)
-                        heap_update(heap, slot, ev_t, k)
+                        heap_update(heap, hkey, slot, ev_t, k)
                 cnt[C_HEAT_STEPS] += 1
                 acc[A_HEAT_NEXT] = t + heat_dt
             continue
@@ -316,7 +336,7 @@ def run_events(
             if j < 0 or pi[j, PI_COUNT] != pi[i, PI_CAND_C]:
                 cnt[C_STALE] += 1
                 predict(i, pf, pi, head, ev_t, fpar, ipar)
-                heap_update(heap, slot, ev_t, i)
+                heap_update(heap, hkey, slot, ev_t, i)
             else:
                 _advance(j, t, pf)
                 dx = pf[i, PF_X] - pf[j, PF_X]
@@ -347,9 +367,9 @@ def run_events(
                 pi[j, PI_COUNT] += 1
                 cnt[C_COLLISIONS] += 1
                 predict(i, pf, pi, head, ev_t, fpar, ipar)
-                heap_update(heap, slot, ev_t, i)
+                heap_update(heap, hkey, slot, ev_t, i)
                 predict(j, pf, pi, head, ev_t, fpar, ipar)
-                heap_update(heap, slot, ev_t, j)
+                heap_update(heap, hkey, slot, ev_t, j)
                 if tracing:
                     w = cnt[C_TRACE]
                     trace[w, 0] = t
@@ -390,7 +410,7 @@ def run_events(
                 if wall_mode > 0:
                     cnt[C_KICKS] += 1
             predict(i, pf, pi, head, ev_t, fpar, ipar)
-            heap_update(heap, slot, ev_t, i)
+            heap_update(heap, hkey, slot, ev_t, i)
             if tracing:
                 w = cnt[C_TRACE]
                 trace[w, 0] = t
@@ -406,7 +426,7 @@ def run_events(
             _move_cell(i, code, pf, pi, head, fpar, ipar)
             cnt[C_CROSSINGS] += 1
             rescan_after_crossing(i, code, pf, pi, head, ev_t, fpar, ipar)
-            heap_update(heap, slot, ev_t, i)
+            heap_update(heap, hkey, slot, ev_t, i)
 
         cnt[C_BLOCK_EVENTS] += 1
         if cnt[C_BLOCK_EVENTS] >= block:
@@ -430,7 +450,7 @@ def new_tables(n, m):
     pf[:, PF_CAND_T] = np.inf
     pf[:, PF_CROSS_T] = np.inf
     pf[:, PF_WALL_T] = np.inf
-    pi = np.zeros((n, PI_COLS), dtype=np.int64)
+    pi = np.zeros((n, PI_COLS), dtype=np.int32)
     pi[:, PI_CAND_P] = -1
     pi[:, PI_CAND_C] = 0
     pi[:, PI_CROSS] = -1

@@ -1,7 +1,7 @@
 """Column and slot numbers of the engine's packed arrays.
 
 The engine keeps per-particle data in two row-major tables, so that everything about one disk
-sits in one or two cache lines: ``pf`` (N, PF_COLS) float64 and ``pi`` (N, PI_COLS) int64. Scalar
+sits in one or two cache lines: ``pf`` (N, PF_COLS) float64 and ``pi`` (N, PI_COLS) int32. Scalar
 parameters travel in ``fpar``/``ipar``, running sums in ``acc`` and counters in ``cnt``.
 """
 
@@ -17,7 +17,8 @@ PF_CROSS_T = 6  # next cell-crossing time
 PF_WALL_T = 7  # next wall-hit time (circle)
 PF_COLS = 8
 
-# pi: per-particle integers
+# pi: per-particle integers (int32: counters only ever compared for equality, so wrapping
+# after 2**32 velocity changes would be harmless)
 PI_COUNT = 0  # velocity-change counter; a prediction made against an older value is stale
 PI_CELL = 1
 PI_NEXT = 2  # doubly linked cell list
@@ -25,7 +26,7 @@ PI_PREV = 3
 PI_CAND_P = 4  # partner of the best pair candidate (-1 none)
 PI_CAND_C = 5  # partner's counter when the candidate was predicted
 PI_CROSS = 6  # crossing code: 0 = +x, 1 = -x, 2 = +y, 3 = -y, -1 none
-PI_COLS = 7
+PI_COLS = 8  # padded: two 32-byte rows per cache line
 
 # fpar: float parameters
 F_BOX = 0  # periodic: side L; circle: container radius R

@@ -41,16 +41,27 @@ and are counted separately (``I_CANDIDATES``).
 Random numbers
 --------------
 All randomness comes from the ``numpy.random.Generator`` passed in (Numba shares its state and
-reproduces NumPy's stream). Integers are drawn as ``int(u * n)`` with ``u = rng.random()`` (about
-5 ns instead of about 50 ns for ``rng.integers`` inside Numba). ``u`` is ``m / 2**53`` with ``m``
-uniform, so each index receives either ``floor`` or ``ceil`` of ``2**53 / n`` values of ``m``: a
-relative bias of at most ``n / 2**53`` (1e-10 for n = 10^6). The event uniform ``x`` is reused:
-given ``x < p`` the value ``x / p`` is again uniform and picks the heated particle; given
-``x >= p``, ``(x - p) / (1 - p)`` picks the first collision partner. The grid of these rescaled
-values is ``2**-53 / min(p, 1 - p)``, so the index bias is at most ``n 2**-53 / min(p, 1 - p)``
-(below 1e-5 for n <= 10^7 and 1e-4 <= p <= 1 - 1e-4), and it concerns only *which label* is
-chosen, independently of the velocities; particles are exchangeable, so its effect on any pooled
-observable is of second order in that bias.
+reproduces NumPy's stream). The kernel is limited by random-number generation (about 5 ns per
+uniform, 6 ns per normal), so uniforms are drawn only where needed and reused where exact enough:
+
+* Indices are ``int(u * n)`` with ``u = rng.random()`` (about 5 ns instead of about 50 ns for
+  ``rng.integers`` inside Numba). ``u = m / 2**53`` with ``m`` uniform, so each index receives
+  ``floor`` or ``ceil`` of ``2**53 / n`` values of ``m``: a relative bias of at most
+  ``n / 2**53`` (1e-10 for n = 10^6).
+* The event uniform ``x`` also picks a particle: given ``x < p`` the value ``x / p`` is uniform
+  and picks the heated particle; given ``x >= p``, ``(x - p) / (1 - p)`` picks the first collision
+  partner. Their grid is ``2**-53 / p`` or ``2**-53 / (1 - p)``; this reuse is made only when that
+  probability is at least ``REUSE_MIN = 1e-3``, so the index bias stays below ``n 2**-53 / 1e-3``
+  (1e-6 for n = 10^7). The bias concerns only *which label* is chosen, independently of the
+  velocities, and the particles are exchangeable.
+* ``s = b / 2r`` is ``2 f - 1`` with ``f`` the leftover fraction ``y - int(y)`` of ``y = u (n - 1)``
+  that chose the second partner. ``f`` is uniform on [0, 1) on a grid of ``(n - 1) 2**-53``
+  (1e-9 for n = 10^7) and independent of the partner chosen.
+* The hard-disk acceptance uniform is likewise the leftover fraction of the uniform that chose
+  the first partner of the candidate pair (independent of both partners and of ``s``).
+
+Every guard against an index reaching ``n`` through rounding is kept although ``u < 1`` makes
+``int(u * n) <= n - 1`` hold in exact arithmetic.
 
 Sampling
 --------
@@ -94,6 +105,10 @@ S_HEATINGS = 1
 S_KINETIC_ENERGY = 2  # centre-of-mass kinetic energy at the frame
 S_SUM_V4 = 3  # sum over particles of |v - V|^4 at the frame
 N_SERIES = 4
+
+# The event uniform is reused for an index only if the probability of that event kind is at
+# least this, so that the rescaled uniform's grid is at most 2**-53 / REUSE_MIN (module docstring).
+REUSE_MIN = 1e-3
 
 # The hard-disk bound is padded by this relative amount so that rounding in |g|^2 can never
 # push a candidate above it.
@@ -285,9 +300,12 @@ def run_events(
     loss = 0.25 * (1.0 - eta * eta)
     # Kick energy in the c.o.m. frame: u.d + |d|^2 (1 - 1/N) / 2, see docs/meanfield.md.
     half_com = 0.5 * (1.0 - inv_n)
-    # Rescale the event uniform into an index (see module docstring). p_heat == 0 never heats.
-    scale_h = nf / p_heat if p_heat > 0.0 else 0.0
-    scale_c = nf / (1.0 - p_heat)
+    # Rescale the event uniform into an index where its grid stays fine (module docstring);
+    # otherwise that kind of event is rare and a fresh uniform costs nothing.
+    reuse_h = p_heat >= REUSE_MIN
+    reuse_c = 1.0 - p_heat >= REUSE_MIN
+    scale_h = nf / p_heat if reuse_h else nf
+    scale_c = nf / (1.0 - p_heat) if reuse_c else nf
     nm1 = float(n - 1)
     hard = kernel == KERNEL_HARD_DISK
 
@@ -310,7 +328,7 @@ def run_events(
         x = rng.random()
         if x < p_heat:
             # --- heating: Gaussian kick of std ``kick`` per component on a random particle.
-            kp = int(x * scale_h)
+            kp = int((x if reuse_h else rng.random()) * scale_h)
             if kp >= n:
                 kp = n - 1
             dx = kick * rng.standard_normal()
@@ -347,9 +365,13 @@ def run_events(
             istate[I_FRAMES] = frame + 1
             next_sample += sample_every
 
-        i = int((x - p_heat) * scale_c)
+        # i and, for the hard-disk acceptance test, the leftover fraction fi of its uniform
+        yi = ((x - p_heat) if reuse_c else rng.random()) * scale_c
+        i = int(yi)
+        fi = yi - i
         if i >= n:
             i = n - 1
+            fi = 0.0
         if hard:
             if collisions >= next_bound:
                 fstate[F_S2] = s2
@@ -374,14 +396,17 @@ def run_events(
                 gy = vel[i, 1] - vel[j, 1]
                 g2 = gx * gx + gy * gy
                 candidates += 1
-                u = rng.random()
-                # u <= |g| / B without a square root; ``<=`` also ends the loop in the
+                # Accept if fi <= |g| / B, without a square root; fi is uniform and independent
+                # of i, j and of the fraction that gives s. ``<=`` also ends the loop in the
                 # degenerate state where every velocity is equal (B = 0).
-                if u * u * bsq <= g2:
+                if fi * fi * bsq <= g2:
                     break
-                i = int(rng.random() * nf)
+                yi = rng.random() * nf
+                i = int(yi)
+                fi = yi - i
                 if i >= n:
                     i = n - 1
+                    fi = 0.0
         else:
             y = rng.random() * nm1
             j = int(y)

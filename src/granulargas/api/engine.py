@@ -129,8 +129,25 @@ def maxwellian(n: int, temperature: float, rng: np.random.Generator) -> np.ndarr
     return vel
 
 
-_STATE_ARRAYS = ("pf", "tlast", "pi", "head", "ev_t", "heap", "slot", "perm", "kick_buf",
-                 "hist", "moments", "prof", "fpar", "ipar", "acc", "cnt")
+_STATE_ARRAYS = (
+    "pf",
+    "tlast",
+    "pi",
+    "head",
+    "ev_t",
+    "heap",
+    "hkey",
+    "slot",
+    "perm",
+    "kick_buf",
+    "hist",
+    "moments",
+    "prof",
+    "fpar",
+    "ipar",
+    "acc",
+    "cnt",
+)
 
 
 class Engine:
@@ -171,6 +188,12 @@ class Engine:
         m, w, origin = _grid(params)
         if positions is None:
             positions = place_disks(params, rng)
+            # Number the disks along the cell grid (row by row, serpentine) so that neighbours
+            # in space are neighbours in memory: the neighbour scans then hit the cache.
+            cx = ((positions[:, 0] - origin) / w).astype(np.int64)
+            cy = ((positions[:, 1] - origin) / w).astype(np.int64)
+            cx = np.where(cy % 2 == 1, m - 1 - cx, cx)
+            positions = positions[np.lexsort((cx, cy))]
         else:
             positions = np.array(positions, dtype=np.float64)
             if positions.shape != (n, 2):
@@ -186,13 +209,23 @@ class Engine:
         pf[:, L.PF_X:L.PF_Y + 1] = positions
         pf[:, L.PF_VX:L.PF_VY + 1] = velocities
         arrays = dict(
-            pf=pf, tlast=tlast, pi=pi, head=head,
-            ev_t=np.full(n, np.inf), heap=np.arange(n, dtype=np.int64),
-            slot=np.arange(n, dtype=np.int64), perm=np.arange(n, dtype=np.int64),
-            kick_buf=np.zeros((n, 2)), hist=np.zeros(1, dtype=np.int64),
-            moments=np.zeros(10), prof=np.zeros((0, 2)),
-            fpar=np.zeros(L.F_COLS), ipar=np.zeros(L.I_COLS, dtype=np.int64),
-            acc=np.zeros(L.A_COLS), cnt=np.zeros(L.C_COLS, dtype=np.int64),
+            pf=pf,
+            tlast=tlast,
+            pi=pi,
+            head=head,
+            ev_t=np.full(n, np.inf),
+            heap=np.arange(n, dtype=np.int64),
+            hkey=np.full(n, np.inf),
+            slot=np.arange(n, dtype=np.int64),
+            perm=np.arange(n, dtype=np.int64),
+            kick_buf=np.zeros((n, 2)),
+            hist=np.zeros(1, dtype=np.int64),
+            moments=np.zeros(10),
+            prof=np.zeros((0, 2)),
+            fpar=np.zeros(L.F_COLS),
+            ipar=np.zeros(L.I_COLS, dtype=np.int64),
+            acc=np.zeros(L.A_COLS),
+            cnt=np.zeros(L.C_COLS, dtype=np.int64),
         )
         fp, ip = arrays["fpar"], arrays["ipar"]
         p = params
@@ -226,8 +259,18 @@ class Engine:
         acc[L.A_SAMPLE_NEXT] = np.inf
         engine = cls(params, arrays, rng)
         engine.reset_energy_sums()
-        _eng.build(engine.pf, engine.pi, engine.head, engine.ev_t,
-                   engine.heap, engine.slot, engine.fpar, engine.ipar, engine.acc)
+        _eng.build(
+            engine.pf,
+            engine.pi,
+            engine.head,
+            engine.ev_t,
+            engine.heap,
+            engine.hkey,
+            engine.slot,
+            engine.fpar,
+            engine.ipar,
+            engine.acc,
+        )
         return engine
 
     # -- state as data -----------------------------------------------------------------------
@@ -252,10 +295,28 @@ class Engine:
             collision_target = np.iinfo(np.int64).max
         start = time.perf_counter()
         status = _eng.run_events(
-            self.pf, self.tlast, self.pi, self.head, self.ev_t, self.heap, self.slot,
-            self.perm, self.kick_buf, self.hist, self.moments, self.prof, self.trace,
-            self.fpar, self.ipar, self.acc, self.cnt, self.rng,
-            float(t_stop), int(collision_target), int(event_budget),
+            self.pf,
+            self.tlast,
+            self.pi,
+            self.head,
+            self.ev_t,
+            self.heap,
+            self.hkey,
+            self.slot,
+            self.perm,
+            self.kick_buf,
+            self.hist,
+            self.moments,
+            self.prof,
+            self.trace,
+            self.fpar,
+            self.ipar,
+            self.acc,
+            self.cnt,
+            self.rng,
+            float(t_stop),
+            int(collision_target),
+            int(event_budget),
         )
         self.kernel_seconds += time.perf_counter() - start
         if status == L.S_STALL:
