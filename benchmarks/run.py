@@ -1,0 +1,23 @@
+"""Run every benchmark and print their tables: ``python benchmarks/run.py [--quick]``."""
+
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).parent))
+
+import bench_driven
+import bench_engine
+
+if __name__ == "__main__":
+    quick = "--quick" in sys.argv[1:]
+    print("## event-driven engine (periodic box, no heating)")
+    bench_engine.main(["--quick"] if quick else [])
+    print("\n## driven runs")
+    bench_driven.main()
+    try:
+        import bench_meanfield
+    except ImportError:
+        bench_meanfield = None
+    if bench_meanfield is not None:
+        print("\n## mean-field model")
+        bench_meanfield.main([])
