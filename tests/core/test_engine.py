@@ -139,3 +139,20 @@ def test_tc_model_prevents_the_collapse():
     e = _engine(n=400, phi=0.5, eta=0.05)
     e.run_until(collision_target=300_000)
     assert e.counter(L.C_TC) > 0
+
+
+@pytest.mark.parametrize("geometry,phi", [("periodic", 0.7), ("circle", 0.6)])
+def test_dense_systems_are_placed_on_a_melted_lattice(geometry, phi):
+    e = _engine(n=300, phi=phi, geometry=geometry)
+    assert e.min_gap() > -1e-9  # disks in contact after melting, to round-off
+    if geometry == "circle":
+        assert e.max_radius() <= e.params.box - e.params.radius
+    # melted: the velocities were re-drawn, the temperature is the requested one
+    assert e.temperature() == pytest.approx(1.0, rel=1e-12)
+    e.run_until(collision_target=10_000)
+    assert e.min_gap() > -1e-9
+
+
+def test_placement_is_reproducible():
+    a, b = _engine(seed=3, n=200, phi=0.3), _engine(seed=3, n=200, phi=0.3)
+    assert np.array_equal(a.pos, b.pos)

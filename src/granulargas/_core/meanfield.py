@@ -374,7 +374,6 @@ def run_events(
             fi = 0.0
         if hard:
             if collisions >= next_bound:
-                fstate[F_S2] = s2
                 _reset_bound(vel, fstate)
                 cx = fstate[F_CX]
                 cy = fstate[F_CY]
@@ -382,7 +381,8 @@ def run_events(
                 bsq = 4.0 * s2 * _BOUND_PAD
                 next_bound += bound_every
             # Candidate pairs accepted with probability |g| / B (B^2 = bsq); the first
-            # candidate's i comes from the event uniform, later ones from fresh uniforms.
+            # candidate's i comes from the event uniform, later ones from fresh uniforms. All
+            # candidates of this selection see the same B: nothing changes until one is accepted.
             while True:
                 y = rng.random() * nm1
                 j = int(y)

@@ -51,8 +51,16 @@ def _grid(params: SimulationParams) -> tuple[int, float, float]:
     return m, side / m, origin
 
 
+MELT_COLLISIONS_PER_DISK = 20
+
+
 def place_disks(params: SimulationParams, rng: np.random.Generator) -> np.ndarray:
-    """Random non-overlapping positions, falling back to a jittered triangular lattice."""
+    """Random non-overlapping positions.
+
+    Random sequential addition is tried first (it jams near phi = 0.55). Beyond that, disks start
+    on a jittered triangular lattice that is then melted: elastic dynamics for
+    ``MELT_COLLISIONS_PER_DISK`` collisions per disk erases the lattice order.
+    """
     periodic = params.geometry == "periodic"
     r = params.radius
     pos = np.zeros((params.n, 2))
@@ -66,7 +74,10 @@ def place_disks(params: SimulationParams, rng: np.random.Generator) -> np.ndarra
             f"phi={params.phi} cannot be placed for n={params.n} in the {params.geometry} "
             "geometry (random placement and the lattice fallback both failed); use a smaller phi"
         )
-    return lattice
+    melt = params.replace(eta=1.0, heating="none", tc=0.0, temperature=1.0)
+    engine = Engine.create(melt, rng, positions=lattice)
+    engine.run_until(collision_target=MELT_COLLISIONS_PER_DISK * params.n // 2)
+    return engine.positions()
 
 
 def _lattice(params: SimulationParams, rng: np.random.Generator) -> np.ndarray | None:
@@ -84,7 +95,7 @@ def _lattice(params: SimulationParams, rng: np.random.Generator) -> np.ndarray |
             dx, dy = box / ncol, box / nrow
             if dx < 2 * r or math.hypot(dx / 2, dy) < 2 * r:
                 return np.zeros((0, 2))
-            j, i = np.mgrid[0:nrow, 0:ncol]
+            j, i = (g.ravel() for g in np.mgrid[0:nrow, 0:ncol])
             return np.column_stack(((i + 0.5 * (j % 2) + 0.25) * dx, (j + 0.5) * dy))
         rw = box - r
         k = int(rw / a) + 1
@@ -416,7 +427,7 @@ def _check_inside(params: SimulationParams, positions: np.ndarray) -> None:
     elif np.any(positions < 0) or np.any(positions >= params.box):
         raise ValueError(f"positions must lie in [0, L) with L = {params.box:.6g}")
     gap = min_gap(positions, params.radius, params.geometry == "periodic", params.box)
-    if gap < 0:
+    if gap < -1e-9 * params.radius:  # contacts to round-off are fine, overlaps are not
         raise ValueError(f"positions: disks overlap (smallest gap {gap:.3g})")
 
 

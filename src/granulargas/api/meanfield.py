@@ -22,6 +22,7 @@ from datetime import UTC, datetime
 
 import numpy as np
 
+from granulargas import __version__
 from granulargas._core import meanfield as _k
 from granulargas._core import sampling as _s
 from granulargas.api.histogram import VelocityHistogram
@@ -385,15 +386,6 @@ def _statistics(series: np.ndarray, n: int) -> dict:
     return out
 
 
-def _version() -> str:
-    try:
-        from importlib.metadata import version
-
-        return version("granulargas")
-    except Exception:  # not installed: running from the source tree
-        return "unknown"
-
-
 def meanfield(
     params: MeanFieldParams | None = None,
     *,
@@ -584,7 +576,7 @@ def meanfield(
         },
         state={"velocities": vel},
         meta={
-            "version": _version(),
+            "version": __version__,
             "created": datetime.now(UTC).isoformat(timespec="seconds"),
             "wall_time_s": wall,
             "compile_time_s": compile_time,
