@@ -541,6 +541,7 @@ def meanfield(
     else:
         a2_theory = float("nan")  # no theory quoted: Sonine needs small kicks (large q)
 
+    stats = _statistics(series, n)
     scalars = {
         "q": q_pair / 2.0,
         "q_pair": q_pair,
@@ -549,8 +550,9 @@ def meanfield(
         "warmup_collisions": warmup,
         "warmup_heatings": warmup_heatings,
         "temperature": temperature,
-        **_statistics(series, n),
+        "temperature_stderr": stats["temperature_stderr"],
         "temperature_theory": t_theory,
+        "a2_stderr": stats["a2_stderr"],
         "a2_theory": a2_theory,
         "kinetic_energy_initial": ke_initial,
         "kinetic_energy_final": float(_s.kinetic_energy_com(vel)),

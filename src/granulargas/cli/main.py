@@ -5,8 +5,10 @@ from __future__ import annotations
 import click
 
 from granulargas import __version__
+from granulargas.cli.meanfield import meanfield_command
 from granulargas.cli.output import cli_errors, print_summary
 from granulargas.cli.run import run_command
+from granulargas.cli.sweep import sweep_command
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -28,6 +30,8 @@ def analyze_command(path, as_json):
 
 
 cli.add_command(run_command)
+cli.add_command(meanfield_command, "meanfield")
+cli.add_command(sweep_command, "sweep")
 
 
 def main():

@@ -10,7 +10,8 @@ import sys
 import click
 
 
-def _fmt(value) -> str:
+def fmt_value(value) -> str:
+    """A number as the CLI's tables print it."""
     if isinstance(value, float):
         if math.isnan(value) or math.isinf(value):
             return str(value)
@@ -28,7 +29,7 @@ def print_summary(summary: dict, as_json: bool, title: str = "summary") -> None:
     width = max((len(k) for k in summary), default=0)
     click.echo(title)
     for key, value in summary.items():
-        click.echo(f"  {key:<{width}}  {_fmt(value)}")
+        click.echo(f"  {key:<{width}}  {fmt_value(value)}")
 
 
 def cli_errors(func):

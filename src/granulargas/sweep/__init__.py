@@ -1,0 +1,26 @@
+"""Parameter sweeps: a grid of (parameters, seed) tasks, one result file each.
+
+Serial, on a local pool of worker processes, or on any Dask scheduler (a SLURM cluster through
+dask-jobqueue, for instance). Every task is named by a hash of its parameters and seed and
+writes its file atomically, so an interrupted sweep resumes by running only what is missing;
+seeds derive from one root seed with :class:`numpy.random.SeedSequence`, so results do not
+depend on how many workers ran them or in which order. See ``docs/sweeps.md``.
+"""
+
+from granulargas.sweep.runner import SweepReport, plan_sweep, run_sweep
+from granulargas.sweep.spec import SweepSpec, load_spec
+from granulargas.sweep.table import rebuild_summary
+from granulargas.sweep.tasks import Task, derive_seed, run_task, task_key
+
+__all__ = [
+    "SweepReport",
+    "SweepSpec",
+    "Task",
+    "derive_seed",
+    "load_spec",
+    "plan_sweep",
+    "rebuild_summary",
+    "run_sweep",
+    "run_task",
+    "task_key",
+]

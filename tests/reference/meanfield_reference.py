@@ -1,0 +1,234 @@
+"""Slow plain-Python reference of the mean-field kernel in ``granulargas._core.meanfield``.
+
+It implements the same event rules, consumes the same random stream in the same order and uses
+the same floating-point expressions, so that on a small system it reproduces the compiled kernel
+*bit for bit*: velocities, counters, energy sums, histogram, power sums and series. It is written
+as one naive loop over events with nothing precomputed beyond what the rules need, and it can
+record every event, which the tests use to check each collision against eq. (1) of the paper in
+its geometric form.
+
+Arrays are the kernel's: ``istate``/``fstate`` laid out by the ``I_*``/``F_*`` constants,
+``series`` by the ``S_*`` constants, ``hist``/``moments`` as in ``granulargas._core.sampling``.
+"""
+
+from __future__ import annotations
+
+import math
+
+from granulargas._core import meanfield as k
+from granulargas._core import sampling as s
+
+BOUND_PAD = 1.0 + 1e-12
+
+
+def reset_bound(vel, fstate):
+    """Centre-of-mass velocity and exact max |v - c|^2, as the kernel's bound reset."""
+    n = vel.shape[0]
+    cx = 0.0
+    cy = 0.0
+    for i in range(n):
+        cx += float(vel[i, 0])
+        cy += float(vel[i, 1])
+    cx /= n
+    cy /= n
+    s2 = 0.0
+    for i in range(n):
+        dx = float(vel[i, 0]) - cx
+        dy = float(vel[i, 1]) - cy
+        s2 = max(s2, dx * dx + dy * dy)
+    fstate[k.F_CX] = cx
+    fstate[k.F_CY] = cy
+    fstate[k.F_S2] = s2
+
+
+def init_state(vel, istate, fstate, next_sample, bound_every):
+    """Reference of ``granulargas._core.meanfield.init_state``."""
+    px = 0.0
+    py = 0.0
+    for i in range(vel.shape[0]):
+        px += float(vel[i, 0])
+        py += float(vel[i, 1])
+    fstate[k.F_PX] = px
+    fstate[k.F_PY] = py
+    istate[k.I_NEXT_SAMPLE] = next_sample
+    reset_bound(vel, fstate)
+    istate[k.I_NEXT_BOUND] = istate[k.I_COLLISIONS] + bound_every
+
+
+def sample_frame(vel, hist, lo, inv_width, moments):
+    """All velocities in the c.o.m. frame into ``hist``/``moments``; returns this frame's sums."""
+    n = vel.shape[0]
+    cx = 0.0
+    cy = 0.0
+    for i in range(n):
+        cx += float(vel[i, 0])
+        cy += float(vel[i, 1])
+    cx /= n
+    cy /= n
+    f_v2 = 0.0
+    f_v4 = 0.0
+    for i in range(n):
+        vx = float(vel[i, 0]) - cx
+        vy = float(vel[i, 1]) - cy
+        for comp in (vx, vy):
+            b = math.floor((comp - lo) * inv_width)
+            if 0 <= b < hist.shape[0]:
+                hist[b] += 1
+            else:
+                moments[s.M_OUTSIDE] += 1.0
+        vx2 = vx * vx
+        vy2 = vy * vy
+        v2 = vx2 + vy2
+        moments[s.M_COUNT] += 1.0
+        moments[s.M_VX] += vx
+        moments[s.M_VY] += vy
+        moments[s.M_VX2] += vx2
+        moments[s.M_VY2] += vy2
+        moments[s.M_VX4] += vx2 * vx2
+        moments[s.M_VY4] += vy2 * vy2
+        moments[s.M_V2] += v2
+        moments[s.M_V4] += v2 * v2
+        f_v2 += v2
+        f_v4 += v2 * v2
+    return f_v2, f_v4
+
+
+def _index(u, scale, n):
+    i = int(u * scale)
+    return n - 1 if i >= n else i
+
+
+def _index_and_fraction(u, scale, n):
+    y = u * scale
+    i = int(y)
+    if i >= n:
+        return n - 1, 0.0
+    return i, y - i
+
+
+def _partner(rng, i, n):
+    """Second particle uniform over j != i, and the leftover fraction of its uniform."""
+    y = rng.random() * float(n - 1)
+    j = int(y)
+    frac = y - j
+    if j > n - 2:
+        j, frac = n - 2, 0.0
+    if j >= i:
+        j += 1
+    return j, frac
+
+
+def run_reference(
+    vel,
+    rng,
+    max_collisions,
+    p_heat,
+    kick,
+    eta,
+    kernel,
+    bound_every,
+    sample_every,
+    istate,
+    fstate,
+    hist,
+    lo,
+    inv_width,
+    moments,
+    series,
+    log=None,
+):
+    """Reference of ``granulargas._core.meanfield.run_events`` (same arguments).
+
+    ``log``, if a list, receives one tuple per event: ``("heat", k, dx, dy)`` or
+    ``("collide", i, j, s, candidates_examined)`` with ``s = b / 2r``.
+    """
+    n = vel.shape[0]
+    inv_n = 1.0 / n
+    hard = kernel == k.KERNEL_HARD_DISK
+    done = 0
+    while done < max_collisions:
+        x = rng.random()
+        if x < p_heat:
+            # the event uniform picks the particle unless heatings are rare (kernel docstring)
+            if p_heat >= k.REUSE_MIN:
+                kp = _index(x, n / p_heat, n)
+            else:
+                kp = _index(rng.random(), float(n), n)
+            dx = kick * rng.standard_normal()
+            dy = kick * rng.standard_normal()
+            # Energy change in the centre-of-mass frame (see docs/meanfield.md).
+            ux = float(vel[kp, 0]) - fstate[k.F_PX] * inv_n
+            uy = float(vel[kp, 1]) - fstate[k.F_PY] * inv_n
+            fstate[k.F_INJECTED] += ux * dx + uy * dy + 0.5 * (1.0 - inv_n) * (dx * dx + dy * dy)
+            vel[kp, 0] += dx
+            vel[kp, 1] += dy
+            fstate[k.F_PX] += dx
+            fstate[k.F_PY] += dy
+            istate[k.I_HEATINGS] += 1
+            if hard:
+                ex = float(vel[kp, 0]) - fstate[k.F_CX]
+                ey = float(vel[kp, 1]) - fstate[k.F_CY]
+                fstate[k.F_S2] = max(fstate[k.F_S2], ex * ex + ey * ey)
+            if log is not None:
+                log.append(("heat", kp, dx, dy))
+            continue
+
+        if istate[k.I_COLLISIONS] == istate[k.I_NEXT_SAMPLE]:
+            frame = istate[k.I_FRAMES]
+            if frame >= series.shape[0]:
+                raise IndexError("meanfield: series capacity exceeded")
+            f_v2, f_v4 = sample_frame(vel, hist, lo, inv_width, moments)
+            series[frame, k.S_COLLISIONS] = istate[k.I_COLLISIONS]
+            series[frame, k.S_HEATINGS] = istate[k.I_HEATINGS]
+            series[frame, k.S_KINETIC_ENERGY] = 0.5 * f_v2
+            series[frame, k.S_SUM_V4] = f_v4
+            istate[k.I_FRAMES] += 1
+            istate[k.I_NEXT_SAMPLE] += sample_every
+
+        if 1.0 - p_heat >= k.REUSE_MIN:
+            i, fi = _index_and_fraction(x - p_heat, n / (1.0 - p_heat), n)
+        else:
+            i, fi = _index_and_fraction(rng.random(), float(n), n)
+        examined = 0
+        if hard:
+            if istate[k.I_COLLISIONS] >= istate[k.I_NEXT_BOUND]:
+                reset_bound(vel, fstate)
+                istate[k.I_NEXT_BOUND] += bound_every
+            bound_sq = 4.0 * fstate[k.F_S2] * BOUND_PAD  # B^2, B = 2 max |v - c|
+            while True:
+                j, frac = _partner(rng, i, n)
+                gx = float(vel[i, 0]) - float(vel[j, 0])
+                gy = float(vel[i, 1]) - float(vel[j, 1])
+                g2 = gx * gx + gy * gy
+                examined += 1
+                if fi * fi * bound_sq <= g2:  # accept with probability |g| / B
+                    break
+                i, fi = _index_and_fraction(rng.random(), float(n), n)
+        else:
+            j, frac = _partner(rng, i, n)
+            gx = float(vel[i, 0]) - float(vel[j, 0])
+            gy = float(vel[i, 1]) - float(vel[j, 1])
+            g2 = gx * gx + gy * gy
+            examined = 1
+        istate[k.I_CANDIDATES] += examined
+
+        sin_t = 2.0 * frac - 1.0
+        cos2 = 1.0 - sin_t * sin_t
+        cs = sin_t * math.sqrt(cos2)
+        half = 0.5 * (1.0 + eta)
+        ddx = half * (cos2 * gx + cs * gy)
+        ddy = half * (cos2 * gy - cs * gx)
+        vel[i, 0] -= ddx
+        vel[i, 1] -= ddy
+        vel[j, 0] += ddx
+        vel[j, 1] += ddy
+        fstate[k.F_DISSIPATED] += 0.25 * (1.0 - eta * eta) * g2 * cos2
+        istate[k.I_COLLISIONS] += 1
+        if hard:
+            for p in (i, j):
+                ex = float(vel[p, 0]) - fstate[k.F_CX]
+                ey = float(vel[p, 1]) - fstate[k.F_CY]
+                fstate[k.F_S2] = max(fstate[k.F_S2], ex * ex + ey * ey)
+        if log is not None:
+            log.append(("collide", i, j, sin_t, examined))
+        done += 1
