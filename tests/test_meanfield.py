@@ -92,18 +92,21 @@ def test_kernel_matches_reference_bit_for_bit(kernel, q_pair, collisions):
     assert out[0][1][k.I_FRAMES] == collisions // every
 
 
-def test_accumulate_frame_is_the_shared_accumulator_bit_for_bit():
+def test_shared_accumulator_against_numpy():
+    """The sampling accumulator against np.histogram and NumPy power sums."""
     _, vel = _fresh(500, 3, scale=3.0)
     vel += 0.3  # non-zero centre of mass, some samples outside the range
     h1, lo, inv_w, m1, _ = _buffers(0, nbins=33, vmax=7.0)
-    h2, m2 = h1.copy(), m1.copy()
-    for _ in range(3):
-        s.accumulate_all(vel, h1, lo, inv_w, m1)
-        f_v2, _ = k.accumulate_frame(vel, h2, lo, inv_w, m2)
-        vel = vel * 1.1
-    assert np.array_equal(h1, h2) and np.array_equal(m1, m2)
-    assert m1[s.M_OUTSIDE] > 0
-    assert f_v2 / 2 == s.kinetic_energy_com(vel / 1.1)
+    f_v2, _ = s.accumulate_all(vel, h1, lo, inv_w, m1)
+    c = vel - vel.mean(axis=0)
+    edges = lo + np.arange(34) / inv_w
+    expected, _ = np.histogram(c.ravel(), bins=edges)
+    assert np.array_equal(h1, expected)
+    assert m1[s.M_OUTSIDE] == c.size - expected.sum() > 0
+    assert m1[s.M_COUNT] == 500
+    np.testing.assert_allclose(m1[s.M_VX4], np.sum(c[:, 0] ** 4), rtol=1e-12)
+    np.testing.assert_allclose(m1[s.M_V4], np.sum(np.sum(c**2, axis=1) ** 2), rtol=1e-12)
+    assert f_v2 / 2 == pytest.approx(s.kinetic_energy_com(vel), rel=1e-13)
 
 
 def test_each_collision_is_eq1_with_random_impact_parameter():

@@ -93,7 +93,7 @@ from granulargas._core.layout import (
     S_TIME,
     S_TRACE_FULL,
 )
-from granulargas._core.sampling import add_velocity_sample
+from granulargas._core.sampling import accumulate_rows
 
 
 @nb.njit(cache=True)
@@ -145,7 +145,8 @@ def _integrate_energy(acc, t, n):
 
 
 @nb.njit(cache=True)
-def _sample(t, pf, hist, moments, prof, fpar, ipar):
+def _sample(t, pf, buf, hist, moments, prof, fpar, ipar):
+    """One sampling instant: gather the sampled disks' c.o.m.-frame velocities, then bin them."""
     n = pf.shape[0]
     cx = 0.0
     cy = 0.0
@@ -154,14 +155,13 @@ def _sample(t, pf, hist, moments, prof, fpar, ipar):
         cy += pf[i, PF_VY]
     cx /= n
     cy /= n
-    lo = fpar[F_HIST_LO]
-    inv_w = fpar[F_HIST_INVW]
     ring = ipar[I_RING] == 1
     r_in2 = fpar[F_RING_IN2]
     r_out2 = fpar[F_RING_OUT2]
     nprof = prof.shape[0]
     need_r = ring or nprof > 0
     inv_dr = 1.0 / fpar[F_PROF_DR] if nprof > 0 else 0.0
+    count = 0
     for i in range(n):
         vx = pf[i, PF_VX] - cx
         vy = pf[i, PF_VY] - cy
@@ -177,7 +177,10 @@ def _sample(t, pf, hist, moments, prof, fpar, ipar):
                     prof[k, 1] += vx * vx + vy * vy
             if ring and not (r_in2 < r2 <= r_out2):
                 continue
-        add_velocity_sample(vx, vy, hist, lo, inv_w, moments)
+        buf[count, 0] = vx
+        buf[count, 1] = vy
+        count += 1
+    accumulate_rows(buf, count, 0.0, 0.0, hist, fpar[F_HIST_LO], fpar[F_HIST_INVW], moments)
 
 
 @nb.njit(cache=True)
@@ -301,7 +304,7 @@ def run_events(
             t = t_glob
             acc[A_TIME] = t
             if t_samp <= t_heat:
-                _sample(t, pf, hist, moments, prof, fpar, ipar)
+                _sample(t, pf, kick_buf, hist, moments, prof, fpar, ipar)
                 cnt[C_SAMPLES] += 1
                 acc[A_SAMPLE_NEXT] = t + fpar[F_SAMPLE_DT]
             else:

@@ -164,77 +164,6 @@ def _reset_bound(vel, fstate):
 
 
 @nb.njit(cache=True)
-def accumulate_frame(vel, hist, lo, inv_width, moments):
-    """Add all velocities, in the centre-of-mass frame, to ``hist`` and ``moments``.
-
-    Bit-for-bit the same update as :func:`granulargas._core.sampling.accumulate_all` (same
-    binning expression, same order of every floating-point addition), but the power sums are
-    carried in local scalars and written back once. Updating ``moments[k]`` in the loop, next to
-    the ``hist[k] += 1`` stores that the compiler cannot prove to be elsewhere in memory, costs
-    about 60-100 ns per particle here instead of about 4 ns; at the default of one frame every
-    N/2 collisions that alone would cap the model at a few million collisions per second.
-
-    Returns
-    -------
-    sum_v2, sum_v4 : float
-        ``sum |v - V|^2`` and ``sum |v - V|^4`` of this frame alone (``sum_v2 / 2`` is the
-        centre-of-mass kinetic energy, summed in the order of ``kinetic_energy_com``).
-    """
-    cx, cy = _s.centre_of_mass_velocity(vel)
-    nbins = hist.shape[0]
-    m_count = moments[_s.M_COUNT]
-    m_vx = moments[_s.M_VX]
-    m_vy = moments[_s.M_VY]
-    m_vx2 = moments[_s.M_VX2]
-    m_vy2 = moments[_s.M_VY2]
-    m_vx4 = moments[_s.M_VX4]
-    m_vy4 = moments[_s.M_VY4]
-    m_v2 = moments[_s.M_V2]
-    m_v4 = moments[_s.M_V4]
-    m_out = moments[_s.M_OUTSIDE]
-    f_v2 = 0.0
-    f_v4 = 0.0
-    for i in range(vel.shape[0]):
-        vx = vel[i, 0] - cx
-        vy = vel[i, 1] - cy
-        k = int(np.floor((vx - lo) * inv_width))
-        if 0 <= k < nbins:
-            hist[k] += 1
-        else:
-            m_out += 1.0
-        k = int(np.floor((vy - lo) * inv_width))
-        if 0 <= k < nbins:
-            hist[k] += 1
-        else:
-            m_out += 1.0
-        vx2 = vx * vx
-        vy2 = vy * vy
-        v2 = vx2 + vy2
-        m_count += 1.0
-        m_vx += vx
-        m_vy += vy
-        m_vx2 += vx2
-        m_vy2 += vy2
-        m_vx4 += vx2 * vx2
-        m_vy4 += vy2 * vy2
-        m_v2 += v2
-        m_v4 += v2 * v2
-        f_v2 += v2
-        f_v4 += v2 * v2
-    moments[_s.M_COUNT] = m_count
-    moments[_s.M_VX] = m_vx
-    moments[_s.M_VY] = m_vy
-    moments[_s.M_VX2] = m_vx2
-    moments[_s.M_VY2] = m_vy2
-    moments[_s.M_VX4] = m_vx4
-    moments[_s.M_VY4] = m_vy4
-    moments[_s.M_V2] = m_v2
-    moments[_s.M_V4] = m_v4
-    moments[_s.M_OUTSIDE] = m_out
-    return f_v2, f_v4
-
-
-@nb.njit(cache=True)
 def run_events(
     vel,
     rng,
@@ -357,7 +286,7 @@ def run_events(
             frame = istate[I_FRAMES]
             if frame >= series.shape[0]:
                 raise IndexError("meanfield: series capacity exceeded")
-            sum_v2, sum_v4 = accumulate_frame(vel, hist, lo, inv_width, moments)
+            sum_v2, sum_v4 = _s.accumulate_all(vel, hist, lo, inv_width, moments)
             series[frame, S_COLLISIONS] = collisions
             series[frame, S_HEATINGS] = heatings
             series[frame, S_KINETIC_ENERGY] = 0.5 * sum_v2

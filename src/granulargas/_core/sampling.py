@@ -41,32 +41,70 @@ def new_moments():
     return np.zeros(N_MOMENTS, dtype=np.float64)
 
 
-@nb.njit(cache=True, inline="always")
-def _bin_component(v, hist, lo, inv_width, moments):
-    k = int(np.floor((v - lo) * inv_width))
-    if 0 <= k < hist.shape[0]:
-        hist[k] += 1
-    else:
-        moments[M_OUTSIDE] += 1.0
+@nb.njit(cache=True)
+def accumulate_rows(v, count, cx, cy, hist, lo, inv_width, moments):
+    """Add the velocities ``v[:count] - (cx, cy)`` to a histogram and the power sums.
 
+    The power sums are carried in local scalars and written back once: updating ``moments[k]``
+    inside the loop, next to ``hist[k] += 1`` stores that the compiler cannot prove to be
+    elsewhere in memory, costs 60-100 ns per particle instead of about 4 ns.
 
-@nb.njit(cache=True, inline="always")
-def add_velocity_sample(vx, vy, hist, lo, inv_width, moments):
-    """Add one particle's velocity (already in the frame wanted) to a histogram and power sums."""
-    _bin_component(vx, hist, lo, inv_width, moments)
-    _bin_component(vy, hist, lo, inv_width, moments)
-    vx2 = vx * vx
-    vy2 = vy * vy
-    v2 = vx2 + vy2
-    moments[M_COUNT] += 1.0
-    moments[M_VX] += vx
-    moments[M_VY] += vy
-    moments[M_VX2] += vx2
-    moments[M_VY2] += vy2
-    moments[M_VX4] += vx2 * vx2
-    moments[M_VY4] += vy2 * vy2
-    moments[M_V2] += v2
-    moments[M_V4] += v2 * v2
+    Returns
+    -------
+    sum_v2, sum_v4 : float
+        sum |v - c|^2 and sum |v - c|^4 over these rows alone.
+    """
+    nbins = hist.shape[0]
+    m_count = moments[M_COUNT]
+    m_vx = moments[M_VX]
+    m_vy = moments[M_VY]
+    m_vx2 = moments[M_VX2]
+    m_vy2 = moments[M_VY2]
+    m_vx4 = moments[M_VX4]
+    m_vy4 = moments[M_VY4]
+    m_v2 = moments[M_V2]
+    m_v4 = moments[M_V4]
+    m_out = moments[M_OUTSIDE]
+    f_v2 = 0.0
+    f_v4 = 0.0
+    for i in range(count):
+        vx = v[i, 0] - cx
+        vy = v[i, 1] - cy
+        k = int(np.floor((vx - lo) * inv_width))
+        if 0 <= k < nbins:
+            hist[k] += 1
+        else:
+            m_out += 1.0
+        k = int(np.floor((vy - lo) * inv_width))
+        if 0 <= k < nbins:
+            hist[k] += 1
+        else:
+            m_out += 1.0
+        vx2 = vx * vx
+        vy2 = vy * vy
+        v2 = vx2 + vy2
+        m_count += 1.0
+        m_vx += vx
+        m_vy += vy
+        m_vx2 += vx2
+        m_vy2 += vy2
+        m_vx4 += vx2 * vx2
+        m_vy4 += vy2 * vy2
+        m_v2 += v2
+        m_v4 += v2 * v2
+        f_v2 += v2
+        f_v4 += v2 * v2
+    moments[M_COUNT] = m_count
+    moments[M_VX] = m_vx
+    moments[M_VY] = m_vy
+    moments[M_VX2] = m_vx2
+    moments[M_VY2] = m_vy2
+    moments[M_VX4] = m_vx4
+    moments[M_VY4] = m_vy4
+    moments[M_V2] = m_v2
+    moments[M_V4] = m_v4
+    moments[M_OUTSIDE] = m_out
+    return f_v2, f_v4
 
 
 @nb.njit(cache=True)
@@ -83,10 +121,12 @@ def centre_of_mass_velocity(vel):
 
 @nb.njit(cache=True)
 def accumulate_all(vel, hist, lo, inv_width, moments):
-    """Add every particle's velocity, taken in the centre-of-mass frame, to the accumulators."""
+    """Add every particle's velocity, in the centre-of-mass frame, to the accumulators.
+
+    Returns the frame's own sum |v - V|^2 and sum |v - V|^4 (see :func:`accumulate_rows`).
+    """
     cx, cy = centre_of_mass_velocity(vel)
-    for i in range(vel.shape[0]):
-        add_velocity_sample(vel[i, 0] - cx, vel[i, 1] - cy, hist, lo, inv_width, moments)
+    return accumulate_rows(vel, vel.shape[0], cx, cy, hist, lo, inv_width, moments)
 
 
 @nb.njit(cache=True)
