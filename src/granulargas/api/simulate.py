@@ -330,6 +330,7 @@ class Simulation:
             scalars["q"] = 0.5 * q_pair
             scalars["q_pair"] = q_pair
             scalars["heatings_sampled"] = kicks_s
+            scalars["heating_rate"] = kicks_s / (p.n * span) if span > 0 else math.nan
         if p.geometry == "periodic":
             pressure = (p.n * t_mean + e.acc[L.A_VIRIAL] / (2.0 * span)) / area if span > 0 \
                 else math.nan
