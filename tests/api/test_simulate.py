@@ -199,11 +199,12 @@ def test_histograms_of_two_seeds_merge_exactly():
     (dict(collisions=10, time=1.0), "at most one run length"),
     (dict(samples=-1), "samples must be an integer >= 0"),
     (dict(eta=-0.1), "eta must be in [0.0, 1.0]"),
+    (dict(heating="uniform", dt=1.0, eta=1.0), "has no steady state"),
     (dict(geometry="square"), "geometry must be one of"),
 ])
 def test_bad_parameters(kw, needle):
     with pytest.raises(ValueError) as exc:
-        gg.SimulationParams(n=100, phi=0.1, **kw)
+        gg.SimulationParams(**{"n": 100, "phi": 0.1, "eta": 0.8, **kw})
     assert needle in str(exc.value)
 
 

@@ -133,7 +133,8 @@ BAD = [
     ),
     (
         "inconsistent point",
-        "root_seed = 1\n[fixed]\nn = 20\nphi = 0.1\n[grid]\nheating = ['none', 'boundary']",
+        "root_seed = 1\n[fixed]\nn = 20\nphi = 0.1\neta = 0.8\n"
+        "[grid]\nheating = ['none', 'boundary']",
         ["heating", "geometry"],
     ),
     (

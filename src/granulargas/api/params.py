@@ -112,6 +112,11 @@ class SimulationParams:
         require_choice("geometry", self.geometry, GEOMETRIES)
         require_choice("heating", self.heating, HEATINGS)
         require_choice("wall_kick", self.wall_kick, WALL_KICKS)
+        if self.heating != "none" and self.eta == 1.0:
+            raise ValueError(
+                "heating with eta = 1 has no steady state (the energy grows without bound): "
+                "give eta in [0, 1)"
+            )
         if self.heating == "uniform" and self.geometry != "periodic":
             raise ValueError("heating='uniform' needs geometry='periodic'")
         if self.heating == "boundary" and self.geometry != "circle":
