@@ -7,9 +7,24 @@ reproduction of the figures of van Zon & MacKintosh, PRL 93, 038001 (2004).
 
 __version__ = "0.1.0"
 
+from granulargas.api.engine import StallError
+from granulargas.api.meanfield import MeanFieldParams, meanfield
 from granulargas.api.params import SimulationParams
 from granulargas.api.result import Result
-from granulargas.api.simulate import Simulation, simulate
-from granulargas.io.hdf5 import load, save
+from granulargas.api.simulate import Interrupted, Simulation, simulate
+from granulargas.io.hdf5 import ResultFileError, load, save
 
-__all__ = ["Result", "Simulation", "SimulationParams", "__version__", "load", "save", "simulate"]
+__all__ = [
+    "Interrupted",
+    "MeanFieldParams",
+    "Result",
+    "ResultFileError",
+    "Simulation",
+    "SimulationParams",
+    "StallError",
+    "__version__",
+    "load",
+    "meanfield",
+    "save",
+    "simulate",
+]
