@@ -91,7 +91,8 @@ def parse_warmup(value):
 @click.option("-o", "--output", type=click.Path(dir_okay=False), default=None,
               help="Write the result file (HDF5) here.")
 @click.option("--checkpoint", type=click.Path(dir_okay=False), default=None,
-              help="Checkpoint file (written periodically and on Ctrl-C/SIGTERM).")
+              help="Checkpoint file, written periodically and on Ctrl-C/SIGTERM "
+                   "[OUTPUT.ckpt when -o is given; removed after success].")
 @click.option("--checkpoint-every", type=float, default=None,
               help="Seconds of wall time between checkpoints. [300]")
 @click.option("--resume", is_flag=True, default=None, help="Continue from --checkpoint.")
@@ -119,14 +120,18 @@ def run_command(config, as_json, **options):
     params["warmup"] = parse_warmup(values.get("warmup"))
     p = SimulationParams(**params)
     resume = bool(values.get("resume", False))
-    if resume and not values.get("checkpoint"):
-        raise ValueError("--resume needs --checkpoint FILE")
+    checkpoint = values.get("checkpoint")
+    auto_checkpoint = checkpoint is None and values.get("output") is not None
+    if auto_checkpoint:  # so that an interrupted run with -o FILE loses nothing either
+        checkpoint = str(values["output"]) + ".ckpt"
+    if resume and checkpoint is None:
+        raise ValueError("--resume needs --checkpoint FILE (or -o FILE)")
     progress = values.get("progress")
     if progress is None:
         progress = sys.stderr.isatty()
     try:
         result = simulate(p, values.get("seed"), progress=progress,
-                          checkpoint=values.get("checkpoint"), resume=resume,
+                          checkpoint=checkpoint, resume=resume,
                           checkpoint_every=float(values.get("checkpoint_every", 300.0)),
                           output=values.get("output"))
     except Interrupted as exc:
@@ -134,6 +139,8 @@ def run_command(config, as_json, **options):
             if exc.checkpoint else " (no --checkpoint given: nothing saved)"
         click.echo(f"interrupted{where}", err=True)
         sys.exit(130)
+    if auto_checkpoint:
+        Path(checkpoint).unlink(missing_ok=True)
     summary = summarize(result)
     if values.get("output"):
         summary["output"] = str(Path(values["output"]))
