@@ -7,6 +7,7 @@ import click
 from granulargas import __version__
 from granulargas.cli.meanfield import meanfield_command
 from granulargas.cli.output import cli_errors, print_summary
+from granulargas.cli.reproduce import export_command, movie_command, reproduce_command
 from granulargas.cli.run import run_command
 from granulargas.cli.sweep import sweep_command
 
@@ -32,6 +33,9 @@ def analyze_command(path, as_json):
 cli.add_command(run_command)
 cli.add_command(meanfield_command, "meanfield")
 cli.add_command(sweep_command, "sweep")
+cli.add_command(reproduce_command, "reproduce")
+cli.add_command(movie_command, "movie")
+cli.add_command(export_command, "export")
 
 
 def main():

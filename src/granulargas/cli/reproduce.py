@@ -1,0 +1,101 @@
+"""``granulargas reproduce``, ``granulargas movie`` and ``granulargas export``.
+
+The lead registers the three commands in :mod:`granulargas.cli.main`::
+
+    from granulargas.cli.reproduce import export_command, movie_command, reproduce_command
+    cli.add_command(reproduce_command)
+    cli.add_command(movie_command)
+    cli.add_command(export_command)
+"""
+
+from __future__ import annotations
+
+import os
+import time
+
+import click
+
+from granulargas.cli.output import cli_errors
+
+
+def _default_workers() -> int:
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+@click.command("reproduce",
+               short_help="Re-create every figure of the paper and the reproduction table.")
+@click.option("--quick/--full", "quick", default=True,
+              help="Reduced statistics (minutes) or publication quality (10^6 samples per "
+                   "curve). [quick]")
+@click.option("--tiny", is_flag=True, hidden=True, help="Test resolution (seconds).")
+@click.option("-o", "--output", "outdir", default="reproduction", show_default=True,
+              type=click.Path(file_okay=False), help="Output directory (runs are cached in "
+                                                     "DIR/runs and reused).")
+@click.option("--workers", type=int, default=None,
+              help="Worker processes for the runs. [all CPUs available]")
+@click.option("--only", default=None, help="Comma-separated subset, e.g. 'fig2,fig4'.")
+@click.option("--seed", type=int, default=None, help="Root seed of every run. [2004]")
+@click.option("-q", "--quiet", is_flag=True, help="Only print the summary.")
+@cli_errors
+def reproduce_command(quick, tiny, outdir, workers, only, seed, quiet):
+    """Re-create Figs. 1-5 of van Zon & MacKintosh (PRL 2004) and the reproduction table.
+
+    Writes fig1.png/.pdf ... fig5.png/.pdf, REPRODUCTION.md, reproduction.json and
+    checks.json into the output directory.
+    """
+    from granulargas.figures.common import Settings
+    from granulargas.figures.reproduce import reproduce
+
+    settings = Settings.tiny() if tiny else (Settings.quick() if quick else Settings.full())
+    if seed is not None:
+        settings = settings.replace(seed=seed)
+    workers = _default_workers() if workers is None else workers
+    if workers < 1:
+        raise ValueError(f"--workers must be >= 1, got {workers}")
+    names = [s for s in only.split(",") if s.strip()] if only else None
+    t0 = time.perf_counter()
+    log = (lambda line: None) if quiet else click.echo
+    out = reproduce(outdir, settings, workers=workers, only=names, log=log)
+    rows = out["rows"]
+    n_ok = sum(r["agrees"] for r in rows)
+    click.echo(f"{n_ok} of {len(rows)} statements agree; see {outdir}/REPRODUCTION.md")
+    for r in rows:
+        if not r["agrees"]:
+            click.echo(f"  disagrees: {r['figure']}: {r['statement']}")
+    click.echo(f"{settings.name} reproduction finished in {time.perf_counter() - t0:.1f} s "
+               f"({workers} worker(s))")
+
+
+@click.command("movie", short_help="Animate the snapshots of a result file (GIF).")
+@click.argument("result", type=click.Path(dir_okay=False, exists=True))
+@click.option("-o", "--output", "path", required=True, type=click.Path(dir_okay=False),
+              help="Output file: .gif (Pillow) or .mp4 (needs ffmpeg).")
+@click.option("--fps", type=float, default=8.0, show_default=True, help="Frames per second.")
+@click.option("--dpi", type=int, default=80, show_default=True, help="Frame resolution.")
+@cli_errors
+def movie_command(result, path, fps, dpi):
+    """Animate the snapshots of a result file (e.g. the Fig. 1 run forming a cluster)."""
+    from granulargas.figures.movie import write_movie
+    from granulargas.io.hdf5 import load
+
+    res = load(result)
+    write_movie(res, path, fps=fps, dpi=dpi)
+    click.echo(f"wrote {path} ({len(res.snapshots.get('time', []))} frames)")
+
+
+@click.command("export")
+@click.argument("result", type=click.Path(dir_okay=False, exists=True))
+@click.option("-o", "--output", "path", required=True, type=click.Path(dir_okay=False),
+              help="Output file (extended XYZ, e.g. run.xyz).")
+@cli_errors
+def export_command(result, path):
+    """Write the snapshots of a result file as extended XYZ frames (OVITO, ASE)."""
+    from granulargas.io.hdf5 import load
+    from granulargas.io.trajectory import frames_of, write_extxyz
+
+    res = load(result)
+    write_extxyz(res, path)
+    click.echo(f"wrote {path} ({frames_of(res)[0].size} frames)")

@@ -1,0 +1,148 @@
+"""Re-create every figure of the paper and write the reproduction table.
+
+:func:`reproduce` is what ``granulargas reproduce`` runs: it starts all runs that the figures
+know in advance at once (so that every worker is busy from the start), then makes the figures
+in order (each computes the runs that depend on earlier ones: calibration pilots, the Fig. 5
+choice of phi), and writes ``fig1.png/.pdf`` ... ``fig5.png/.pdf``, ``checks.json`` (every
+number the figures measured), ``reproduction.json`` and ``REPRODUCTION.md`` into the output
+directory. Runs are cached in ``DIR/runs``; a second call with the same settings only re-plots.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+from granulargas import __version__
+from granulargas.figures import fig1, fig2, fig3, fig4, fig5, table
+from granulargas.figures.common import Runner, Settings
+from granulargas.figures.table import _clean
+
+FIGURES = {"fig1": fig1, "fig2": fig2, "fig3": fig3, "fig4": fig4, "fig5": fig5}
+
+
+def _notes(checks: dict, settings: Settings) -> list[str]:
+    notes = [
+        f"Settings ({settings.name}): {settings.samples:,} velocity samples per EDMD curve, "
+        f"{settings.model_samples:,} per model curve ({settings.replicas} replicas of "
+        f"{settings.n_model} particles), {settings.batches} batches per run for the jackknife, "
+        f"seed {settings.seed}.",
+        "q is per particle: heatings / (2 pair collisions); the paper's H/C of the model is "
+        "2q. Boundary heating: circle R = 1, elastic wall plus a half-normal inward kick, "
+        "velocities sampled in the ring 0.4 < r ≤ 0.6.",
+    ]
+    cal = checks.get("fig2", {}).get("calibration", {})
+    for label, c in cal.items():
+        pilots = "; ".join(f"dt = {p['dt']:.4g} → q = {p['q']:.4g}" for p in c["pilots"])
+        q = checks["fig2"][label]["q"]
+        notes.append(f"Uniform heating {label.split()[-1]} (N = {c['n']}, φ = {c['phi']:g}): "
+                     f"the paper gives neither dt nor the kick; with kick = 1 (only q = "
+                     f"1/(collision rate · dt) matters) dt was calibrated to q = "
+                     f"{c['q_target']:g} by pilots ({pilots}); production dt = {c['dt']:.5g}, "
+                     f"realised q = {q:.4g}.")
+    for key, row in checks.get("fig5", {}).items():
+        s = row["simulation"]
+        extra = ""
+        if s.get("pilots"):
+            extra = " φ chosen from pilots " + ", ".join(
+                f"φ = {p['phi']:g} → q = {p['q']:.3g}" for p in s["pilots"]) + "."
+        notes.append(f"Fig. 5 {key}: {s['heating']} heating, N = {s['n']}, φ = {s['phi']:g}, "
+                     f"measured q = {s['q']:.4g} ({s['why']}).{extra} Model: meanfield(n = "
+                     f"{row['model']['n']}, eta = 0.8, q = {row['model']['q_input']:g}, "
+                     f"kernel = '{row['model']['kernel']}').")
+    f4 = checks.get("fig4", {})
+    if "panel C" in f4:
+        notes.append("Fig. 4 C: at N φ = 40 the gas clusters and q is no longer a function of "
+                     "N φ alone (see the q values of its three runs); the collapse fails "
+                     "accordingly.")
+    return notes
+
+
+def _previous_checks(outdir: Path, settings: Settings, names: list) -> dict:
+    """Checks of the figures not made this time, from an earlier ``checks.json`` in ``outdir``.
+
+    Only taken when that file was written with the same settings, so that ``--only fig5`` after
+    a full reproduction updates Fig. 5's rows and keeps the others.
+    """
+    path = outdir / "checks.json"
+    if not path.exists():
+        return {}
+    try:
+        old = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return {}
+    if old.get("settings") != _clean(settings.to_dict()):
+        return {}
+    return {k: _nan(v) for k, v in old.get("checks", {}).items()
+            if k not in names and k in FIGURES}
+
+
+def _nan(x):
+    """Undo :func:`_clean`: None (a NaN in strict JSON) back to NaN, recursively."""
+    if x is None:
+        return float("nan")
+    if isinstance(x, dict):
+        return {k: _nan(v) for k, v in x.items()}
+    if isinstance(x, list):
+        return [_nan(v) for v in x]
+    return x
+
+
+def reproduce(outdir, settings: Settings | None = None, workers: int = 1,
+              only=None, log: Callable[[str], None] | None = None) -> dict:
+    """Make the figures and the reproduction table in ``outdir``.
+
+    Parameters
+    ----------
+    outdir : path
+        Output directory (created).
+    settings : Settings, optional
+        Statistics; default :meth:`Settings.quick`.
+    workers : int
+        Worker processes for the runs.
+    only : iterable of str, optional
+        Subset of ``"fig1"`` ... ``"fig5"``.
+    log : callable, optional
+        Receives progress lines.
+
+    Returns
+    -------
+    dict
+        ``checks`` (per figure), ``rows`` (the table), ``files``, ``seconds``.
+    """
+    settings = settings or Settings.quick()
+    log = log or (lambda line: None)
+    names = list(FIGURES) if not only else [n.strip() for n in only]
+    unknown = [n for n in names if n not in FIGURES]
+    if unknown:
+        raise ValueError(f"unknown figure(s) {', '.join(unknown)}; choose from "
+                         f"{', '.join(FIGURES)}")
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    checks, files = {}, []
+    with Runner(outdir, workers=workers, log=log) as runner:
+        planned = [s for n in names for s in FIGURES[n].planned(settings)]
+        log(f"starting {len(planned)} planned runs on {workers} worker(s)")
+        runner.prefetch(planned)
+        for n in names:
+            log(f"{n}:")
+            out = FIGURES[n].make(settings, outdir, runner)
+            checks[n] = out["checks"]
+            files += out["files"]
+        computed = len(runner.computed)
+        cached = len(runner._memo) - computed
+    seconds = time.perf_counter() - t0
+    merged = {**_previous_checks(outdir, settings, names), **checks}
+    rows = table.build({n: merged[n] for n in FIGURES if n in merged})
+    (outdir / "checks.json").write_text(
+        json.dumps(_clean({"settings": settings.to_dict(), "seconds": seconds,
+                           "computed_runs": [{"label": k, "seconds": s}
+                                             for k, s in runner.computed],
+                           "checks": merged}), indent=1, ensure_ascii=False) + "\n")
+    header = {"mode": settings.name, "seconds": seconds, "workers": workers,
+              "computed": computed, "cached": max(cached, 0), "version": __version__}
+    files += [str(p) for p in table.write(rows, outdir, header, _notes(merged, settings))]
+    return {"checks": checks, "rows": rows, "files": files, "seconds": seconds}
