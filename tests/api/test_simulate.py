@@ -222,17 +222,23 @@ def test_partial_uniform_heating_keeps_zero_momentum_and_reports_q():
     assert s["q_pair"] == pytest.approx(2 * s["q"])
 
 
-def test_rare_kicks_to_all_disks_stay_gaussian_but_a_small_heated_fraction_does_not():
+def test_rare_kicks_to_all_disks_vs_a_small_heated_fraction():
     """What reproduces the paper's remark that rare heatings give the crossover.
 
-    Kicking every disk at once, even rarely (q ~ 0.1), leaves P(v) Gaussian: the cooled gas
-    is reset by Gaussian kicks that dwarf its velocities. Kicking a random 2 % of the disks
-    at the same q (a few hot disks whose energy cascades down) gives the overpopulated tail.
+    Kicking every disk at once, rarely (q ~ 0.1), makes the temperature cycle: sampled at a
+    fixed phase (just before each kick, the default) P(v) is Gaussian, and only the time average
+    over the cycle, a mixture of Gaussians of different widths, has fat tails. Kicking a random
+    2 % of the disks at the same q keeps the gas stationary, and its P(v) is non-Gaussian at any
+    sampling phase: a few hot disks whose energy cascades down.
     """
     kw = dict(n=1000, phi=0.05, eta=0.8, heating="uniform", kick=1.0, collisions_per_disk=150,
               seed=1)
-    all_disks = gg.simulate(dt=100.0, fraction=1.0, **kw).summary()
-    few_disks = gg.simulate(dt=2.0, fraction=0.02, **kw).summary()
-    assert all_disks["q"] < 0.2 and few_disks["q"] < 0.2
-    assert abs(all_disks["kurtosis"] - 3) < 0.15
-    assert few_disks["kurtosis"] > 3.5
+    locked = gg.simulate(dt=100.0, fraction=1.0, **kw).summary()
+    averaged = gg.simulate(dt=100.0, fraction=1.0, sample_dt=7.31, **kw).summary()
+    few = gg.simulate(dt=2.0, fraction=0.02, **kw).summary()
+    few_averaged = gg.simulate(dt=2.0, fraction=0.02, sample_dt=0.1462, **kw).summary()
+    assert locked["q"] < 0.2 and few["q"] < 0.2
+    assert abs(locked["kurtosis"] - 3) < 0.15
+    assert averaged["kurtosis"] > 3.3
+    assert few["kurtosis"] > 3.5
+    assert few_averaged["kurtosis"] == pytest.approx(few["kurtosis"], abs=0.15)

@@ -21,7 +21,7 @@ geometry = "periodic"
 heating = "uniform"
 dt = 0.5
 eta = 0.8
-collisions = 20000
+collisions = 100000  # long enough (~0.3 s a task) that the poll sees a partial sweep
 [grid]
 n = [20, 30]
 phi = [0.04, 0.06, 0.08]

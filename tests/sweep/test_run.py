@@ -111,30 +111,28 @@ def test_cut_off_and_temporary_files_are_not_taken_for_results(serial_sweep, tmp
 
 
 def test_failing_task_is_recorded_and_the_others_complete(tmp_path):
-    # n = 3 at phi = 0.3 passes the parameter checks but its periodic box is too small for
-    # the cell list: the engine refuses it when the run starts.
-    spec = small_spec(sweep={"seeds": 1}, fixed={"phi": 0.3}, grid={"n": [3, 20, 30]})
-    spec["grid"].pop("phi")
+    # phi = 0.84 passes the parameter checks, but 40 disks cannot be placed at that density in
+    # their box: the engine refuses the point when the run starts.
     path = tmp_path / "s.toml"
     path.write_text(
         "[sweep]\nseeds = 1\nroot_seed = 11\n[fixed]\ngeometry = 'periodic'\n"
-        "heating = 'uniform'\ndt = 0.5\neta = 0.8\ncollisions = 300\nphi = 0.3\n"
-        "[grid]\nn = [3, 20, 30]\n"
+        "heating = 'uniform'\ndt = 0.5\neta = 0.8\ncollisions = 300\nn = 40\n"
+        "[grid]\nphi = [0.84, 0.1, 0.2]\n"
     )
     out = tmp_path / "out"
     res = CliRunner().invoke(sweep_command, [str(path), "-o", str(out), "--workers", "1"])
     assert res.exit_code == 1, res.output
     rows = read_csv(out / "summary.csv")
     assert [r["status"] for r in rows] == ["failed", "ok", "ok"]
-    assert "ValueError" in rows[0]["error"] and "too small" in rows[0]["error"]
+    assert "ValueError" in rows[0]["error"] and "cannot be placed" in rows[0]["error"]
     assert rows[0]["file"] == "" and rows[0]["q"] == ""
     failed = list((out / "failed").glob("*.json"))
     assert [p.stem for p in failed] == [rows[0]["task"]]
     record = json.loads(failed[0].read_text())
-    assert record["params"]["n"] == 3 and "too small" in record["error"]
+    assert record["params"]["phi"] == 0.84 and "cannot be placed" in record["error"]
     assert "Traceback" in record["traceback"]
     assert len(list((out / "runs").glob("*.h5"))) == 2
-    assert "failed" in res.output and "too small" in res.output
+    assert "failed" in res.output and "cannot be placed" in res.output
     # --summary rebuilds the same table from the files, and says the sweep is not complete
     res2 = CliRunner().invoke(sweep_command, ["--summary", str(out)])
     assert res2.exit_code == 1 and "1 failed" in res2.output

@@ -327,6 +327,11 @@ def run_events(
                         heap_update(heap, hkey, slot, ev_t, k)
                 cnt[C_HEAT_STEPS] += 1
                 acc[A_HEAT_NEXT] = t + heat_dt
+            # global events count against the budget too, so that the kernel returns (progress,
+            # Ctrl-C, checkpoints) even when heating or sampling is far more frequent than events
+            done += 1
+            if done >= event_budget:
+                return S_BUDGET
             continue
 
         t = t_part

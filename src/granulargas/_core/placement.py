@@ -49,7 +49,8 @@ def random_sequential(n, radius, periodic, box, max_attempts, rng, pos):
     else:
         side = 2.0 * box
         go = -box
-    g = max(1, int(side / (math.sqrt(2.0) * radius)))
+    # ceil: cells no wider than sqrt(2) r, so two non-overlapping centres never share one
+    g = max(1, math.ceil(side / (math.sqrt(2.0) * radius)))
     if periodic and g < 5:
         g = 5  # the 5 x 5 neighbourhood must not wrap onto itself
     gw = side / g
@@ -72,8 +73,6 @@ def random_sequential(n, radius, periodic, box, max_attempts, rng, pos):
             pos[placed, 1] = y
             gx = min(int((x - go) / gw), g - 1)
             gy = min(int((y - go) / gw), g - 1)
-            if grid[gx + g * gy] >= 0:
-                continue  # two centres in one cell would mean overlap; cannot pass _fits
             grid[gx + g * gy] = placed
             placed += 1
     return placed

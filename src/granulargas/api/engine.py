@@ -406,8 +406,12 @@ class Engine:
         return float(np.max(np.hypot(*self.positions().T)))
 
     # -- sampling ----------------------------------------------------------------------------
-    def start_sampling(self, vmax: float, nbins: int, sample_dt: float) -> None:
-        """Switch velocity sampling on, every ``sample_dt`` from now, on ``[-vmax, vmax]``."""
+    def start_sampling(self, vmax: float, nbins: int, sample_dt: float,
+                       first: float | None = None) -> None:
+        """Switch velocity sampling on, on ``[-vmax, vmax]``, every ``sample_dt`` from ``first``.
+
+        ``first`` defaults to one ``sample_dt`` from now.
+        """
         self.hist = np.zeros(nbins, dtype=np.int64)
         self.moments = np.zeros(10)
         self.fpar[L.F_HIST_LO] = -vmax
@@ -416,7 +420,7 @@ class Engine:
         if self.params.geometry == "circle":
             self.prof = np.zeros((self.params.profile_bins, 2))
         self.ipar[L.I_SAMPLING] = 1
-        self.acc[L.A_SAMPLE_NEXT] = self.time + sample_dt
+        self.acc[L.A_SAMPLE_NEXT] = self.time + sample_dt if first is None else first
 
 
 def _check_inside(params: SimulationParams, positions: np.ndarray) -> None:

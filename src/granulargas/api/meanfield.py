@@ -141,7 +141,7 @@ class MeanFieldParams:
                 "bound); use eta in [0, 1), or q = 0 for the undriven elastic gas"
             )
         set_(self, "q", q)
-        set_(self, "kick", _float("kick", self.kick, "> 0", lambda x: x > 0.0))
+        set_(self, "kick", _float("kick", self.kick, "in (0, 1e100]", lambda x: 0.0 < x <= 1e100))
         if self.kernel not in KERNELS:
             raise ValueError(
                 f"kernel must be one of {', '.join(map(repr, KERNELS))}, got {self.kernel!r}"

@@ -129,7 +129,7 @@ class SimulationParams:
                 raise ValueError("dt must be finite")
         elif self.dt is not None:
             set_(self, "dt", require_float("dt", self.dt, 0.0, None, lo_open=True))
-        set_(self, "kick", require_float("kick", self.kick, 0.0, 1e300, lo_open=True))
+        set_(self, "kick", require_float("kick", self.kick, 0.0, 1e100, lo_open=True))
         set_(self, "fraction", require_float("fraction", self.fraction, 0.0, 1.0, lo_open=True))
         if self.heating == "uniform" and self.fraction < 1.0 and self.heated_per_step < 2:
             raise ValueError(
@@ -148,8 +148,18 @@ class SimulationParams:
                 f"ring must satisfy 0 <= r_in < r_out <= box_radius={self.box_radius}, "
                 f"got {ring}"
             )
+        if self.geometry == "circle" and not r_in < self.box_radius - self.radius:
+            raise ValueError(
+                f"ring inner radius must be < R - r = {self.box_radius - self.radius:.6g} "
+                f"(no disk centre lies beyond it), got {r_in}"
+            )
         set_(self, "ring", (r_in, r_out))
-        set_(self, "temperature", require_float("temperature", self.temperature, 0.0, 1e300,
+        if self.geometry == "periodic" and self.box < 6.0 * self.radius * (1.0 + 1e-9):
+            raise ValueError(
+                f"periodic box too small for its cell list: L = {self.box:.3g} r, need "
+                f"L >= 6 r; increase n (now {self.n}) or decrease phi (now {self.phi})"
+            )
+        set_(self, "temperature", require_float("temperature", self.temperature, 0.0, 1e200,
                                                lo_open=True))
         if self.tc is not None:
             set_(self, "tc", require_float("tc", self.tc, 0.0, 1e300))

@@ -5,9 +5,11 @@ A run has two phases.
 Warm-up
     With ``warmup="auto"`` and heating on, the run proceeds in windows of 10 collisions per disk
     and records the time-averaged c.o.m. temperature of each window; the warm-up ends at the
-    first window k >= 3 for which the mean of windows k-1, k differs from the mean of windows
-    k-3, k-2 by less than ``WARMUP_TOL`` (5 %), i.e. once no drift is left at that level. It
-    gives up after ``WARMUP_MAX_WINDOWS`` windows and records ``warmup_converged = False``.
+    first window k >= 4 for which the mean of windows k-1, k differs from the mean of windows
+    k-3, k-2 by less than ``WARMUP_TOL`` (5 %), i.e. once no drift is left at that level, but
+    not before ``WARMUP_RELAXATION_TIMES`` energy-relaxation times, 3 / (1 - eta^2) collisions
+    per disk each. It gives up after ``WARMUP_MAX_WINDOWS`` windows (or 50 more than that
+    minimum) and records ``warmup_converged = False``.
     Without heating, "auto" means no warm-up. A number is a warm-up time to simulate instead.
 Sampling
     Velocities are sampled every ``sample_dt`` of simulated time into a histogram on
@@ -42,6 +44,9 @@ WARMUP_WINDOW = 10.0  # collisions per disk
 WARMUP_TOL = 0.05
 WARMUP_MIN_WINDOWS = 3
 WARMUP_MAX_WINDOWS = 200
+#: The warm-up lasts at least this many energy-relaxation times, 3 / (1 - eta^2) collisions per
+#: disk each: the drift test alone can pass early when eta is near 1 and relaxation is slow.
+WARMUP_RELAXATION_TIMES = 5.0
 #: A disk belongs to a cluster when this many other centres lie within CLUSTER_CUTOFF radii.
 CLUSTER_NEIGHBOURS = 4
 CLUSTER_CUTOFF = 2.5
@@ -137,12 +142,15 @@ class Simulation:
         d.windows.append(e.mean_temperature())
         e.reset_energy_sums()
         k = len(d.windows)
-        if k >= WARMUP_MIN_WINDOWS + 1:
+        eta = self.params.eta
+        relax = WARMUP_RELAXATION_TIMES * 3.0 / (1.0 - eta * eta) / WARMUP_WINDOW
+        min_windows = max(WARMUP_MIN_WINDOWS + 1, math.ceil(relax))
+        if k >= min_windows:
             recent = 0.5 * (d.windows[-1] + d.windows[-2])
             earlier = 0.5 * (d.windows[-3] + d.windows[-4])
             if abs(recent - earlier) < WARMUP_TOL * recent:
                 return True
-        if k >= WARMUP_MAX_WINDOWS:
+        if k >= max(WARMUP_MAX_WINDOWS, min_windows + 50):
             d.warmup_converged = False
             return True
         d.window_end = e.counter(L.C_COLLISIONS) + self._window_collisions()
@@ -172,7 +180,12 @@ class Simulation:
             d.sample_dt = 0.5 / enskog_collision_rate(p.n / p.box_area, p.radius, p.phi,
                                                       e.temperature())
         e.reset_energy_sums()
-        e.start_sampling(p.vmax_sigma * sigma, p.nbins, d.sample_dt)
+        # Uniform heating: sample on the heating clock, so that with sample_dt = dt every sample
+        # is taken just before a kick (at a fixed phase of the heating cycle, as the paper's
+        # "data is taken periodically every dt"). With dt of the order of the collision time the
+        # distribution depends on that phase; an arbitrary phase would make it irreproducible.
+        first = float(e.acc[L.A_HEAT_NEXT]) if p.heating == "uniform" else None
+        e.start_sampling(p.vmax_sigma * sigma, p.nbins, d.sample_dt, first)
         d.sample_t0 = e.time
         d.start_counts = [int(c) for c in e.cnt]
         c0 = e.counter(L.C_COLLISIONS)

@@ -33,13 +33,13 @@ def print_summary(summary: dict, as_json: bool, title: str = "summary") -> None:
 
 
 def cli_errors(func):
-    """Turn the API's ValueError / OSError into a one-line message and exit status 2."""
+    """Turn the API's errors (bad input, unreadable files, a stalled run) into one line, exit 2."""
 
     @functools.wraps(func)
     def wrapper(*args, **kwargs):
         try:
             return func(*args, **kwargs)
-        except (ValueError, OSError) as exc:
+        except (ValueError, OSError, RuntimeError) as exc:
             click.echo(f"error: {exc}", err=True)
             sys.exit(2)
 
