@@ -10,6 +10,7 @@ after 150 events they are near 1e-10, which sets the tolerances below.
 import numpy as np
 import pytest
 
+from granulargas._core import engine as _eng
 from granulargas._core import layout as L
 from granulargas.api.engine import Engine
 from granulargas.api.params import SimulationParams
@@ -63,3 +64,72 @@ def test_tc_model_fires_and_matches_reference():
     assert ref["tc_events"] > 0
     assert e.counter(L.C_TC) == ref["tc_events"]
     np.testing.assert_array_equal(e.trace[:, 2:], ref["events"][:, 2:])
+
+
+def test_boundary_heating_matches_reference_with_the_same_kicks():
+    """Wall hits with half-normal inward kicks, drawn from the same stream in both codes."""
+    n, kick, eta = 30, 0.7, 0.6
+    params = SimulationParams(n=n, phi=0.2, eta=eta, geometry="circle", heating="boundary",
+                              kick=kick)
+    pos, vel = random_state(n, params.radius, "circle", params.box, seed=1)
+    stream = np.random.default_rng(1)
+    ref = run_reference(pos, vel, params.radius, "circle", params.box, eta=eta,
+                        n_events=N_EVENTS,
+                        wall_kick=lambda i, n_hat: kick * abs(stream.standard_normal()))
+    e = Engine.create(params, np.random.default_rng(1), positions=pos, velocities=vel)
+    e.fpar[L.F_TC] = 0.0
+    e.ipar[L.I_TRACE] = 1
+    e.trace = np.zeros((N_EVENTS, 4))
+    e.run_until()
+    ev = ref["events"]
+    assert np.count_nonzero(ev[:, 1] == 1) > 10  # the comparison does exercise the wall
+    np.testing.assert_array_equal(e.trace[:, 1:], ev[:, 1:])
+    np.testing.assert_allclose(e.trace[:, 0], ev[:, 0], rtol=1e-8, atol=1e-12)
+    assert e.acc[L.A_INJECTED] == pytest.approx(ref["energy_injected"], rel=1e-8)
+
+
+@pytest.mark.parametrize("fraction", [1.0, 0.2])
+def test_heating_step_shortcut_equals_rebuilding_every_prediction(fraction):
+    """Uniform heating in the kernel (half-shell, horizon-limited prediction after a step that
+    kicks every disk; per-disk prediction for a subset) against the plain engine with the same
+    kicks applied from outside and every prediction rebuilt from scratch after each step."""
+    n, dt, kick, eta, n_events = 30, 0.05, 0.5, 0.8, 150
+    params = SimulationParams(n=n, phi=0.25, eta=eta, heating="uniform", dt=dt, kick=kick,
+                              fraction=fraction)
+    k_heat = params.heated_per_step
+    pos, vel = random_state(n, params.radius, "periodic", params.box, seed=2)
+    fast = _engine_trace(params, pos, vel, 0.0, n_events)
+    plain = Engine.create(params.replace(heating="none", dt=None, fraction=1.0),
+                          np.random.default_rng(0), positions=pos, velocities=vel)
+    plain.fpar[L.F_TC] = 0.0
+    plain.ipar[L.I_TRACE] = 1
+    plain.trace = np.zeros((n_events + 1, 4))
+    rng = np.random.default_rng(0)  # the stream the fast engine's kicks came from
+    perm = np.arange(n)
+    t_heat = dt
+    while plain.counter(L.C_TRACE) < n_events:
+        if plain.advance(t_stop=t_heat, event_budget=10**9) == L.S_TRACE_FULL:
+            break
+        plain.pf[:, 0:2] = plain.positions()  # every disk to t_heat (periodic wrap is harmless)
+        if k_heat < n:  # the kernel's partial Fisher-Yates
+            for a in range(k_heat):
+                b = a + int(rng.random() * (n - a))
+                perm[a], perm[b] = perm[b], perm[a]
+        kicks = np.empty((k_heat, 2))
+        for a in range(k_heat):
+            kicks[a, 0] = kick * rng.standard_normal()
+            kicks[a, 1] = kick * rng.standard_normal()
+        mean = [0.0, 0.0]
+        for a in range(k_heat):  # summed in the kernel's order, for bit-equal kicks
+            mean[0] += kicks[a, 0]
+            mean[1] += kicks[a, 1]
+        for a in range(k_heat):
+            plain.pf[perm[a], L.PF_VX] += kicks[a, 0] - mean[0] / k_heat
+            plain.pf[perm[a], L.PF_VY] += kicks[a, 1] - mean[1] / k_heat
+        plain.acc[L.A_TIME] = t_heat
+        _eng.build(plain.pf, plain.pi, plain.head, plain.ev_t, plain.heap, plain.hkey,
+                   plain.slot, plain.fpar, plain.ipar, plain.acc)
+        t_heat = t_heat + dt
+    assert fast.counter(L.C_HEAT_STEPS) > 20  # many heating steps inside the compared events
+    np.testing.assert_array_equal(fast.trace[:n_events, 1:], plain.trace[:n_events, 1:])
+    np.testing.assert_allclose(fast.trace[:n_events, 0], plain.trace[:n_events, 0], rtol=1e-8)
