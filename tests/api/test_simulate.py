@@ -178,12 +178,13 @@ def test_result_file_roundtrip_and_corruption(tmp_path):
 
 
 def test_histograms_of_two_seeds_merge_exactly():
-    kw = dict(n=100, phi=0.05, heating="uniform", dt=0.5, eta=0.9, collisions=5000,
-              warmup=0.0)
+    """Runs given the same vmax share their edges whatever their warm-up."""
+    kw = dict(n=100, phi=0.05, heating="uniform", dt=0.5, eta=0.9, collisions=5000, vmax=60.0)
     a = gg.simulate(seed=1, **kw).histogram
     b = gg.simulate(seed=2, **kw).histogram
     m = a.merge(b)
     assert m.counts.sum() == a.counts.sum() + b.counts.sum()
+    np.testing.assert_array_equal(m.moments, a.moments + b.moments)
     with pytest.raises(ValueError, match="different edges"):
         a.merge(gg.simulate(seed=1, **{**kw, "nbins": 100}).histogram)
 

@@ -65,9 +65,13 @@ class SimulationParams:
         Interval between sampling instants. None: ``dt`` for uniform heating, else half the mean
         time between collisions of a disk as measured at the end of the warm-up.
     nbins : int
-        Histogram bins over [-vmax, vmax] with vmax = ``vmax_sigma`` x sigma at the end of warm-up.
+        Histogram bins over [-vmax, vmax].
     vmax_sigma : float
-        Half-range of the velocity histogram in units of the warm-up sigma.
+        Default half-range of the velocity histogram, in units of the sigma at the end of the
+        warm-up rounded up to a power of sqrt(2) (so that runs usually share edges).
+    vmax : float, optional
+        Half-range of the velocity histogram in velocity units; runs with the same ``vmax`` and
+        ``nbins`` always merge exactly.
     profile_bins : int
         Radial bins of the area-fraction and temperature profiles (circle).
     snapshots : int
@@ -99,6 +103,7 @@ class SimulationParams:
     sample_dt: float | None = None
     nbins: int = 480
     vmax_sigma: float = 12.0
+    vmax: float | None = None
     profile_bins: int = 20
     snapshots: int = 1
     stall_ratio: float = 1e-7
@@ -184,6 +189,8 @@ class SimulationParams:
         set_(self, "nbins", require_int("nbins", self.nbins, 2))
         set_(self, "vmax_sigma", require_float("vmax_sigma", self.vmax_sigma, 0.0, 1e6,
                                               lo_open=True))
+        if self.vmax is not None:
+            set_(self, "vmax", require_float("vmax", self.vmax, 0.0, 1e200, lo_open=True))
         set_(self, "profile_bins", require_int("profile_bins", self.profile_bins, 1))
         set_(self, "snapshots", require_int("snapshots", self.snapshots, 0))
         set_(self, "stall_ratio", require_float("stall_ratio", self.stall_ratio, 0.0, 1.0))

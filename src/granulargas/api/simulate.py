@@ -179,13 +179,17 @@ class Simulation:
         else:
             d.sample_dt = 0.5 / enskog_collision_rate(p.n / p.box_area, p.radius, p.phi,
                                                       e.temperature())
+        # Round sigma up to a power of sqrt(2): independent runs with the same parameters then
+        # usually share their histogram edges and merge exactly (a given vmax guarantees it).
+        sigma = 2.0 ** (math.ceil(2.0 * math.log2(sigma)) / 2.0)
+        vmax = p.vmax if p.vmax is not None else p.vmax_sigma * sigma
         e.reset_energy_sums()
         # Uniform heating: sample on the heating clock, so that with sample_dt = dt every sample
         # is taken just before a kick (at a fixed phase of the heating cycle, as the paper's
         # "data is taken periodically every dt"). With dt of the order of the collision time the
         # distribution depends on that phase; an arbitrary phase would make it irreproducible.
         first = float(e.acc[L.A_HEAT_NEXT]) if p.heating == "uniform" else None
-        e.start_sampling(p.vmax_sigma * sigma, p.nbins, d.sample_dt, first)
+        e.start_sampling(vmax, p.nbins, d.sample_dt, first)
         d.sample_t0 = e.time
         d.start_counts = [int(c) for c in e.cnt]
         c0 = e.counter(L.C_COLLISIONS)

@@ -14,7 +14,7 @@ from granulargas.cli.output import cli_errors, print_summary
 _PARAM_OPTIONS = (
     "n", "phi", "eta", "geometry", "heating", "dt", "kick", "fraction", "wall_kick", "tc",
     "temperature", "collisions", "collisions_per_disk", "time", "samples", "sample_dt",
-    "nbins", "vmax_sigma", "profile_bins", "snapshots", "box_radius",
+    "nbins", "vmax_sigma", "vmax", "profile_bins", "snapshots", "box_radius",
 )
 _RUN_OPTIONS = ("seed", "output", "checkpoint", "checkpoint_every", "resume", "progress", "json",
                 "warmup", "ring")
@@ -84,6 +84,8 @@ def parse_warmup(value):
 @click.option("--sample-dt", type=float, default=None, help="Time between sampling instants.")
 @click.option("--nbins", type=int, default=None, help="Velocity-histogram bins. [480]")
 @click.option("--vmax-sigma", type=float, default=None, help="Histogram half-range / sigma.")
+@click.option("--vmax", type=float, default=None,
+              help="Histogram half-range in velocity units (same vmax: runs merge exactly).")
 @click.option("--profile-bins", type=int, default=None, help="Radial profile bins. [20]")
 @click.option("--snapshots", type=int, default=None, help="Snapshots to keep. [1]")
 @click.option("--box-radius", type=float, default=None, help="Circle radius R. [1]")
