@@ -15,7 +15,7 @@ __all__ = ["EXPONENT_KEYS", "summarize"]
 EXPONENT_KEYS = (
     "alpha1", "alpha1_err", "alpha1_chi2_dof", "alpha1_c_min", "alpha1_c_max",
     "alpha2", "alpha2_err", "alpha2_chi2_dof", "alpha2_c_min", "alpha2_c_max",
-    "c_crossover", "c_crossover_err",
+    "c_crossover", "c_crossover_err", "alpha_errors",
 )
 
 
@@ -71,4 +71,8 @@ def summarize(result, alpha1_range=ALPHA1_RANGE, alpha2_range=ALPHA2_RANGE, *,
         out[f"{tag}_c_max"] = None if math.isinf(hi) else hi
     out["c_crossover"] = ae.c_crossover
     out["c_crossover_err"] = ae.c_crossover_err
+    # The errors above propagate counting (Poisson) errors only. Successive samples of one run
+    # are correlated, so the true errors are larger (2-8x for the paper's systems; the figures
+    # use jackknife errors over blocks of the run instead). Say so in the output itself.
+    out["alpha_errors"] = "poisson (counting only; underestimates correlated samples)"
     return {k: (v.item() if isinstance(v, np.generic) else v) for k, v in out.items()}
