@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from granulargas._core.structure import neighbour_counts as _neighbour_counts
 from granulargas.api.params import SimulationParams
 from granulargas.api.simulate import CLUSTER_CUTOFF, CLUSTER_NEIGHBOURS
 from granulargas.figures import calibration
@@ -56,11 +57,12 @@ def planned(settings: Settings) -> list:
 
 
 def neighbour_counts(positions: np.ndarray, cutoff: float, box: float | None = None):
-    """Number of other centres within ``cutoff`` of each disk (minimum image if ``box``).
+    """Number of other centres within ``cutoff`` of each disk (periodic if ``box`` is given).
 
     Parameters
     ----------
     positions : (N, 2) ndarray
+        Periodic box: in [0, box)^2. Otherwise centred on the origin (the circle).
     cutoff : float
     box : float, optional
         Side of a periodic square box.
@@ -69,11 +71,14 @@ def neighbour_counts(positions: np.ndarray, cutoff: float, box: float | None = N
     -------
     (N,) int ndarray
     """
-    d = positions[:, None, :] - positions[None, :, :]
-    if box is not None:
-        d -= box * np.round(d / box)
-    r2 = np.einsum("ijk,ijk->ij", d, d)
-    return (r2 < cutoff * cutoff).sum(axis=1) - 1
+    positions = np.ascontiguousarray(positions, dtype=np.float64)
+    out = np.empty(len(positions), dtype=np.int64)
+    if box is None:
+        extent = max(1.0, float(np.max(np.abs(positions))) * (1 + 1e-12)) if len(positions) else 1.0
+        _neighbour_counts(positions, cutoff, False, extent, out)
+    else:
+        _neighbour_counts(positions, cutoff, True, float(box), out)
+    return out
 
 
 def clustered_mask(positions: np.ndarray, radius: float, box: float | None = None):
