@@ -458,29 +458,17 @@ def meanfield(
     istate, fstate = _k.new_state()
     kernel = KERNELS[params.kernel]
 
+    def kernel_call(count: int) -> None:
+        _k.run_events(vel, rng, count, params.p_heat, params.kick, params.eta, kernel,
+                      params.bound_every, every, istate, fstate, hist.counts, hist.lo,
+                      hist.inv_width, hist.moments, series)
+
     def run(count: int, bar) -> float:
         spent = 0.0
         while count > 0:
             chunk = min(count, CHUNK_COLLISIONS)
             t0 = time.perf_counter()
-            _k.run_events(
-                vel,
-                rng,
-                chunk,
-                params.p_heat,
-                params.kick,
-                params.eta,
-                kernel,
-                params.bound_every,
-                every,
-                istate,
-                fstate,
-                hist.counts,
-                hist.lo,
-                hist.inv_width,
-                hist.moments,
-                series,
-            )
+            kernel_call(chunk)
             spent += time.perf_counter() - t0
             count -= chunk
             if bar is not None:
@@ -490,24 +478,7 @@ def meanfield(
     # First calls compile or load the kernels from Numba's cache: timed apart.
     t0 = time.perf_counter()
     _k.init_state(vel, istate, fstate, -1, params.bound_every)
-    _k.run_events(
-        vel,
-        rng,
-        0,
-        params.p_heat,
-        params.kick,
-        params.eta,
-        kernel,
-        params.bound_every,
-        every,
-        istate,
-        fstate,
-        hist.counts,
-        hist.lo,
-        hist.inv_width,
-        hist.moments,
-        series,
-    )
+    kernel_call(0)
     compile_time = time.perf_counter() - t0
 
     bar = None
