@@ -16,10 +16,7 @@ from granulargas._core import engine as _eng
 from granulargas._core import layout as L
 from granulargas._core.placement import min_gap, random_sequential
 from granulargas.api.params import SimulationParams
-
-
-class StallError(RuntimeError):
-    """The event rate blew up (inelastic collapse) or simulated time stopped advancing."""
+from granulargas.errors import StallError
 
 
 def enskog_collision_rate(n_density: float, radius: float, phi: float, temperature: float):

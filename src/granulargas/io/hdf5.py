@@ -26,14 +26,13 @@ import numpy as np
 from granulargas._core.sampling import MOMENT_NAMES
 from granulargas.api.histogram import VelocityHistogram
 from granulargas.api.result import Result
+from granulargas.errors import ResultFileError
 
 FORMAT = "granulargas-result"
 FORMAT_VERSION = 1
 _GROUPS = ("series", "profiles", "state", "snapshots")
 
 
-class ResultFileError(OSError):
-    """A file is not a complete granulargas result file."""
 
 
 def _json_default(value):
