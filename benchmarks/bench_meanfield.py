@@ -31,7 +31,7 @@ from granulargas.api.meanfield import KERNELS, MeanFieldParams
 _PROBE = (
     "import time; t = time.perf_counter(); "
     "from granulargas.api.meanfield import meanfield; "
-    "r = meanfield(n=10, collisions=10, warmup=0, seed=0); "
+    "r = meanfield(n=10, collisions=10, warmup_collisions=0, seed=0); "
     "print(r.meta['compile_time_s'], time.perf_counter() - t)"
 )
 
@@ -62,7 +62,7 @@ def time_kernel(kernel: str, n: int, q: float, frames: bool, collisions: int, re
         vel -= vel.mean(axis=0)
         istate, fstate = k.new_state()
         hist = np.zeros(p.nbins, dtype=np.int64)
-        vmax = p.vmax_sigmas * np.sqrt(t_pred)
+        vmax = p.vmax_sigma * np.sqrt(t_pred)
         moments = s.new_moments()
         series = np.zeros((collisions // every + 1, k.N_SERIES))
         k.init_state(vel, istate, fstate, 0 if frames else -1, p.bound_every)

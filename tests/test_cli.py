@@ -50,16 +50,16 @@ def test_run_boundary_heating_writes_a_result_file(tmp_path):
 
 
 @pytest.mark.parametrize("args,needle", [
-    (["--eta", "1.5"], "eta must be in [0.0, 1.0]"),
+    (["--eta", "1.5"], "eta must be in [0, 1]"),
     (["--eta", "1", "--heating", "uniform", "--dt", "1"], "no steady state"),
     (["--n", "1"], "n must be an integer >= 2"),
-    (["--phi", "0"], "phi must be in (0.0, 0.85]"),
+    (["--phi", "0"], "phi must be in (0, 0.85]"),
     (["--phi", "0.84"], "phi=0.84 cannot be placed"),
     (["--collisions", "-5"], "collisions must be an integer >= 0"),
-    (["--time", "-1"], "time must be in"),
+    (["--time", "-1"], "time must be a number >= 0"),
     (["--heating", "boundary"], "heating='boundary' needs geometry='circle'"),
-    (["--heating", "uniform", "--dt", "-1"], "dt must be in (0.0, inf]"),
-    (["--geometry", "circle", "--heating", "boundary", "--ring", "0.5,1.5"], "ring outer radius"),
+    (["--heating", "uniform", "--dt", "-1"], "dt must be a number > 0"),
+    (["--geometry", "circle", "--heating", "boundary", "--ring", "0.5,1.5"], "r_out <= box_radius"),
 ])
 def test_bad_input_is_a_clear_error(args, needle):
     code, out = _run(["run", "--n", "50", "--phi", "0.1", "--eta", "0.8", *args])

@@ -295,9 +295,9 @@ def test_fast_kernel_selection_and_bound_bookkeeping():
         ({"kernel": "hard-sphere"}, "kernel"),
         ({"collisions": -1}, "collisions"),
         ({"sample_every": 0}, "sample_every"),
-        ({"warmup": -5}, "warmup"),
+        ({"warmup_collisions": -5}, "warmup_collisions"),
         ({"nbins": 1}, "nbins"),
-        ({"vmax_sigmas": 0.0}, "vmax_sigmas"),
+        ({"vmax_sigma": 0.0}, "vmax_sigma"),
         ({"initial": "uniform"}, "initial"),
         ({"initial_temperature": 0.0}, "initial_temperature"),
     ],
@@ -311,7 +311,7 @@ def test_bad_parameters_raise_value_error_naming_them(kwargs, name):
 
 def test_bad_seed_and_defaults():
     with pytest.raises(ValueError, match="seed"):
-        meanfield(n=10, collisions=10, warmup=0, seed=-1)
+        meanfield(n=10, collisions=10, warmup_collisions=0, seed=-1)
     p = MeanFieldParams(n=101, eta=0.8, q=0.25)
     assert p.q_pair == 0.5 and p.p_heat == pytest.approx(1 / 3)
     assert p.sample_every_resolved == 50
@@ -322,7 +322,14 @@ def test_bad_seed_and_defaults():
 
 
 # -- API: reproducibility -------------------------------------------------------------------
-SMALL = {"n": 50, "eta": 0.7, "q": 0.4, "collisions": 3000, "warmup": 500, "sample_every": 20}
+SMALL = {
+    "n": 50,
+    "eta": 0.7,
+    "q": 0.4,
+    "collisions": 3000,
+    "warmup_collisions": 500,
+    "sample_every": 20,
+}
 
 
 @pytest.mark.parametrize("kernel", ["maxwell", "hard-disk"])
@@ -355,7 +362,7 @@ def test_api_run_is_the_reference_run():
         q=0.7,
         kernel="hard-disk",
         collisions=900,
-        warmup=400,
+        warmup_collisions=400,
         sample_every=4,
         nbins=30,
     )
@@ -363,7 +370,7 @@ def test_api_run_is_the_reference_run():
     rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(99)))
     vel = mf.initial_velocities(p, rng)
     istate, fstate = k.new_state()
-    hist = VelocityHistogram.empty(p.vmax_sigmas * math.sqrt(p.temperature_theory), p.nbins)
+    hist = VelocityHistogram.empty(p.vmax_sigma * math.sqrt(p.temperature_theory), p.nbins)
     series = np.zeros((900 // 4, k.N_SERIES))
     ref.init_state(vel, istate, fstate, -1, p.bound_every)
     args = (
@@ -553,7 +560,7 @@ def test_maxwell_exact_steady_temperature(n, sample_every):
 
 def test_realised_q_converges_for_small_and_large_q():
     for q in (0.006, 60.0):
-        res = meanfield(n=200, eta=0.8, q=q, collisions=100_000, warmup=0, seed=5)
+        res = meanfield(n=200, eta=0.8, q=q, collisions=100_000, warmup_collisions=0, seed=5)
         qp = 2 * q
         sd = math.sqrt(qp * (1 + qp) / 100_000)  # heatings between collisions: geometric
         assert abs(res.scalars["q_pair"] - qp) < 5 * sd
@@ -678,7 +685,7 @@ def test_cli_json_output_file_and_errors(tmp_path):
         "0.5",
         "--collisions",
         "2000",
-        "--warmup",
+        "--warmup-collisions",
         "100",
         "--seed",
         "5",

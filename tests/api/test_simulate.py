@@ -190,16 +190,16 @@ def test_histograms_of_two_seeds_merge_exactly():
 
 
 @pytest.mark.parametrize("kw,needle", [
-    (dict(heating="uniform", dt=0.0), "dt must be in"),
+    (dict(heating="uniform", dt=0.0), "dt must be a number > 0"),
     (dict(heating="uniform", dt=1.0, kick=-1.0), "kick must be in"),
-    (dict(geometry="circle", heating="boundary", ring=(0.4, 1.2)), "ring outer radius"),
+    (dict(geometry="circle", heating="boundary", ring=(0.4, 1.2)), "r_out <= box_radius"),
     (dict(heating="boundary"), "needs geometry='circle'"),
     (dict(geometry="circle", heating="uniform", dt=1.0), "needs geometry='periodic'"),
     (dict(heating="uniform"), "dt (time between heating steps) is required"),
     (dict(heating="uniform", dt=1.0, fraction=0.001), "fraction * n must be >= 2"),
     (dict(collisions=10, time=1.0), "at most one run length"),
     (dict(samples=-1), "samples must be an integer >= 0"),
-    (dict(eta=-0.1), "eta must be in [0.0, 1.0]"),
+    (dict(eta=-0.1), "eta must be in [0, 1]"),
     (dict(heating="uniform", dt=1.0, eta=1.0), "has no steady state"),
     (dict(geometry="square"), "geometry must be one of"),
 ])

@@ -99,7 +99,7 @@ def test_heating_step_shortcut_equals_rebuilding_every_prediction(fraction):
     k_heat = params.heated_per_step
     pos, vel = random_state(n, params.radius, "periodic", params.box, seed=2)
     fast = _engine_trace(params, pos, vel, 0.0, n_events)
-    plain = Engine.create(params.replace(heating="none", dt=None, fraction=1.0),
+    plain = Engine.create(params.replace(heating="none", dt=None, fraction=1.0, kick=1.0),
                           np.random.default_rng(0), positions=pos, velocities=vel)
     plain.fpar[L.F_TC] = 0.0
     plain.ipar[L.I_TRACE] = 1

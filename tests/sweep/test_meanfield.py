@@ -9,7 +9,7 @@ pytest.importorskip("granulargas.api.meanfield")
 
 SPEC = {
     "sweep": {"model": "meanfield", "seeds": 2, "root_seed": 3},
-    "fixed": {"n": 40, "eta": 0.8, "collisions": 1000, "warmup": 400},
+    "fixed": {"n": 40, "eta": 0.8, "collisions": 1000, "warmup_collisions": 400},
     "grid": {"q": {"start": 0.5, "stop": 2.0, "num": 2, "log": True}},
 }
 

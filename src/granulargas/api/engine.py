@@ -436,8 +436,8 @@ def warm_up_compiler() -> float:
     """Compile (or load from cache) every kernel on a tiny system; returns the seconds it took."""
     start = time.perf_counter()
     for geometry, heating in (("periodic", "uniform"), ("circle", "boundary")):
-        p = SimulationParams(n=16, phi=0.1, geometry=geometry, heating=heating, dt=0.1,
-                             eta=0.9)
+        p = SimulationParams(n=16, phi=0.1, geometry=geometry, heating=heating,
+                             dt=0.1 if heating == "uniform" else None, eta=0.9)
         e = Engine.create(p, np.random.default_rng(0))
         e.start_sampling(5.0, 10, 0.1)
         e.advance(collision_target=5, event_budget=1000)

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import operator
 import sys
 import time
 from dataclasses import dataclass
@@ -25,8 +24,11 @@ import numpy as np
 from granulargas import __version__
 from granulargas._core import meanfield as _k
 from granulargas._core import sampling as _s
+from granulargas.api.declare import check_fields, declared, param
 from granulargas.api.histogram import VelocityHistogram
+from granulargas.api.params import SEED
 from granulargas.api.result import Result
+from granulargas.errors import ParameterError
 
 KERNELS = {"maxwell": _k.KERNEL_MAXWELL, "hard-disk": _k.KERNEL_HARD_DISK}
 INITIAL_STATES = ("gaussian", "monokinetic")
@@ -49,121 +51,56 @@ N_BATCHES = 20
 SONINE_EPS_MAX = 0.1
 
 
-def _int(name: str, value, minimum: int) -> int:
-    if isinstance(value, bool):
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
-    try:
-        out = operator.index(value)
-    except TypeError:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}") from None
-    if out < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
-    return int(out)
-
-
-def _float(name: str, value, allowed: str, ok) -> float:
-    if isinstance(value, bool):
-        raise ValueError(f"{name} must be a real number {allowed}, got {value!r}")
-    try:
-        out = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a real number {allowed}, got {value!r}") from None
-    if not (math.isfinite(out) and ok(out)):
-        raise ValueError(f"{name} must be {allowed}, got {value!r}")
-    return out
-
-
+@declared
 @dataclass(frozen=True)
 class MeanFieldParams:
     """Validated parameters of one mean-field run.
 
-    Parameters
-    ----------
-    n : int
-        Number of disks, >= 2.
-    eta : float
-        Coefficient of restitution, in [0, 1].
-    q : float
-        Heatings per particle collision, ``heatings / (2 pair collisions)``, in (0, 1e9]. ``q = 0``
-        is allowed only with ``eta = 1`` (the undriven elastic gas); ``eta = 1`` with ``q > 0``
-        has no steady state and is refused.
-    kick : float
-        Standard deviation of each velocity component of a heating kick, > 0.
-    kernel : {"maxwell", "hard-disk"}
-        Pair selection: uniform over pairs (the paper's rule) or with probability proportional to
-        the relative speed (DSMC of the hard-disk Boltzmann equation).
-    collisions : int or None
-        Pair collisions in the sampling phase, >= 0. None: 1000 per particle, ``500 n``.
-    sample_every : int or None
-        Pair collisions between sampling frames, >= 1. None: ``max(1, n // 2)`` (one collision per
-        particle).
-    warmup : int or None
-        Pair collisions before sampling starts, >= 0. None: ``ceil(w n / 2)`` with ``w = max(40,
-        10 * 3 / (1 - eta^2))`` collisions per particle, i.e. ten energy relaxation times (40 for
-        ``eta = 1``).
-    nbins : int
-        Histogram bins, >= 2.
-    vmax_sigmas : float
-        Histogram half-width in units of the predicted ``sigma_x = sqrt(T)``, > 0.
-    initial : {"gaussian", "monokinetic"}
-        Initial velocities: Gaussian, or all of one speed in random directions; either way
-        shifted to zero total momentum and scaled to the initial temperature exactly.
-    initial_temperature : float or None
-        Initial temperature, > 0. None: the predicted steady temperature (1 for ``q = 0``).
+    Declared once, like :class:`granulargas.SimulationParams`: the section below, the options
+    of ``granulargas meanfield``, the sweep keys and ``docs/parameters.md`` come from the
+    declarations. ``q = 0`` is allowed only with ``eta = 1`` (the undriven elastic gas);
+    ``eta = 1`` with ``q > 0`` has no steady state and is refused.
     """
 
-    n: int = 1000
-    eta: float = 0.8
-    q: float = 1.0
-    kick: float = 1.0
-    kernel: str = "maxwell"
-    collisions: int | None = None
-    sample_every: int | None = None
-    warmup: int | None = None
-    nbins: int = 400
-    vmax_sigmas: float = 10.0
-    initial: str = "gaussian"
-    initial_temperature: float | None = None
+    n: int = param(1000, "int", "Number of disks.", lo=2)
+    eta: float = param(0.8, "float", "Coefficient of restitution.", lo=0.0, hi=1.0)
+    q: float = param(1.0, "float", "Heatings per particle collision, heatings / (2 pair "
+                     "collisions).", lo=0.0, hi=Q_MAX)
+    kick: float = param(1.0, "float", "Standard deviation of each velocity component of a "
+                        "heating kick.", lo=0.0, hi=1e100, lo_open=True, unit="velocity")
+    kernel: str = param("maxwell", "choice", "Pair selection: uniform over pairs (the paper's) "
+                        "or with probability proportional to |v_i - v_j| (hard disks).",
+                        choices=tuple(KERNELS))
+    collisions: int | None = param(None, "int", "Pair collisions in the sampling phase.", lo=0,
+                                   none_means="500 n (1000 per particle)")
+    sample_every: int | None = param(None, "int", "Pair collisions between sampling frames.",
+                                     lo=1, none_means="n // 2 (one collision per particle)")
+    warmup_collisions: int | None = param(None, "int", "Pair collisions before sampling "
+                                          "starts.", lo=0,
+                                          none_means="n/2 max(40, 30 / (1 - eta^2)): ten "
+                                          "energy relaxation times")
+    nbins: int = param(400, "int", "Velocity-histogram bins.", lo=2)
+    vmax_sigma: float = param(10.0, "float", "Histogram half-range in units of the predicted "
+                              "sigma_x = sqrt(T).", lo=0.0, hi=1e6, lo_open=True)
+    initial: str = param("gaussian", "choice", "Initial velocities: Gaussian, or one speed in "
+                         "random directions (then zero momentum and the initial temperature "
+                         "exactly).", choices=INITIAL_STATES)
+    initial_temperature: float | None = param(None, "float", "Initial temperature.", lo=0.0,
+                                              hi=1e200, lo_open=True,
+                                              none_means="the predicted steady temperature",
+                                              unit="energy")
 
     def __post_init__(self):
-        set_ = object.__setattr__
-        set_(self, "n", _int("n", self.n, 2))
-        set_(self, "eta", _float("eta", self.eta, "in [0, 1]", lambda x: 0.0 <= x <= 1.0))
-        q = _float("q", self.q, f"in (0, {Q_MAX:g}]", lambda x: 0.0 <= x <= Q_MAX)
-        if q == 0.0 and self.eta < 1.0:
-            raise ValueError(
+        check_fields(self)
+        if self.q == 0.0 and self.eta < 1.0:
+            raise ParameterError(
                 f"q must be in (0, {Q_MAX:g}] (q = 0 is allowed only with eta = 1, the undriven "
                 f"elastic gas), got {self.q!r}"
             )
-        if q > 0.0 and self.eta == 1.0:
-            raise ValueError(
+        if self.q > 0.0 and self.eta == 1.0:
+            raise ParameterError(
                 f"eta = 1 with q = {self.q!r} > 0 has no steady state (the energy grows without "
                 "bound); use eta in [0, 1), or q = 0 for the undriven elastic gas"
-            )
-        set_(self, "q", q)
-        set_(self, "kick", _float("kick", self.kick, "in (0, 1e100]", lambda x: 0.0 < x <= 1e100))
-        if self.kernel not in KERNELS:
-            raise ValueError(
-                f"kernel must be one of {', '.join(map(repr, KERNELS))}, got {self.kernel!r}"
-            )
-        if self.collisions is not None:
-            set_(self, "collisions", _int("collisions", self.collisions, 0))
-        if self.sample_every is not None:
-            set_(self, "sample_every", _int("sample_every", self.sample_every, 1))
-        if self.warmup is not None:
-            set_(self, "warmup", _int("warmup", self.warmup, 0))
-        set_(self, "nbins", _int("nbins", self.nbins, 2))
-        set_(self, "vmax_sigmas", _float("vmax_sigmas", self.vmax_sigmas, "> 0", lambda x: x > 0))
-        if self.initial not in INITIAL_STATES:
-            raise ValueError(
-                f"initial must be one of {', '.join(map(repr, INITIAL_STATES))}, "
-                f"got {self.initial!r}"
-            )
-        if self.initial_temperature is not None:
-            set_(
-                self,
-                "initial_temperature",
-                _float("initial_temperature", self.initial_temperature, "> 0", lambda x: x > 0),
             )
 
     # -- derived values ----------------------------------------------------------------------
@@ -189,8 +126,8 @@ class MeanFieldParams:
 
     @property
     def warmup_resolved(self) -> int:
-        if self.warmup is not None:
-            return self.warmup
+        if self.warmup_collisions is not None:
+            return self.warmup_collisions
         per_particle = float(MIN_WARMUP_PER_PARTICLE)
         if self.eta < 1.0:
             per_particle = max(per_particle, WARMUP_RELAXATION_TIMES * 3.0 / (1.0 - self.eta**2))
@@ -222,9 +159,9 @@ class MeanFieldParams:
             "kernel": self.kernel,
             "collisions": self.collisions_resolved,
             "sample_every": self.sample_every_resolved,
-            "warmup": self.warmup_resolved,
+            "warmup_collisions": self.warmup_resolved,
             "nbins": self.nbins,
-            "vmax_sigmas": self.vmax_sigmas,
+            "vmax_sigma": self.vmax_sigma,
             "initial": self.initial,
             "initial_temperature": self.initial_temperature,
             "bound_every": self.bound_every,
@@ -420,14 +357,14 @@ def meanfield(
         injected - dissipated), ``candidates`` and ``acceptance`` (pair candidates examined),
         ``collisions_per_s`` (kernel time of warm-up and sampling, compilation excluded),
         ``kernel_time_s``, ``wall_time_s``. ``histogram``: pooled v_x, v_y in the c.o.m. frame on
-        ``nbins`` bins over ``±vmax_sigmas * sqrt(temperature_theory)``. ``series`` (one entry per
+        ``nbins`` bins over ``±vmax_sigma * sqrt(temperature_theory)``. ``series`` (one entry per
         frame): ``collisions``, ``heatings`` (counted from the start of the run),
         ``kinetic_energy`` and ``sum_v4`` (c.o.m. frame). ``state``: ``velocities`` (n, 2).
 
     Raises
     ------
-    ValueError
-        If a parameter is outside its allowed range (the message names it).
+    ParameterError
+        If a parameter is outside its allowed range (the message names it); a ``ValueError``.
     """
     t_start = time.perf_counter()
     if params is None:
@@ -435,11 +372,11 @@ def meanfield(
     elif kwargs:
         params = dataclasses.replace(params, **kwargs)
     if not isinstance(params, MeanFieldParams):
-        raise ValueError(f"params must be a MeanFieldParams, got {type(params).__name__}")
+        raise TypeError(f"params must be a MeanFieldParams, got {type(params).__name__}")
     if seed is None:
         seed = int(np.random.SeedSequence().entropy)
     else:
-        seed = _int("seed", seed, 0)
+        seed = SEED.check(seed)
     rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed)))
 
     n = params.n
@@ -448,7 +385,7 @@ def meanfield(
     every = params.sample_every_resolved
     t_theory = params.temperature_theory
     t_scale = t_theory if math.isfinite(t_theory) else (params.initial_temperature or 1.0)
-    vmax = params.vmax_sigmas * math.sqrt(t_scale)
+    vmax = params.vmax_sigma * math.sqrt(t_scale)
     hist = VelocityHistogram.empty(vmax, params.nbins)
     frames = -(-collisions // every)  # ceil: frames at warmup + k * every < warmup + collisions
     series = np.zeros((frames, _k.N_SERIES), dtype=np.float64)

@@ -4,196 +4,138 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
-from granulargas.api.validation import (
-    require_choice,
-    require_float,
-    require_int,
-)
+from granulargas.api.declare import Param, check_fields, declared, param
+from granulargas.errors import ParameterError
 
 GEOMETRIES = ("periodic", "circle")
 HEATINGS = ("none", "uniform", "boundary")
 WALL_KICKS = ("halfnormal", "fixed")
 #: Largest area fraction accepted at all (hexagonal close packing is pi / sqrt(12) = 0.9069).
 PHI_MAX = 0.85
+#: The ways to give the length of the sampling phase; at most one may be given.
+RUN_LENGTHS = ("collisions", "collisions_per_disk", "time", "samples")
+#: The root seed of a run (event-driven or mean-field); not a field of the parameter classes,
+#: so that one parameter set can be run with many seeds.
+SEED = Param("seed", "int", None, "Root seed of the run's random streams.", lo=0,
+             none_means="drawn from the operating system and recorded")
 
 
+@declared
 @dataclass(frozen=True)
 class SimulationParams:
     """Everything that defines an event-driven run (the seed is passed separately).
 
-    Parameters
-    ----------
-    n : int
-        Number of disks, >= 2.
-    phi : float
-        Area fraction in (0, 0.85]: N pi r^2 / L^2 (periodic) or N r^2 / R^2 (circle, R = 1).
-    eta : float
-        Coefficient of restitution in [0, 1].
-    geometry : {"periodic", "circle"}
-        Periodic square box, or circular container of radius ``box_radius``.
-    heating : {"none", "uniform", "boundary"}
-        Uniform heating needs the periodic box, boundary heating the circle.
-    dt : float, optional
-        Time between uniform-heating steps (> 0). Required for ``heating="uniform"``.
-    kick : float
-        Uniform heating: standard deviation of a kick per velocity component. Boundary heating:
-        scale of the inward normal kick at each wall hit. > 0.
-    fraction : float
-        Uniform heating: fraction of the disks kicked at each step, in (0, 1]; the heated disks
-        are a new random subset each step (at least 2, so the kicks can sum to zero momentum).
-    wall_kick : {"halfnormal", "fixed"}
-        Distribution of the inward wall kick: |N(0, kick^2)| or exactly ``kick``.
-    ring : tuple of float
-        (r_in, r_out): boundary heating samples velocities of disks with r_in < r <= r_out.
-    box_radius : float
-        Radius R of the circular container (the paper's R = 1).
-    temperature : float
-        Initial temperature (Maxwellian, zero total momentum).
-    tc : float, optional
-        Duration of the TC model (Luding & McNamara 1998): a collision within ``tc`` of either
-        disk's previous collision is elastic. None: 1e-5 of the initial Enskog mean free time.
-        0 disables it.
-    warmup : "auto" or float
-        Simulated time to discard before sampling, or "auto" (see :mod:`granulargas.api.simulate`).
-    collisions, collisions_per_disk, time, samples : optional
-        Length of the sampling phase: pair collisions, collisions per disk (2 C / N), simulated
-        time, or number of velocity samples in the histogram. At most one may be given; none
-        means ``collisions_per_disk=100``.
-    sample_dt : float, optional
-        Interval between sampling instants. None: ``dt`` for uniform heating, else half the mean
-        time between collisions of a disk as measured at the end of the warm-up.
-    nbins : int
-        Histogram bins over [-vmax, vmax].
-    vmax_sigma : float
-        Default half-range of the velocity histogram, in units of the sigma at the end of the
-        warm-up rounded up to a power of sqrt(2) (so that runs usually share edges).
-    vmax : float, optional
-        Half-range of the velocity histogram in velocity units; runs with the same ``vmax`` and
-        ``nbins`` always merge exactly.
-    profile_bins : int
-        Radial bins of the area-fraction and temperature profiles (circle).
-    snapshots : int
-        Number of position/velocity snapshots spread evenly over the sampling phase (the last
-        at its end), >= 0.
-    stall_ratio : float
-        A block of events lasting less than this fraction of the running average block means
-        inelastic collapse: the run stops with an error.
+    Every field is declared once, with :func:`granulargas.api.declare.param`; the
+    ``Parameters`` section below, the command-line options, the TOML and sweep keys and the
+    table in ``docs/parameters.md`` are generated from those declarations.
     """
 
-    n: int
-    phi: float
-    eta: float = 1.0
-    geometry: str = "periodic"
-    heating: str = "none"
-    dt: float | None = None
-    kick: float = 1.0
-    fraction: float = 1.0
-    wall_kick: str = "halfnormal"
-    ring: tuple = (0.4, 0.6)
-    box_radius: float = 1.0
-    temperature: float = 1.0
-    tc: float | None = None
-    warmup: object = "auto"
-    collisions: int | None = None
-    collisions_per_disk: float | None = None
-    time: float | None = None
-    samples: int | None = None
-    sample_dt: float | None = None
-    nbins: int = 480
-    vmax_sigma: float = 12.0
-    vmax: float | None = None
-    profile_bins: int = 20
-    snapshots: int = 1
-    stall_ratio: float = 1e-7
-    _derived: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+    n: int = param(350, "int", "Number of disks.", lo=2)
+    phi: float = param(0.05, "float", "Area fraction: N pi r^2 / L^2 (periodic) or N r^2 / R^2 "
+                       "(circle).", lo=0.0, hi=PHI_MAX, lo_open=True)
+    eta: float = param(1.0, "float", "Coefficient of (normal) restitution.", lo=0.0, hi=1.0)
+    geometry: str = param("periodic", "choice", "Periodic square box, or circle of radius "
+                          "box_radius.", choices=GEOMETRIES)
+    heating: str = param("none", "choice", "Energy input: none, random kicks to the disks "
+                         "(needs periodic), or kicks at the wall (needs circle).",
+                         choices=HEATINGS)
+    dt: float | None = param(None, "float", "Time between uniform-heating steps.", lo=0.0,
+                             lo_open=True, none_means="required for uniform heating",
+                             unit="time", applies={"heating": ("uniform",)})
+    kick: float = param(1.0, "float", "Uniform heating: std of a kick per velocity component; "
+                        "boundary heating: scale of the inward wall kick.", lo=0.0, hi=1e100,
+                        lo_open=True, unit="velocity",
+                        applies={"heating": ("uniform", "boundary")})
+    fraction: float = param(1.0, "float", "Fraction of the disks kicked at each uniform-heating "
+                            "step (a new random subset each step).", lo=0.0, hi=1.0,
+                            lo_open=True, applies={"heating": ("uniform",)})
+    wall_kick: str = param("halfnormal", "choice", "Distribution of the inward wall kick: "
+                           "|N(0, kick^2)| or exactly kick.", choices=WALL_KICKS,
+                           applies={"heating": ("boundary",)})
+    ring: tuple = param((0.4, 0.6), "pair", "Sampling ring R_IN,R_OUT: boundary heating "
+                        "samples the disks with R_IN < r <= R_OUT.", lo=0.0, unit="length",
+                        applies={"heating": ("boundary",)})
+    box_radius: float = param(1.0, "float", "Radius R of the circular container.", lo=0.0,
+                              hi=1e300, lo_open=True, unit="length",
+                              applies={"geometry": ("circle",)})
+    temperature: float = param(1.0, "float", "Initial temperature (Maxwellian, zero total "
+                               "momentum).", lo=0.0, hi=1e200, lo_open=True, unit="energy")
+    tc: float | None = param(None, "float", "TC-model time: a collision within tc of either "
+                             "disk's previous one is elastic; 0 switches it off.", lo=0.0,
+                             none_means="1e-5 initial Enskog mean free times", unit="time")
+    warmup: object = param("auto", "auto_float", "Simulated time discarded before sampling; "
+                           "'auto': until the temperature stops drifting (heated runs), none "
+                           "otherwise.", lo=0.0, unit="time")
+    collisions: int | None = param(None, "int", "Length of the sampling phase in pair "
+                                   "collisions.", lo=0, none_means="see collisions_per_disk")
+    collisions_per_disk: float | None = param(None, "float", "Length of the sampling phase in "
+                                              "collisions per disk, 2 C / N.", lo=0.0,
+                                              none_means="100 unless another length is given")
+    time: float | None = param(None, "float", "Length of the sampling phase in simulated "
+                               "time.", lo=0.0, none_means="see collisions_per_disk",
+                               unit="time")
+    samples: int | None = param(None, "int", "Length of the sampling phase in velocity "
+                                "samples.", lo=0, none_means="see collisions_per_disk")
+    sample_dt: float | None = param(None, "float", "Interval between sampling instants.",
+                                    lo=0.0, lo_open=True,
+                                    none_means="dt (uniform heating), else half the mean time "
+                                    "between collisions of a disk after the warm-up",
+                                    unit="time")
+    nbins: int = param(480, "int", "Velocity-histogram bins over [-vmax, vmax].", lo=2)
+    vmax_sigma: float = param(12.0, "float", "Histogram half-range in units of the sigma after "
+                              "the warm-up (rounded up to a power of sqrt 2).", lo=0.0, hi=1e6,
+                              lo_open=True)
+    vmax: float | None = param(None, "float", "Histogram half-range in velocity units (runs "
+                               "with the same vmax and nbins merge exactly).", lo=0.0, hi=1e200,
+                               lo_open=True, none_means="vmax_sigma sigmas", unit="velocity")
+    profile_bins: int = param(20, "int", "Radial bins of the area-fraction and temperature "
+                              "profiles.", lo=1, applies={"geometry": ("circle",)})
+    snapshots: int = param(1, "int", "Position/velocity snapshots spread evenly over the "
+                           "sampling phase (the last at its end).", lo=0)
+    stall_ratio: float = param(1e-7, "float", "A block of events lasting less than this "
+                               "fraction of the running average block means inelastic "
+                               "collapse: the run stops with an error.", lo=0.0, hi=1.0)
 
     def __post_init__(self):
-        set_ = object.__setattr__
-        set_(self, "n", require_int("n", self.n, 2))
-        set_(self, "phi", require_float("phi", self.phi, 0.0, PHI_MAX, lo_open=True))
-        set_(self, "eta", require_float("eta", self.eta, 0.0, 1.0))
-        require_choice("geometry", self.geometry, GEOMETRIES)
-        require_choice("heating", self.heating, HEATINGS)
-        require_choice("wall_kick", self.wall_kick, WALL_KICKS)
+        check_fields(self)
         if self.heating != "none" and self.eta == 1.0:
-            raise ValueError(
+            raise ParameterError(
                 "heating with eta = 1 has no steady state (the energy grows without bound): "
                 "give eta in [0, 1)"
             )
         if self.heating == "uniform" and self.geometry != "periodic":
-            raise ValueError("heating='uniform' needs geometry='periodic'")
+            raise ParameterError("heating='uniform' needs geometry='periodic'")
         if self.heating == "boundary" and self.geometry != "circle":
-            raise ValueError("heating='boundary' needs geometry='circle'")
-        if self.heating == "uniform":
-            if self.dt is None:
-                raise ValueError("dt (time between heating steps) is required for uniform heating")
-            set_(self, "dt", require_float("dt", self.dt, 0.0, None, lo_open=True))
-            if math.isinf(self.dt):
-                raise ValueError("dt must be finite")
-        elif self.dt is not None:
-            set_(self, "dt", require_float("dt", self.dt, 0.0, None, lo_open=True))
-        set_(self, "kick", require_float("kick", self.kick, 0.0, 1e100, lo_open=True))
-        set_(self, "fraction", require_float("fraction", self.fraction, 0.0, 1.0, lo_open=True))
+            raise ParameterError("heating='boundary' needs geometry='circle'")
+        if self.heating == "uniform" and self.dt is None:
+            raise ParameterError("dt (time between heating steps) is required for uniform "
+                                 "heating: give a number > 0")
         if self.heating == "uniform" and self.fraction < 1.0 and self.heated_per_step < 2:
-            raise ValueError(
+            raise ParameterError(
                 f"fraction * n must be >= 2 (kicks sum to zero momentum), got "
                 f"fraction={self.fraction}, n={self.n}"
             )
-        set_(self, "box_radius", require_float("box_radius", self.box_radius, 0.0, 1e300,
-                                              lo_open=True))
-        ring = tuple(self.ring)
-        if len(ring) != 2:
-            raise ValueError(f"ring must be (r_in, r_out), got {self.ring!r}")
-        r_in = require_float("ring inner radius", ring[0], 0.0, self.box_radius)
-        r_out = require_float("ring outer radius", ring[1], 0.0, self.box_radius)
-        if not r_in < r_out:
-            raise ValueError(
+        r_in, r_out = self.ring
+        if not r_in < r_out <= self.box_radius:
+            raise ParameterError(
                 f"ring must satisfy 0 <= r_in < r_out <= box_radius={self.box_radius}, "
-                f"got {ring}"
+                f"got {self.ring}"
             )
         if self.geometry == "circle" and not r_in < self.box_radius - self.radius:
-            raise ValueError(
+            raise ParameterError(
                 f"ring inner radius must be < R - r = {self.box_radius - self.radius:.6g} "
                 f"(no disk centre lies beyond it), got {r_in}"
             )
-        set_(self, "ring", (r_in, r_out))
         if self.geometry == "periodic" and self.box < 6.0 * self.radius * (1.0 + 1e-9):
-            raise ValueError(
+            raise ParameterError(
                 f"periodic box too small for its cell list: L = {self.box:.3g} r, need "
                 f"L >= 6 r; increase n (now {self.n}) or decrease phi (now {self.phi})"
             )
-        set_(self, "temperature", require_float("temperature", self.temperature, 0.0, 1e200,
-                                               lo_open=True))
-        if self.tc is not None:
-            set_(self, "tc", require_float("tc", self.tc, 0.0, 1e300))
-        if self.warmup != "auto":
-            set_(self, "warmup", require_float("warmup", self.warmup, 0.0, 1e300))
-        lengths = [k for k in ("collisions", "collisions_per_disk", "time", "samples")
-                   if getattr(self, k) is not None]
+        lengths = [k for k in RUN_LENGTHS if getattr(self, k) is not None]
         if len(lengths) > 1:
-            raise ValueError(f"give at most one run length, got {', '.join(lengths)}")
-        if self.collisions is not None:
-            set_(self, "collisions", require_int("collisions", self.collisions, 0))
-        if self.samples is not None:
-            set_(self, "samples", require_int("samples", self.samples, 0))
-        if self.collisions_per_disk is not None:
-            set_(self, "collisions_per_disk",
-                 require_float("collisions_per_disk", self.collisions_per_disk, 0.0, 1e300))
-        if self.time is not None:
-            set_(self, "time", require_float("time", self.time, 0.0, 1e300))
-        if self.sample_dt is not None:
-            set_(self, "sample_dt", require_float("sample_dt", self.sample_dt, 0.0, 1e300,
-                                                 lo_open=True))
-        set_(self, "nbins", require_int("nbins", self.nbins, 2))
-        set_(self, "vmax_sigma", require_float("vmax_sigma", self.vmax_sigma, 0.0, 1e6,
-                                              lo_open=True))
-        if self.vmax is not None:
-            set_(self, "vmax", require_float("vmax", self.vmax, 0.0, 1e200, lo_open=True))
-        set_(self, "profile_bins", require_int("profile_bins", self.profile_bins, 1))
-        set_(self, "snapshots", require_int("snapshots", self.snapshots, 0))
-        set_(self, "stall_ratio", require_float("stall_ratio", self.stall_ratio, 0.0, 1.0))
+            raise ParameterError(f"give at most one run length, got {', '.join(lengths)}")
 
     # -- derived geometry ---------------------------------------------------------------------
     @property
@@ -235,11 +177,8 @@ class SimulationParams:
 
     @classmethod
     def from_dict(cls, data: dict) -> SimulationParams:
-        names = {f.name for f in dataclasses.fields(cls) if f.init}
-        unknown = set(data) - names - {"radius", "box", "box_area"}
+        """Rebuild from :meth:`to_dict`'s output (derived geometry keys are ignored)."""
+        unknown = set(data) - set(cls.PARAMS) - {"radius", "box", "box_area"}
         if unknown:
-            raise ValueError(f"unknown parameter(s): {', '.join(sorted(unknown))}")
-        kwargs = {k: v for k, v in data.items() if k in names}
-        if "ring" in kwargs:
-            kwargs["ring"] = tuple(kwargs["ring"])
-        return cls(**kwargs)
+            raise ParameterError(f"unknown parameter(s): {', '.join(sorted(unknown))}")
+        return cls(**{k: cls.PARAMS[k].convert(v) for k, v in data.items() if k in cls.PARAMS})

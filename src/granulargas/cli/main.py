@@ -30,6 +30,18 @@ def analyze_command(path, as_json):
     print_summary(summarize(load(path)), as_json, title=f"granulargas analyze {path}")
 
 
+@cli.command("params")
+@click.option("--model", type=click.Choice(["edmd", "meanfield"]), default=None,
+              help="Only this model's parameters. [both]")
+@click.option("--markdown", is_flag=True, help="Print the Markdown table of docs/parameters.md.")
+@cli_errors
+def params_command(model, markdown):
+    """List every parameter: option, default, allowed values, unit, where it applies."""
+    from granulargas.cli.params import parameter_tables
+
+    click.echo(parameter_tables(model, markdown), nl=False)
+
+
 cli.add_command(run_command)
 cli.add_command(meanfield_command, "meanfield")
 cli.add_command(sweep_command, "sweep")

@@ -108,7 +108,7 @@ def model_spec(q: float, settings: Settings):
     """Mean-field curve at per-particle q: ``settings.model_samples`` samples in all."""
     collisions = max(1, settings.model_samples // (2 * settings.replicas))
     p = MeanFieldParams(n=settings.n_model, eta=ETA, q=float(f"{q:.4g}"), kernel="maxwell",
-                        collisions=collisions, nbins=NBINS, vmax_sigmas=VMAX_SIGMA)
+                        collisions=collisions, nbins=NBINS, vmax_sigma=VMAX_SIGMA)
     return meanfield_spec(p, settings)
 
 

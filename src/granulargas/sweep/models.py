@@ -7,11 +7,12 @@ hundred bytes) and a worker imports only the model it runs.
 
 from __future__ import annotations
 
-import dataclasses
 import importlib
 import numbers
 
 import numpy as np
+
+from granulargas.errors import ParameterError
 
 __all__ = [
     "MODELS",
@@ -40,7 +41,7 @@ def _check_model(model: str) -> tuple:
         return MODELS[model]
     except KeyError:
         allowed = ", ".join(repr(m) for m in MODELS)
-        raise ValueError(f"model must be one of {allowed}, got {model!r}") from None
+        raise ParameterError(f"model must be one of {allowed}, got {model!r}") from None
 
 
 def _import(module: str, model: str):
@@ -83,14 +84,13 @@ def model_runner(model: str):
     return getattr(_import(module, model), func)
 
 
-def param_fields(model: str) -> dict[str, str]:
-    """Parameter names of ``model`` mapped to their type annotation (as a string).
+def param_fields(model: str) -> dict:
+    """The parameter declarations of ``model``, by name (:class:`granulargas.api.declare.Param`).
 
-    The annotation tells the sweep which fields are integers, so that a range of ``n`` gives
-    integers rather than floats that the parameter class would refuse.
+    They tell the sweep which names exist, which are integers (so that a range of ``n`` gives
+    integers), and how a value written in the file is read (``ring = "0.4,0.6"``).
     """
-    cls = params_class(model)
-    return {f.name: str(f.type) for f in dataclasses.fields(cls) if f.init}
+    return dict(params_class(model).PARAMS)
 
 
 def _plain(value):
@@ -115,7 +115,7 @@ def canonical_params(params) -> dict:
     would (a default changed between versions), so a sweep never reuses a file that another
     parameter set produced.
     """
-    out = {f.name: _plain(getattr(params, f.name)) for f in dataclasses.fields(params) if f.init}
+    out = {name: _plain(getattr(params, name)) for name in type(params).PARAMS}
     return dict(sorted(out.items()))
 
 
@@ -128,11 +128,7 @@ def make_params(model: str, values: dict):
         From the parameter class, naming the parameter; or for an unknown name.
     """
     cls = params_class(model)
-    names = {f.name for f in dataclasses.fields(cls) if f.init}
-    unknown = sorted(set(values) - names)
+    unknown = sorted(set(values) - set(cls.PARAMS))
     if unknown:
-        raise ValueError(f"unknown {model} parameter(s): {', '.join(unknown)}")
-    try:
-        return cls(**values)
-    except TypeError as exc:  # e.g. a required field missing
-        raise ValueError(str(exc)) from exc
+        raise ParameterError(f"unknown {model} parameter(s): {', '.join(unknown)}")
+    return cls(**values)

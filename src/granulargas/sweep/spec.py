@@ -35,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
+from granulargas.errors import ParameterError
 from granulargas.sweep.models import MODELS, canonical_params, make_params, param_fields
 from granulargas.sweep.tasks import Task, derive_seed, point_entropy, task_key
 
@@ -64,64 +65,30 @@ def _norm(key: str) -> str:
     return str(key).replace("-", "_")
 
 
-def _parse_ring(value):
-    if isinstance(value, str):
-        parts = value.replace(":", ",").split(",")
-        try:
-            return tuple(float(x) for x in parts)
-        except ValueError:
-            raise ValueError(f"ring must be 'R_IN,R_OUT' or [R_IN, R_OUT], got {value!r}") from None
-    if isinstance(value, list | tuple):
-        return tuple(value)
-    raise ValueError(f"ring must be 'R_IN,R_OUT' or [R_IN, R_OUT], got {value!r}")
-
-
-def _parse_warmup(value):
-    if value == "auto":
-        return value
-    if isinstance(value, str):
-        try:
-            return float(value)
-        except ValueError:
-            raise ValueError(
-                f"warmup must be 'auto' or a simulated time >= 0, got {value!r}"
-            ) from None
-    return value
-
-
-def _convert(model: str, name: str, value):
-    """A value as written in the file -> the value the parameter class takes."""
-    if model == "edmd" and name == "ring":
-        return _parse_ring(value)
-    if model == "edmd" and name == "warmup":
-        return _parse_warmup(value)
-    return value
-
-
 def _expand_range(name: str, table: dict, is_int: bool, where: str) -> list:
     unknown = sorted(set(table) - set(_RANGE_KEYS))
     if unknown:
-        raise ValueError(
+        raise ParameterError(
             f"{where}: unknown key(s) {', '.join(unknown)} in the range of "
             f"{name} (allowed: start, stop, num, log)"
         )
     for k in ("start", "stop", "num"):
         if k not in table:
-            raise ValueError(
+            raise ParameterError(
                 f"{where}: the range of {name} needs {k} "
                 "(as {start = A, stop = B, num = K, log = false})"
             )
     start, stop, num, log = table["start"], table["stop"], table["num"], table.get("log", False)
     for k, v in (("start", start), ("stop", stop)):
         if isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(v):
-            raise ValueError(f"{where}: {name}.{k} must be a finite number, got {v!r}")
+            raise ParameterError(f"{where}: {name}.{k} must be a finite number, got {v!r}")
     if isinstance(num, bool) or not isinstance(num, int) or num < 1:
-        raise ValueError(f"{where}: {name}.num must be an integer >= 1, got {num!r}")
+        raise ParameterError(f"{where}: {name}.num must be an integer >= 1, got {num!r}")
     if not isinstance(log, bool):
-        raise ValueError(f"{where}: {name}.log must be true or false, got {log!r}")
+        raise ParameterError(f"{where}: {name}.log must be true or false, got {log!r}")
     if log:
         if start <= 0 or stop <= 0:
-            raise ValueError(
+            raise ParameterError(
                 f"{where}: {name}: a log range needs start > 0 and stop > 0, "
                 f"got start={start}, stop={stop}"
             )
@@ -131,7 +98,7 @@ def _expand_range(name: str, table: dict, is_int: bool, where: str) -> list:
     if is_int:
         out = [round(float(v)) for v in values]
         if len(set(out)) < len(out):
-            raise ValueError(
+            raise ParameterError(
                 f"{where}: the range of {name} gives repeated integers {out}; "
                 "use fewer points or a list"
             )
@@ -143,8 +110,10 @@ def _check_name(model: str, name: str, fields: dict, where: str) -> None:
     if name in fields:
         return
     if name in _RUN_ONLY:
-        raise ValueError(f"{where}: {name} is not a parameter of a sweep run: {_RUN_ONLY[name]}")
-    raise ValueError(
+        raise ParameterError(
+            f"{where}: {name} is not a parameter of a sweep run: {_RUN_ONLY[name]}"
+        )
+    raise ParameterError(
         f"{where}: unknown key {name!r} (parameters of model {model!r}: "
         f"{', '.join(sorted(fields))})"
     )
@@ -225,11 +194,13 @@ class SweepSpec:
             try:
                 params = make_params(self.model, values)
             except ValueError as exc:
-                raise ValueError(f"{self._where}{self._blame(str(exc), point)}: {exc}") from None
+                raise ParameterError(
+                    f"{self._where}{self._blame(str(exc), point)}: {exc}"
+                ) from None
             canon = canonical_params(params)
             ident = task_key(self.model, canon, 0)
             if ident in seen:
-                raise ValueError(
+                raise ParameterError(
                     f"{self._where}: grid points {seen[ident]} and {point} are "
                     "the same run (repeated values in [grid]?)"
                 )
@@ -268,50 +239,50 @@ class SweepSpec:
         """Validate the structure of a sweep (as read from TOML) and every grid point."""
         where = f"sweep file {source}" if source else "sweep"
         if not isinstance(data, dict):
-            raise ValueError(f"{where}: expected a table, got {type(data).__name__}")
+            raise ParameterError(f"{where}: expected a table, got {type(data).__name__}")
         data = {_norm(k): v for k, v in data.items()}
         unknown = sorted(set(data) - set(_SETTINGS) - set(_TABLES))
         if unknown:
-            raise ValueError(
+            raise ParameterError(
                 f"{where}: unknown key(s) {', '.join(unknown)} at the top level "
                 f"(allowed: [sweep], [fixed], [grid], {', '.join(_SETTINGS)})"
             )
         settings = {k: data[k] for k in _SETTINGS if k in data}
         table = data.get("sweep", {})
         if not isinstance(table, dict):
-            raise ValueError(f"{where}: [sweep] must be a table")
+            raise ParameterError(f"{where}: [sweep] must be a table")
         for k, v in table.items():
             k = _norm(k)
             if k not in _SETTINGS:
-                raise ValueError(
+                raise ParameterError(
                     f"{where}: unknown key {k!r} in [sweep] (allowed: {', '.join(_SETTINGS)})"
                 )
             if k in settings:
-                raise ValueError(f"{where}: {k} is given both in [sweep] and at the top level")
+                raise ParameterError(f"{where}: {k} is given both in [sweep] and at the top level")
             settings[k] = v
 
         model = settings.get("model", "edmd")
         if model not in MODELS:
-            raise ValueError(
+            raise ParameterError(
                 f"{where}: model must be one of {', '.join(repr(m) for m in MODELS)}, got {model!r}"
             )
         seeds = settings.get("seeds", 1)
         if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
-            raise ValueError(
+            raise ParameterError(
                 f"{where}: seeds (replicas per grid point) must be an integer >= 1, got {seeds!r}"
             )
         if "root_seed" not in settings:
-            raise ValueError(
+            raise ParameterError(
                 f"{where}: root_seed is required (an integer >= 0): every run's "
                 "seed derives from it, which makes the sweep reproducible and "
                 "resumable"
             )
         root = settings["root_seed"]
         if isinstance(root, bool) or not isinstance(root, int) or root < 0:
-            raise ValueError(f"{where}: root_seed must be an integer >= 0, got {root!r}")
+            raise ParameterError(f"{where}: root_seed must be an integer >= 0, got {root!r}")
         scope = settings.get("seed_scope", "sweep")
         if scope not in SEED_SCOPES:
-            raise ValueError(
+            raise ParameterError(
                 f"{where}: seed_scope must be one of "
                 f"{', '.join(repr(s) for s in SEED_SCOPES)}, got {scope!r}"
             )
@@ -319,27 +290,27 @@ class SweepSpec:
         fields = param_fields(model)  # imports the model: a missing module is refused here
         fixed_in = data.get("fixed", {})
         if not isinstance(fixed_in, dict):
-            raise ValueError(f"{where}: [fixed] must be a table of parameter = value")
+            raise ParameterError(f"{where}: [fixed] must be a table of parameter = value")
         fixed = {}
         for k, v in fixed_in.items():
             name = _norm(k)
             _check_name(model, name, fields, f"{where}: [fixed]")
             if isinstance(v, dict):
-                raise ValueError(
+                raise ParameterError(
                     f"{where}: [fixed] {name} must be a single value; put ranges in [grid]"
                 )
             try:
-                fixed[name] = _convert(model, name, v)
+                fixed[name] = fields[name].convert(v)
             except ValueError as exc:
-                raise ValueError(f"{where}: [fixed] {exc}") from None
+                raise ParameterError(f"{where}: [fixed] {exc}") from None
 
         grid_in = data.get("grid")
         grid = {}
         if grid_in is not None:
             if not isinstance(grid_in, dict):
-                raise ValueError(f"{where}: [grid] must be a table of parameter = [values]")
+                raise ParameterError(f"{where}: [grid] must be a table of parameter = [values]")
             if not grid_in:
-                raise ValueError(
+                raise ParameterError(
                     f"{where}: [grid] is empty: give at least one parameter with "
                     "a list or range of values (or leave [grid] out to run seeds "
                     "of a single point)"
@@ -349,28 +320,27 @@ class SweepSpec:
                 at = f"{where}: [grid] {name}"
                 _check_name(model, name, fields, f"{where}: [grid]")
                 if name in fixed:
-                    raise ValueError(f"{at} is given both in [fixed] and in [grid]")
+                    raise ParameterError(f"{at} is given both in [fixed] and in [grid]")
                 if name in grid:
-                    raise ValueError(f"{at} is given twice")
+                    raise ParameterError(f"{at} is given twice")
                 if isinstance(v, dict):
-                    is_int = fields[name].replace(" ", "").startswith("int")
-                    values = _expand_range(name, v, is_int, f"{where}: [grid]")
+                    values = _expand_range(name, v, fields[name].kind == "int", f"{where}: [grid]")
                 elif isinstance(v, list):
                     values = list(v)
                 else:
-                    raise ValueError(
+                    raise ParameterError(
                         f"{at} must be a list of values or a range "
                         f"{{start, stop, num, log}}, got {v!r}"
                     )
                 if not values:
-                    raise ValueError(f"{at} is empty: give at least one value")
+                    raise ParameterError(f"{at} is empty: give at least one value")
                 try:
-                    values = [_convert(model, name, x) for x in values]
+                    values = [fields[name].convert(x) for x in values]
                 except ValueError as exc:
-                    raise ValueError(f"{where}: [grid] {exc}") from None
+                    raise ParameterError(f"{where}: [grid] {exc}") from None
                 dup = [x for i, x in enumerate(values) if x in values[:i]]
                 if dup:
-                    raise ValueError(f"{at} has repeated value(s) {dup}")
+                    raise ParameterError(f"{at} has repeated value(s) {dup}")
                 grid[name] = values
 
         spec = cls(
@@ -392,7 +362,7 @@ class SweepSpec:
             with open(path, "rb") as f:
                 data = tomllib.load(f)
         except (OSError, tomllib.TOMLDecodeError) as exc:
-            raise ValueError(f"sweep file {path}: {exc}") from exc
+            raise ParameterError(f"sweep file {path}: {exc}") from exc
         return cls.from_dict(data, source=str(path))
 
 
@@ -419,6 +389,6 @@ def load_spec(spec_or_path) -> SweepSpec:
         return SweepSpec.from_dict(spec_or_path)
     if isinstance(spec_or_path, str | os.PathLike):
         return SweepSpec.from_toml(Path(spec_or_path))
-    raise ValueError(
+    raise ParameterError(
         f"a sweep is a TOML file, a dict or a SweepSpec, got {type(spec_or_path).__name__}"
     )

@@ -1,0 +1,306 @@
+"""Declaring a parameter once: its name, type, default, range, unit, help and where it applies.
+
+A parameter class is a frozen dataclass whose fields are made with :func:`param`. The
+declaration in the field's metadata is the single source of everything else: validation and its
+messages (:meth:`Param.check`), the command-line options (:func:`granulargas.cli.params.options`),
+the keys a TOML file or a sweep may use and how their values are read (:meth:`Param.convert`),
+and the parameter table of the documentation (:func:`markdown_table`). Adding a parameter is
+one field; nothing else needs to be edited for it to be accepted, checked and documented
+everywhere.
+
+The layout follows HOOMD-blue's typed parameter dicts: a declaration is data, read by whoever
+needs it, rather than code repeated in each front end.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import numbers
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from granulargas.errors import ParameterError
+
+__all__ = ["KINDS", "Param", "declared", "markdown_table", "param", "params_of"]
+
+#: The kinds of value a parameter can hold.
+#:
+#: ``int`` and ``float`` (with a range), ``choice`` (one of ``choices``), ``pair`` (two floats,
+#: written ``"A,B"`` on the command line or ``[A, B]`` in TOML), ``auto_float`` (the word
+#: ``"auto"`` or a float in the range).
+KINDS = ("int", "float", "choice", "pair", "auto_float")
+
+
+def _num(x: float) -> str:
+    """A bound as people write it: 0.85, 1e6, 1e-7."""
+    text = f"{x:g}"
+    return text.replace("e+0", "e").replace("e+", "e").replace("e-0", "e-")
+
+
+@dataclass(frozen=True)
+class Param:
+    """The declaration of one parameter.
+
+    Parameters
+    ----------
+    name : str
+        Python name; the command-line option is ``--name`` with ``_`` written ``-``; TOML and
+        sweep files accept either spelling.
+    kind : {"int", "float", "choice", "pair", "auto_float"}
+    default
+        The default value (``None``: see ``none_means``).
+    help : str
+        One sentence for the command line and the documentation.
+    lo, hi : float, optional
+        Allowed range (inclusive unless ``lo_open`` / ``hi_open``); ``None``: unbounded.
+        Values must be finite in any case.
+    lo_open, hi_open : bool
+    choices : tuple of str
+        For ``kind="choice"``.
+    none_means : str, optional
+        What ``None`` means; a parameter without it does not accept ``None``.
+    unit : str
+        The unit, for the documentation (``""``: dimensionless).
+    applies : dict of str to tuple
+        Where the parameter has an effect, as ``{other parameter: allowed values}``; a value
+        other than the default is refused elsewhere (it would be silently ignored).
+    """
+
+    name: str
+    kind: str
+    default: Any
+    help: str
+    lo: float | None = None
+    hi: float | None = None
+    lo_open: bool = False
+    hi_open: bool = False
+    choices: tuple = ()
+    none_means: str | None = None
+    unit: str = ""
+    applies: Mapping[str, tuple] = dataclasses.field(default_factory=dict)
+
+    def __post_init__(self):
+        if self.kind not in KINDS:
+            raise TypeError(f"parameter {self.name}: kind must be one of {KINDS}")
+        if (self.kind == "choice") != bool(self.choices):
+            raise TypeError(f"parameter {self.name}: choices go with kind='choice' only")
+
+    # -- text ---------------------------------------------------------------------------------
+    @property
+    def option(self) -> str:
+        """The command-line option, ``--name-with-dashes``."""
+        return "--" + self.name.replace("_", "-")
+
+    def range_text(self) -> str:
+        """The allowed values in words, as the error messages and the docs give them."""
+        if self.kind == "choice":
+            return "one of " + ", ".join(repr(c) for c in self.choices)
+        left = "(" if self.lo_open else "["
+        right = ")" if self.hi_open else "]"
+        if self.lo is None and self.hi is None:
+            interval = "a finite number"
+        elif self.hi is None:
+            interval = f"{'>' if self.lo_open else '>='} {_num(self.lo)}"
+        elif self.lo is None:
+            interval = f"{'<' if self.hi_open else '<='} {_num(self.hi)}"
+        else:
+            interval = f"in {left}{_num(self.lo)}, {_num(self.hi)}{right}"
+        if self.kind == "int":
+            text = f"an integer {interval}"
+        elif self.kind == "pair":
+            text = f"two numbers {interval}"
+        elif self.kind == "auto_float":
+            text = f"'auto' or a number {interval}"
+        else:
+            text = interval if interval.startswith("in ") else f"a number {interval}"
+        return text
+
+    def default_text(self) -> str:
+        """The default in words (``None`` replaced by what it means)."""
+        if self.default is None:
+            return self.none_means or "none"
+        if self.kind == "pair":
+            return ",".join(f"{x:g}" for x in self.default)
+        if isinstance(self.default, float):
+            return _num(self.default)
+        return str(self.default)
+
+    def applies_text(self) -> str:
+        """Where the parameter has an effect, e.g. ``heating = uniform``; ``""``: always."""
+        return "; ".join(
+            f"{key} = {' or '.join(str(v) for v in values)}" for key, values in self.applies.items()
+        )
+
+    # -- values -------------------------------------------------------------------------------
+    def _fail(self, value) -> ParameterError:
+        return ParameterError(f"{self.name} must be {self.range_text()}, got {value!r}")
+
+    def _number(self, value, integer: bool):
+        if isinstance(value, bool) or not isinstance(value, numbers.Real):
+            raise self._fail(value)
+        if integer:
+            if isinstance(value, numbers.Integral):
+                value = int(value)
+            elif float(value).is_integer() and math.isfinite(value):
+                value = int(value)
+            else:
+                raise self._fail(value)
+        else:
+            value = float(value)
+        if math.isnan(value) or math.isinf(value):
+            raise self._fail(value)
+        if self.lo is not None and (value < self.lo or (self.lo_open and value == self.lo)):
+            raise self._fail(value)
+        if self.hi is not None and (value > self.hi or (self.hi_open and value == self.hi)):
+            raise self._fail(value)
+        return value
+
+    def check(self, value):
+        """The validated value (ints as int, floats as float, pairs as tuples).
+
+        Raises
+        ------
+        ParameterError
+            Naming the parameter and its allowed values.
+        """
+        if value is None:
+            if self.none_means is None:
+                raise self._fail(value)
+            return None
+        if self.kind == "int":
+            return self._number(value, True)
+        if self.kind == "float":
+            return self._number(value, False)
+        if self.kind == "choice":
+            if not isinstance(value, str) or value not in self.choices:
+                raise self._fail(value)
+            return value
+        if self.kind == "auto_float":
+            return "auto" if value == "auto" else self._number(value, False)
+        # pair
+        if isinstance(value, str) or not hasattr(value, "__len__") or len(value) != 2:
+            raise self._fail(value)
+        return tuple(self._number(v, False) for v in value)
+
+    def convert(self, value):
+        """A value as written on the command line or in a TOML/sweep file -> the Python value.
+
+        Text is parsed (``"0.4,0.6"`` for a pair, ``"auto"`` or a number for ``auto_float``);
+        other values pass through to :meth:`check`, which the parameter class calls.
+        """
+        if not isinstance(value, str):
+            return tuple(value) if self.kind == "pair" and isinstance(value, list) else value
+        text = value.strip()
+        if self.kind == "choice":
+            return text
+        if self.kind == "auto_float" and text == "auto":
+            return "auto"
+        try:
+            if self.kind == "pair":
+                parts = text.replace(":", ",").split(",")
+                if len(parts) != 2:
+                    raise ValueError
+                return tuple(float(x) for x in parts)
+            return int(text) if self.kind == "int" else float(text)
+        except ValueError:
+            raise self._fail(value) from None
+
+
+def param(default, kind: str, help: str, **spec) -> Any:
+    """A dataclass field carrying its declaration (see :class:`Param` for the arguments)."""
+    spec = dict(kind=kind, help=help, **spec)
+    return dataclasses.field(default=default, metadata={"param": spec})
+
+
+def declared(cls):
+    """Class decorator: collect the :func:`param` declarations of a dataclass into ``PARAMS``.
+
+    ``cls.PARAMS`` maps each field name to its :class:`Param`, in the order of the fields.
+    Every init field must be declared.
+    """
+    out = {}
+    for f in dataclasses.fields(cls):
+        if not f.init:
+            continue
+        spec = f.metadata.get("param")
+        if spec is None:
+            raise TypeError(f"{cls.__name__}.{f.name} is not declared with param()")
+        out[f.name] = Param(name=f.name, default=f.default, **spec)
+    cls.PARAMS = out
+    cls.__doc__ = (cls.__doc__ or "").rstrip() + "\n\n" + numpydoc_parameters(out) + "\n    "
+    return cls
+
+
+_DOC_TYPES = {
+    "int": "int",
+    "float": "float",
+    "pair": "tuple of float",
+    "auto_float": "'auto' or float",
+}
+
+
+def numpydoc_parameters(params: Mapping[str, Param], indent: str = "    ") -> str:
+    """The numpydoc ``Parameters`` section of a set of declarations."""
+    lines = ["Parameters", "----------"]
+    for p in params.values():
+        if p.kind == "choice":
+            kind = "{" + ", ".join(repr(c) for c in p.choices) + "}"
+        else:
+            kind = _DOC_TYPES[p.kind]
+        if p.none_means is not None:
+            kind += " or None"
+        lines.append(f"{p.name} : {kind}")
+        text = f"{p.help} Allowed: {p.range_text()}. Default: {p.default_text()}."
+        if p.unit:
+            text += f" Unit: {p.unit}."
+        if p.applies:
+            text += f" Applies with {p.applies_text()}."
+        lines.append(indent + text)
+    return "\n".join(indent + line for line in lines)
+
+
+def params_of(cls) -> dict[str, Param]:
+    """The declarations of a parameter class, by name."""
+    return dict(cls.PARAMS)
+
+
+def check_fields(obj) -> None:
+    """Validate every declared field of a frozen parameter object in place."""
+    params = type(obj).PARAMS
+    for name, p in params.items():
+        object.__setattr__(obj, name, p.check(getattr(obj, name)))
+    for name, p in params.items():
+        value = getattr(obj, name)
+        if not p.applies or value == p.default:
+            continue
+        for key, allowed in p.applies.items():
+            if getattr(obj, key) not in allowed:
+                where = " or ".join(f"{key}={a!r}" for a in allowed)
+                raise ParameterError(
+                    f"{name} applies only with {where} (here {key}={getattr(obj, key)!r}), "
+                    f"got {name}={value!r}: leave it out"
+                )
+
+
+def markdown_table(cls, title: str) -> str:
+    """The parameter table of a parameter class, as Markdown."""
+    lines = [
+        f"### {title}",
+        "",
+        "| name | option | default | allowed | unit | applies to | meaning |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for p in cls.PARAMS.values():
+        cells = [
+            f"`{p.name}`",
+            f"`{p.option}`",
+            p.default_text(),
+            p.range_text(),
+            p.unit,
+            p.applies_text() or "all",
+            p.help,
+        ]
+        lines.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
+    return "\n".join(lines) + "\n"
