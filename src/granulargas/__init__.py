@@ -12,7 +12,8 @@ from granulargas.api.meanfield import MeanFieldParams, meanfield
 from granulargas.api.params import SimulationParams
 from granulargas.api.result import Result
 from granulargas.api.simulate import Interrupted, Simulation, simulate
-from granulargas.io.hdf5 import ResultFileError, load, save
+from granulargas.io.formats import save
+from granulargas.io.hdf5 import ResultFileError, load
 
 __all__ = [
     "Interrupted",

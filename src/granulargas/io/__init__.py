@@ -1,5 +1,6 @@
-"""Result files (HDF5), checkpoints and trajectory export."""
+"""Result files (HDF5), checkpoints and trajectory export (GSD, extended XYZ)."""
 
-from granulargas.io.hdf5 import ResultFileError, load, save
+from granulargas.io.formats import save
+from granulargas.io.hdf5 import ResultFileError, load
 
 __all__ = ["ResultFileError", "load", "save"]

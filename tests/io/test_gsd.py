@@ -1,0 +1,79 @@
+"""GSD trajectories as other tools read them: the gsd package, and freud's g(r) of an elastic
+gas against Henderson's contact value."""
+
+import math
+
+import freud
+import numpy as np
+import pytest
+
+import granulargas as gg
+from granulargas.errors import ParameterError
+from granulargas.io.gsd import read_gsd
+
+
+def test_gsd_frames_are_2d_and_hold_the_snapshots(tmp_path):
+    r = gg.simulate(n=120, phi=0.2, collisions_per_disk=20, snapshots=4, seed=3)
+    path = gg.save(r, tmp_path / "run.gsd")
+    frames = read_gsd(path)
+    assert len(frames) == 4
+    side = r.params["box"]
+    for k, f in enumerate(frames):
+        assert f["dimensions"] == 2
+        np.testing.assert_allclose(f["box"], [side, side, 0, 0, 0, 0], rtol=1e-7)  # float32
+        assert f["types"] == ["disk"]
+        np.testing.assert_allclose(f["diameters"], 2 * r.params["radius"])
+        back = (f["positions"][:, :2] + side / 2) % side  # float32, as GSD stores them
+        d = np.abs(back - r.snapshots["positions"][k])
+        assert np.all(np.minimum(d, side - d) < 1e-5 * side)
+        np.testing.assert_array_equal(f["positions"][:, 2], 0)
+        np.testing.assert_allclose(f["velocities"][:, :2], r.snapshots["velocities"][k],
+                                   rtol=1e-6, atol=1e-6)
+        assert f["time"] == pytest.approx(r.snapshots["time"][k], rel=1e-15)
+        half = np.float32(f["box"][0]) / 2
+        assert np.all((f["positions"][:, :2] >= -half) & (f["positions"][:, :2] < half))
+    # freud takes the box as a 2D box without being told
+    assert freud.box.Box.from_box(frames[0]["box"]).is2D
+
+
+def test_circle_is_centred_in_a_box_with_no_images_nearby(tmp_path):
+    r = gg.simulate(n=60, phi=0.1, geometry="circle", collisions_per_disk=10, seed=1)
+    frames = read_gsd(gg.save(r, tmp_path / "c.gsd"))
+    f = frames[-1]
+    assert f["box"][0] == pytest.approx(4.0)  # 4 R, R = 1
+    radius = np.hypot(f["positions"][:, 0], f["positions"][:, 1])
+    assert radius.max() <= 1.0 - r.params["radius"] + 1e-6
+
+
+def test_unknown_extension_is_refused(tmp_path):
+    r = gg.simulate(n=50, phi=0.1, collisions_per_disk=2, seed=1)
+    with pytest.raises(ParameterError, match=r"extension chooses the format"):
+        gg.save(r, tmp_path / "run.dat")
+    assert not list(tmp_path.iterdir())
+
+
+def test_freud_contact_value_of_an_elastic_gas_matches_henderson(tmp_path):
+    """g(sigma+) of elastic disks at phi = 0.3 from our GSD file through freud's RDF.
+
+    Henderson's chi(phi) = (1 - 7 phi / 16) / (1 - phi)^2 is within ~0.5 % of simulations of
+    hard disks at phi = 0.3. The contact value is the intercept of a quadratic fitted to g(r)
+    over sigma < r < 1.4 sigma; its error is the scatter of 10 blocks of 20 frames each
+    (frames 2 collisions per disk apart). Tolerance: 3 standard errors plus that 0.5 %.
+    """
+    phi = 0.3
+    r = gg.simulate(n=2000, phi=phi, collisions_per_disk=400, snapshots=200, warmup=20.0,
+                    seed=11)
+    frames = read_gsd(gg.save(r, tmp_path / "gas.gsd"))
+    sigma = frames[0]["diameters"][0]
+    box = freud.box.Box.from_box(frames[0]["box"])
+    contact = []
+    for block in np.array_split(np.arange(len(frames)), 10):
+        rdf = freud.density.RDF(bins=40, r_max=1.4 * sigma, r_min=sigma)
+        for i in block:
+            rdf.compute(system=(box, frames[i]["positions"]), reset=False)
+        contact.append(np.polyfit(rdf.bin_centers - sigma, rdf.rdf, 2)[-1])
+    contact = np.asarray(contact)
+    mean = contact.mean()
+    err = contact.std(ddof=1) / math.sqrt(contact.size)
+    chi = (1 - 7 * phi / 16) / (1 - phi) ** 2
+    assert abs(mean - chi) < 3 * err + 0.005 * chi, (mean, err, chi)
