@@ -10,6 +10,7 @@ from granulargas.cli.output import cli_errors, print_summary
 from granulargas.cli.reproduce import export_command, movie_command, reproduce_command
 from granulargas.cli.run import run_command
 from granulargas.cli.sweep import sweep_command
+from granulargas.cli.validate import validate_command
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -48,6 +49,7 @@ cli.add_command(sweep_command, "sweep")
 cli.add_command(reproduce_command, "reproduce")
 cli.add_command(movie_command, "movie")
 cli.add_command(export_command, "export")
+cli.add_command(validate_command, "validate")
 
 
 def main():
