@@ -121,3 +121,68 @@ def test_sigterm_then_resume_equals_uninterrupted_run(tmp_path):
     np.testing.assert_array_equal(a.histogram.counts, b.histogram.counts)
     np.testing.assert_array_equal(a.state["velocities"], b.state["velocities"])
     assert a.scalars["collisions"] == b.scalars["collisions"]
+
+
+def _one_line_error(code, out):
+    assert code == 2, out
+    assert "Traceback" not in out
+    lines = out.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: "), out
+    return lines[0]
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["run", "--n", "1000000000"], "GB of memory"),
+    (["run", "--heating", "uniform", "--dt", "1e-300", "--eta", "0.8"], "heating steps"),
+    (["run", "--collisions-per-disk", "1e300"], "pair collisions"),
+    (["meanfield", "--n", "1000", "--collisions", "1000000000000000"], "GB of memory"),
+    (["meanfield", "--n", "1000", "--q", "1e9"], "events"),
+])
+def test_infeasible_runs_are_refused_up_front(args, needle):
+    """One line and exit status 2 at once, instead of a MemoryError or a run without end."""
+    import time
+
+    t0 = time.perf_counter()
+    line = _one_line_error(*_run(args))
+    assert needle in line
+    assert time.perf_counter() - t0 < 2.0
+
+
+def test_files_the_user_names_are_user_errors(tmp_path):
+    line = _one_line_error(*_run(["analyze", str(tmp_path / "missing.h5")]))
+    assert "no such result file" in line
+    (tmp_path / "a_file").write_text("")
+    line = _one_line_error(*_run(["run", "--n", "30", "--phi", "0.1", "--collisions", "100",
+                                  "-o", str(tmp_path / "a_file" / "run.h5")]))
+    assert "cannot write the result file" in line
+    line = _one_line_error(*_run(["run", str(tmp_path / "missing.toml")]))
+    assert "missing.toml" in line
+
+
+def test_a_bug_is_not_a_user_error(monkeypatch):
+    """An exception that is not the project's own keeps its traceback: exit status 1."""
+    import granulargas.io.run
+
+    def broken(*args, **kwargs):
+        raise KeyError("a bug")
+
+    monkeypatch.setattr(granulargas.io.run, "simulate", broken)
+    result = CliRunner().invoke(cli, ["run", "--n", "30", "--phi", "0.1"])
+    assert result.exit_code == 1
+    assert isinstance(result.exception, KeyError)
+    assert "error:" not in result.output
+
+
+def test_a_bug_shows_its_traceback_on_the_command_line():
+    import subprocess
+    import sys
+
+    code = ("import granulargas.analysis.summary as s, granulargas.cli.main as m\n"
+            "def broken(*a, **k):\n    raise KeyError('a bug')\n"
+            "s.summarize = broken\nm.main()\n")
+    proc = subprocess.run([sys.executable, "-c", code, "run", "--n", "30", "--phi", "0.1",
+                           "--collisions", "100", "--no-progress"],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 1, proc.stderr
+    assert "Traceback (most recent call last)" in proc.stderr
+    assert "KeyError: 'a bug'" in proc.stderr

@@ -5,14 +5,14 @@ van Zon & MacKintosh mean-field model, the analysis of their velocity distributi
 reproduction of the figures of van Zon & MacKintosh, PRL 93, 038001 (2004).
 """
 
-__version__ = "0.1.0"
-
-from granulargas.api.engine import StallError
+from granulargas._version import __version__
 from granulargas.api.meanfield import MeanFieldParams, meanfield
 from granulargas.api.params import SimulationParams
 from granulargas.api.result import Result
-from granulargas.api.simulate import Interrupted, Simulation, simulate
+from granulargas.api.simulate import Interrupted, Simulation
+from granulargas.errors import StallError
 from granulargas.io.hdf5 import ResultFileError, load, save
+from granulargas.io.run import simulate
 
 __all__ = [
     "Interrupted",

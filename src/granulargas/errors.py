@@ -34,7 +34,7 @@ class InfeasibleRunError(ParameterError):
 
 
 class ResultFileError(GranularGasError, OSError):
-    """A result file or checkpoint is missing, incomplete, or not granulargas's."""
+    """A result file or checkpoint is missing, unwritable, incomplete, or not granulargas's."""
 
 
 class StallError(GranularGasError, RuntimeError):

@@ -1,6 +1,9 @@
 """Driven runs: steady-state sampling, q, shapes of the distributions, resume, result files."""
 
+import dataclasses
+import json
 import math
+import struct
 
 import h5py
 import numpy as np
@@ -9,8 +12,10 @@ import pytest
 import granulargas as gg
 from granulargas.analysis.scaling import fit_power_law
 from granulargas.api.simulate import Interrupted, Simulation
+from granulargas.errors import ParameterError
 from granulargas.io.checkpoint import load_checkpoint, save_checkpoint
 from granulargas.io.hdf5 import ResultFileError
+from granulargas.io.run import resume_simulation
 
 
 def _batch_kurtosis(seeds, **kw):
@@ -102,18 +107,15 @@ def _physics(result):
             result.snapshots["positions"])
 
 
-@pytest.mark.parametrize("kw", [
+RESUME_CASES = [
     dict(geometry="circle", heating="boundary", eta=0.7, collisions_per_disk=80),
     dict(heating="uniform", dt=0.3, kick=0.2, eta=0.8, time=300.0),
-])
-def test_interrupted_and_resumed_run_equals_uninterrupted(tmp_path, kw):
-    params = gg.SimulationParams(n=120, phi=0.05, snapshots=3, **kw)
-    full = gg.simulate(params, seed=9)
-    sim = Simulation(params, seed=9)
+]
+
+
+def _resumed_equals_uninterrupted(tmp_path, params, sim, full):
     ckpt = tmp_path / "run.ckpt"
-    for k in range(25):  # stop in the middle, after some warm-up and some sampling
-        sim.step(event_budget=3000 + 17 * k)
-    save_checkpoint(sim, ckpt)
+    save_checkpoint(sim.to_state(), ckpt)
     del sim
     resumed = gg.simulate(params, seed=9, checkpoint=ckpt, resume=True)
     for a, b in zip(_physics(full), _physics(resumed), strict=True):
@@ -123,15 +125,119 @@ def test_interrupted_and_resumed_run_equals_uninterrupted(tmp_path, kw):
         {k: v for k, v in resumed.scalars.items() if k not in skip}
 
 
+@pytest.mark.parametrize("kw", RESUME_CASES)
+def test_interrupted_and_resumed_run_equals_uninterrupted(tmp_path, kw):
+    """A checkpoint taken during the warm-up."""
+    params = gg.SimulationParams(n=120, phi=0.05, snapshots=3, **kw)
+    full = gg.simulate(params, seed=9)
+    sim = Simulation(params, seed=9)
+    for k in range(25):  # stop in the middle of the warm-up
+        sim.step(event_budget=3000 + 17 * k)
+    assert sim.driver.phase == "warmup"
+    _resumed_equals_uninterrupted(tmp_path, params, sim, full)
+
+
+@pytest.mark.parametrize("kw", RESUME_CASES)
+def test_run_resumed_in_the_sampling_phase_equals_uninterrupted(tmp_path, kw):
+    """A checkpoint taken in the sampling phase, after a snapshot, with samples taken."""
+    params = gg.SimulationParams(n=120, phi=0.05, snapshots=3, **kw)
+    full = gg.simulate(params, seed=9)
+    sim = Simulation(params, seed=9)
+    k = 0
+    while sim.driver.snap_index < 1 or sim.progress[0] < 0.5 * sim.progress[1]:
+        assert sim.step(event_budget=3000 + 17 * k)
+        k += 1
+    assert sim.driver.phase == "sampling" and sim.driver.snap_index < params.snapshots
+    assert sim.engine.moments[0] > 0
+    _resumed_equals_uninterrupted(tmp_path, params, sim, full)
+
+
+def _assert_same(a, b, where="sim"):
+    """a and b are the same: types, values bit for bit, attributes recursively."""
+    assert type(a) is type(b), f"{where}: {type(a).__name__} != {type(b).__name__}"
+    if isinstance(a, np.ndarray):
+        assert a.dtype == b.dtype and a.shape == b.shape, where
+        assert a.tobytes() == b.tobytes(), where
+    elif isinstance(a, dict):
+        assert list(a) == list(b), f"{where}: keys {list(a)} != {list(b)}"
+        for k in a:
+            _assert_same(a[k], b[k], f"{where}[{k!r}]")
+    elif isinstance(a, list | tuple):
+        assert len(a) == len(b), where
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            _assert_same(x, y, f"{where}[{i}]")
+    elif isinstance(a, float):
+        assert struct.pack("<d", a) == struct.pack("<d", b), f"{where}: {a!r} != {b!r}"
+    elif isinstance(a, np.random.Generator):
+        _assert_same(a.bit_generator.state, b.bit_generator.state, f"{where}.bit_generator")
+    elif dataclasses.is_dataclass(a) and type(a).__dataclass_params__.frozen:
+        assert a == b, where  # parameters: compared as values
+    elif hasattr(a, "__dict__"):
+        _assert_same(vars(a), vars(b), f"{where}.__dict__")
+    else:
+        assert a == b, f"{where}: {a!r} != {b!r}"
+
+
+@pytest.mark.parametrize("kw", RESUME_CASES)
+@pytest.mark.parametrize("steps", [0, 30, 10_000])
+def test_state_rebuilds_every_attribute(tmp_path, kw, steps):
+    """from_state(to_state()) rebuilds every attribute, also through a checkpoint file.
+
+    vars() are compared recursively, so an attribute that a later version adds to Simulation,
+    its Driver or its Engine and forgets in the state makes this test fail.
+    """
+    params = gg.SimulationParams(n=120, phi=0.05, snapshots=3, **kw)
+    sim = Simulation(params, seed=4)
+    for _ in range(steps):  # 0: new; 30: warm-up; 10_000: finished
+        if not sim.step(event_budget=5000):
+            break
+    assert sim.driver.phase == {0: "warmup", 30: "warmup", 10_000: "done"}[steps]
+    state = sim.to_state()
+    values = {k: v for k, v in state.items() if k not in ("driver", "engine")}
+    json.dumps(values)  # JSON-able
+    _assert_same(sim, Simulation.from_state(state))
+    save_checkpoint(state, tmp_path / "c")
+    _assert_same(sim, Simulation.from_state(load_checkpoint(tmp_path / "c")))
+    # the state is a copy: running on does not change it
+    before = sim.to_state()
+    sim.step()
+    _assert_same(before, state)
+
+
+def test_state_in_the_sampling_phase_rebuilds_every_attribute(tmp_path):
+    params = gg.SimulationParams(n=120, phi=0.05, snapshots=3, geometry="circle",
+                                 heating="boundary", eta=0.7, collisions_per_disk=80)
+    sim = Simulation(params, seed=4)
+    while sim.driver.snap_index < 1:
+        sim.step(event_budget=5000)
+    assert sim.driver.phase == "sampling"
+    save_checkpoint(sim.to_state(), tmp_path / "c")
+    _assert_same(sim, Simulation.from_state(load_checkpoint(tmp_path / "c")))
+
+
+def test_state_of_another_version_is_refused():
+    sim = Simulation(gg.SimulationParams(n=50, phi=0.1, collisions=100), seed=1)
+    state = sim.to_state()
+    state["state_version"] = 99
+    with pytest.raises(ParameterError, match="state_version 99"):
+        Simulation.from_state(state)
+    with pytest.raises(ParameterError, match="not a Simulation state"):
+        Simulation.from_state({"params": {}})
+
+
 def test_checkpoint_refuses_other_parameters(tmp_path):
     params = gg.SimulationParams(n=50, phi=0.1, collisions=1000)
     sim = Simulation(params, seed=1)
     sim.step()
-    save_checkpoint(sim, tmp_path / "c")
+    save_checkpoint(sim.to_state(), tmp_path / "c")
     with pytest.raises(ResultFileError, match="other parameters"):
-        load_checkpoint(tmp_path / "c", params.replace(eta=0.5), 1)
+        resume_simulation(tmp_path / "c", params.replace(eta=0.5), 1)
     with pytest.raises(ResultFileError, match="seed"):
-        load_checkpoint(tmp_path / "c", params, 2)
+        resume_simulation(tmp_path / "c", params, 2)
+    assert resume_simulation(tmp_path / "missing", params, 1) is None
+    save_checkpoint({"something": "else"}, tmp_path / "other")
+    with pytest.raises(ResultFileError, match="not a checkpoint of a simulation"):
+        resume_simulation(tmp_path / "other", params, 1)
 
 
 def test_interrupt_saves_a_checkpoint(tmp_path, monkeypatch):
@@ -210,7 +316,7 @@ def test_bad_parameters(kw, needle):
 
 
 def test_bad_seed():
-    with pytest.raises(ValueError, match="seed must be a non-negative integer"):
+    with pytest.raises(ParameterError, match="seed must be a non-negative integer"):
         gg.simulate(n=20, phi=0.1, collisions=10, seed=-3)
 
 

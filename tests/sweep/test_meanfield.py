@@ -1,11 +1,9 @@
-"""Sweeps of the mean-field model (when granulargas.api.meanfield exists)."""
+"""Sweeps of the mean-field model."""
 
 import pytest
 
 from granulargas.sweep import load_spec, rebuild_summary, run_sweep
 from tests.sweep.helpers import assert_same, physics
-
-pytest.importorskip("granulargas.api.meanfield")
 
 SPEC = {
     "sweep": {"model": "meanfield", "seeds": 2, "root_seed": 3},

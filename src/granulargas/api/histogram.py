@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from granulargas._core import sampling as _s
+from granulargas.errors import ParameterError
 
 
 @dataclass
@@ -43,9 +44,9 @@ class VelocityHistogram:
     def empty(cls, vmax: float, nbins: int) -> VelocityHistogram:
         """Zeroed histogram on ``nbins`` equal bins covering ``[-vmax, vmax]``."""
         if not vmax > 0:
-            raise ValueError(f"vmax must be > 0, got {vmax!r}")
+            raise ParameterError(f"vmax must be > 0, got {vmax!r}")
         if nbins < 2:
-            raise ValueError(f"nbins must be >= 2, got {nbins!r}")
+            raise ParameterError(f"nbins must be >= 2, got {nbins!r}")
         return cls(np.zeros(nbins, dtype=np.int64), -float(vmax), 2.0 * vmax / nbins)
 
     # -- raw data -----------------------------------------------------------------------------
@@ -70,7 +71,7 @@ class VelocityHistogram:
     def merge(self, other: VelocityHistogram) -> VelocityHistogram:
         """Exact sum of two histograms taken on identical edges."""
         if self.nbins != other.nbins or self.lo != other.lo or self.width != other.width:
-            raise ValueError(
+            raise ParameterError(
                 "cannot merge histograms with different edges "
                 f"(lo={self.lo}, width={self.width}, nbins={self.nbins} vs "
                 f"lo={other.lo}, width={other.width}, nbins={other.nbins})"

@@ -25,6 +25,7 @@ import numpy as np
 from granulargas import __version__
 from granulargas._core import meanfield as _k
 from granulargas._core import sampling as _s
+from granulargas.api.feasibility import check_meanfield
 from granulargas.api.histogram import VelocityHistogram
 from granulargas.api.result import Result
 
@@ -436,6 +437,7 @@ def meanfield(
         params = dataclasses.replace(params, **kwargs)
     if not isinstance(params, MeanFieldParams):
         raise ValueError(f"params must be a MeanFieldParams, got {type(params).__name__}")
+    check_meanfield(params)
     if seed is None:
         seed = int(np.random.SeedSequence().entropy)
     else:

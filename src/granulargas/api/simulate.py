@@ -20,6 +20,10 @@ Sampling
 Every decision of the driver is taken at a collision count or a simulated time fixed in advance,
 so that a run stopped and resumed from its checkpoint ends bit for bit where an uninterrupted run
 ends.
+
+State is data: :meth:`Simulation.to_state` returns a plain dict of arrays and JSON-able values
+and :meth:`Simulation.from_state` rebuilds an identical simulation from it. This module writes no
+files; :func:`granulargas.simulate` (``granulargas.io.run``) adds checkpoints and result files.
 """
 
 from __future__ import annotations
@@ -27,18 +31,22 @@ from __future__ import annotations
 import math
 import signal
 import time
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
-from granulargas import __version__
+from granulargas._version import __version__
 from granulargas._core import layout as L
 from granulargas._core.structure import neighbour_counts
 from granulargas.api.engine import Engine, enskog_collision_rate, warm_up_compiler
+from granulargas.api.feasibility import check_simulation
 from granulargas.api.histogram import VelocityHistogram
 from granulargas.api.params import SimulationParams
 from granulargas.api.result import Result
+from granulargas.errors import ParameterError
 
 WARMUP_WINDOW = 10.0  # collisions per disk
 WARMUP_TOL = 0.05
@@ -51,12 +59,14 @@ WARMUP_RELAXATION_TIMES = 5.0
 CLUSTER_NEIGHBOURS = 4
 CLUSTER_CUTOFF = 2.5
 SERIES_MAX = 20_000
+#: Layout version of :meth:`Simulation.to_state`; a state of another version is refused.
+STATE_VERSION = 1
 
 
 class Interrupted(KeyboardInterrupt):
     """A run was interrupted (Ctrl-C or SIGTERM); ``checkpoint`` names where it was saved."""
 
-    def __init__(self, checkpoint=None):
+    def __init__(self, checkpoint: object = None):
         super().__init__("interrupted")
         self.checkpoint = checkpoint
 
@@ -66,26 +76,44 @@ class Driver:
     """The driver's own state (everything besides the engine), saved in checkpoints."""
 
     phase: str = "warmup"
-    windows: list = field(default_factory=list)
+    windows: list[float] = field(default_factory=list)
     window_end: int = 0
     warmup_time: float = 0.0
     warmup_collisions: int = 0
     warmup_converged: bool = True
     sample_t0: float = 0.0
     sample_dt: float = 0.0
-    start_counts: list = field(default_factory=list)
+    start_counts: list[int] = field(default_factory=list)
     end_collisions: int = 0
     end_time: float = math.inf
     next_series: int = 0
     series_every: int = 1
-    series: dict = field(default_factory=dict)
+    #: name -> list of numbers, one per record
+    series: dict[str, list] = field(default_factory=dict)
     snap_index: int = 0
-    snapshots: dict = field(default_factory=dict)
+    #: "time" -> list of floats; "positions", "velocities" -> list of (N, 2) arrays
+    snapshots: dict[str, list] = field(default_factory=dict)
     kinetic_energy_initial: float = 0.0
-    kernel_seconds: float = 0.0
 
-    def to_dict(self) -> dict:
-        return dict(self.__dict__)
+    def to_state(self) -> dict[str, Any]:
+        """The driver as a dict: JSON-able values, series and snapshots as arrays (copies)."""
+        out = {k: (list(v) if isinstance(v, list) else v) for k, v in vars(self).items()
+               if k not in ("series", "snapshots")}
+        out["series"] = {k: np.array(v) for k, v in self.series.items()}
+        out["snapshots"] = {k: np.array(v) for k, v in self.snapshots.items()}
+        return out
+
+    @classmethod
+    def from_state(cls, state: dict[str, Any]) -> Driver:
+        """Rebuild a driver from :meth:`to_state`'s dict."""
+        values = {k: (list(v) if isinstance(v, list) else v) for k, v in state.items()
+                  if k not in ("series", "snapshots")}
+        # 1-D arrays held numbers (tolist gives back Python ints and floats); higher ones held
+        # one array per record.
+        series = {k: np.asarray(v).tolist() for k, v in state["series"].items()}
+        snapshots = {k: (np.asarray(v).tolist() if np.ndim(v) == 1 else list(np.array(v)))
+                     for k, v in state["snapshots"].items()}
+        return cls(**values, series=series, snapshots=snapshots)
 
 
 def _cluster_fraction(engine: Engine, positions: np.ndarray) -> float:
@@ -110,9 +138,12 @@ class Simulation:
         if seed is None:
             seed = int(np.random.SeedSequence().entropy % (2**63))
         if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
-            raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+            raise ParameterError(f"seed must be a non-negative integer, got {seed!r}")
+        check_simulation(params)  # before compiling or allocating anything
         self.params = params
         self.seed = int(seed)
+        #: wall-clock seconds spent in :meth:`run`, summed over every resumed segment
+        self.wall_seconds = 0.0
         self.compile_seconds = warm_up_compiler()
         rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(self.seed)))
         self.engine = Engine.create(params, rng)
@@ -122,6 +153,58 @@ class Simulation:
         for key in ("time", "collisions", "kinetic_energy", "cluster_fraction", "sampling"):
             self.driver.series[key] = []
         self._begin_warmup()
+
+    # -- state as data -----------------------------------------------------------------------
+    def to_state(self) -> dict[str, Any]:
+        """The whole simulation as a dict of arrays and JSON-able values (copies).
+
+        Keys: ``state_version``, ``version`` (the package's), ``params`` (``to_dict``), ``seed``,
+        ``wall_seconds``, ``compile_seconds``, ``kernel_seconds``, ``driver`` (its fields; its
+        series and snapshots as arrays) and ``engine`` (:meth:`Engine.to_state`: its arrays and
+        ``rng_state``, the generator's state). :meth:`from_state` rebuilds an identical
+        simulation, which continues exactly as this one would.
+        """
+        return {
+            "state_version": STATE_VERSION,
+            "version": __version__,
+            "params": self.params.to_dict(),
+            "seed": self.seed,
+            "wall_seconds": self.wall_seconds,
+            "compile_seconds": self.compile_seconds,
+            "kernel_seconds": self.engine.kernel_seconds,
+            "driver": self.driver.to_state(),
+            "engine": self.engine.to_state(),
+        }
+
+    @classmethod
+    def from_state(cls, state: dict[str, Any]) -> Simulation:
+        """Rebuild the simulation that :meth:`to_state` described.
+
+        Raises
+        ------
+        ParameterError
+            If ``state`` is not such a dict, or of another ``state_version``.
+        """
+        try:
+            version = state["state_version"]
+        except (KeyError, TypeError):
+            raise ParameterError("state: not a Simulation state (no state_version)") from None
+        if version != STATE_VERSION:
+            raise ParameterError(
+                f"state: state_version {version!r} is not the {STATE_VERSION} this version of "
+                "granulargas reads"
+            )
+        params = SimulationParams.from_dict(state["params"])
+        sim = cls.__new__(cls)
+        # Every attribute that __init__ sets is set here too; the state tests compare vars().
+        sim.params = params
+        sim.seed = int(state["seed"])
+        sim.wall_seconds = float(state["wall_seconds"])
+        sim.compile_seconds = float(state["compile_seconds"])
+        sim.engine = Engine.from_state(params, state["engine"])
+        sim.engine.kernel_seconds = float(state["kernel_seconds"])
+        sim.driver = Driver.from_state(state["driver"])
+        return sim
 
     # -- phases ------------------------------------------------------------------------------
     def _window_collisions(self) -> int:
@@ -399,7 +482,7 @@ class Simulation:
 
 
 @contextmanager
-def _sigterm_as_interrupt():
+def _sigterm_as_interrupt() -> Iterator[None]:
     """Deliver SIGTERM as KeyboardInterrupt, so that a killed run still checkpoints."""
     def handler(signum, frame):
         raise KeyboardInterrupt
@@ -415,10 +498,67 @@ def _sigterm_as_interrupt():
         signal.signal(signal.SIGTERM, old)
 
 
+def run(sim: Simulation, *, progress: bool = False,
+        save: Callable[[Simulation], object] | None = None,
+        save_every: float = 300.0) -> Result:
+    """Drive ``sim`` to its end and return its :class:`Result`.
+
+    Parameters
+    ----------
+    sim : Simulation
+        A new simulation, or one rebuilt with :meth:`Simulation.from_state`.
+    progress : bool
+        Show a progress bar (collisions/s, simulated time, ETA).
+    save : callable, optional
+        ``save(sim)`` stores the simulation (e.g. writes a checkpoint of ``sim.to_state()``) and
+        returns where; called every ``save_every`` wall-clock seconds, and when the run is
+        interrupted (Ctrl-C, SIGTERM) or fails.
+    save_every : float
+        Wall-clock seconds between two calls of ``save``.
+
+    Returns
+    -------
+    Result
+
+    Raises
+    ------
+    Interrupted
+        On Ctrl-C or SIGTERM, after ``save``; its ``checkpoint`` is what ``save`` returned.
+    """
+    bar = _ProgressBar(sim) if progress else None
+    wall0 = last_save = time.perf_counter()
+    wall_before = sim.wall_seconds
+
+    def save_now():
+        sim.wall_seconds = wall_before + time.perf_counter() - wall0
+        return save(sim) if save is not None else None
+
+    try:
+        with _sigterm_as_interrupt():
+            while sim.step():
+                if bar is not None:
+                    bar.update()
+                if save is not None and time.perf_counter() - last_save > save_every:
+                    save_now()
+                    last_save = time.perf_counter()
+    except KeyboardInterrupt:
+        raise Interrupted(save_now()) from None
+    except Exception:
+        save_now()
+        raise
+    finally:
+        if bar is not None:
+            bar.close()
+    sim.wall_seconds = wall_before + time.perf_counter() - wall0
+    return sim.result(wall_time=sim.wall_seconds)
+
+
 def simulate(params: SimulationParams | None = None, seed: int | None = None, *,
-             progress: bool = False, checkpoint=None, checkpoint_every: float = 300.0,
-             resume: bool = False, output=None, **kwargs) -> Result:
-    """Run an event-driven simulation and return its :class:`Result`.
+             progress: bool = False, **kwargs) -> Result:
+    """Run an event-driven simulation in memory and return its :class:`Result`.
+
+    :func:`granulargas.simulate` is this function with checkpoints and a result file
+    (``checkpoint=``, ``resume=``, ``output=``).
 
     Parameters
     ----------
@@ -428,59 +568,21 @@ def simulate(params: SimulationParams | None = None, seed: int | None = None, *,
         Root seed (None: drawn from the OS and recorded in the result).
     progress : bool
         Show a progress bar (collisions/s, simulated time, ETA).
-    checkpoint : path, optional
-        Checkpoint file, written every ``checkpoint_every`` wall-clock seconds and when the run
-        is interrupted (Ctrl-C, SIGTERM).
-    resume : bool
-        Continue from ``checkpoint`` if it exists; the final result is bit-identical to an
-        uninterrupted run with the same parameters and seed.
-    output : path, optional
-        Write the result file here (atomically) when the run ends.
+    **kwargs
+        Fields of :class:`SimulationParams`, building ``params`` or overriding its fields.
 
     Returns
     -------
     Result
     """
-    from granulargas.io.checkpoint import load_checkpoint, save_checkpoint
+    return run(Simulation(make_params(params, kwargs), seed), progress=progress)
 
+
+def make_params(params: SimulationParams | None, changes: dict) -> SimulationParams:
+    """``params`` with ``changes`` applied, or new parameters from ``changes``."""
     if params is None:
-        params = SimulationParams(**kwargs)
-    elif kwargs:
-        params = params.replace(**kwargs)
-    sim = None
-    if resume and checkpoint is not None:
-        sim = load_checkpoint(checkpoint, params, seed)
-    if sim is None:
-        sim = Simulation(params, seed)
-    bar = _ProgressBar(sim) if progress else None
-    wall0 = time.perf_counter()
-    last_ckpt = wall0
-    try:
-        with _sigterm_as_interrupt():
-            while sim.step():
-                if bar is not None:
-                    bar.update()
-                if checkpoint is not None and time.perf_counter() - last_ckpt > checkpoint_every:
-                    save_checkpoint(sim, checkpoint)
-                    last_ckpt = time.perf_counter()
-    except KeyboardInterrupt:
-        if checkpoint is not None:
-            save_checkpoint(sim, checkpoint)
-        raise Interrupted(checkpoint) from None
-    except Exception:
-        if checkpoint is not None:
-            save_checkpoint(sim, checkpoint)
-        raise
-    finally:
-        if bar is not None:
-            bar.close()
-    result = sim.result(wall_time=time.perf_counter() - wall0)
-    if output is not None:
-        from granulargas.io.hdf5 import save
-
-        result.scalars["output"] = str(output)
-        save(result, output)
-    return result
+        return SimulationParams(**changes)
+    return params.replace(**changes) if changes else params
 
 
 class _ProgressBar:
@@ -494,7 +596,7 @@ class _ProgressBar:
         self.c0 = sim.engine.counter(L.C_COLLISIONS)
         self.last = 0.0
 
-    def update(self):
+    def update(self) -> None:
         now = time.perf_counter()
         if now - self.last < 0.2:
             return
@@ -510,5 +612,5 @@ class _ProgressBar:
         self.bar.set_postfix_str(f"coll/s={rate:.3g} t={e.time:.4g}", refresh=False)
         self.bar.refresh()
 
-    def close(self):
+    def close(self) -> None:
         self.bar.close()

@@ -9,6 +9,8 @@ import sys
 
 import click
 
+from granulargas.errors import GranularGasError
+
 
 def fmt_value(value) -> str:
     """A number as the CLI's tables print it."""
@@ -33,14 +35,25 @@ def print_summary(summary: dict, as_json: bool, title: str = "summary") -> None:
 
 
 def cli_errors(func):
-    """Turn the API's errors (bad input, unreadable files, a stalled run) into one line, exit 2."""
+    """Print the errors a user causes as one line and exit with status 2.
+
+    Those are the project's own exceptions (:class:`~granulargas.errors.GranularGasError`: bad
+    parameters, a run this machine cannot do, an unreadable or unwritable file, a stalled run).
+    Anything else is a bug and propagates with its traceback (exit status 1).
+    """
 
     @functools.wraps(func)
     def wrapper(*args, **kwargs):
         try:
             return func(*args, **kwargs)
-        except (ValueError, OSError, RuntimeError) as exc:
-            click.echo(f"error: {exc}", err=True)
-            sys.exit(2)
+        except GranularGasError as exc:
+            _user_error(exc)
+        except ValueError as exc:  # until params raise ParameterError
+            _user_error(exc)
 
     return wrapper
+
+
+def _user_error(exc: BaseException) -> None:
+    click.echo(f"error: {exc}", err=True)
+    sys.exit(2)

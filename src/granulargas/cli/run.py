@@ -108,7 +108,8 @@ def run_command(config, as_json, **options):
     """
     from granulargas.analysis.summary import summarize
     from granulargas.api.params import SimulationParams
-    from granulargas.api.simulate import Interrupted, simulate
+    from granulargas.api.simulate import Interrupted
+    from granulargas.io.run import simulate
 
     values = read_config(config) if config else {}
     if values.pop("json", False):

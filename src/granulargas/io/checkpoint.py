@@ -1,8 +1,14 @@
-"""Checkpoints: the complete state of a running simulation, in one HDF5 file.
+"""Checkpoints: a state dict (e.g. :meth:`granulargas.Simulation.to_state`) in one HDF5 file.
 
-A checkpoint holds every array of the engine, the generator's state and the driver's own state,
-so that :func:`load_checkpoint` rebuilds a :class:`~granulargas.api.simulate.Simulation` that
-continues exactly as the original would have. Written atomically, like result files.
+This module stores dicts and knows nothing of what they describe. A state is a dict whose values
+are NumPy arrays, dicts (of the same kind) and JSON-able values (numbers, strings, booleans,
+None, lists of them). In the file a dict is a group; an array is a dataset of the same dtype and
+shape; the JSON-able values of a group are one JSON attribute ``values`` (Python's ``json``,
+which carries integers of any size, as the generator's 128-bit state needs, and inf and nan) and
+the order of its keys another, ``order``. Loading gives back an equal dict: the same keys in the
+same order, arrays with the same bytes, the same values.
+
+Written atomically, like result files: a temporary file beside the target, renamed once complete.
 """
 
 from __future__ import annotations
@@ -10,90 +16,117 @@ from __future__ import annotations
 import json
 import os
 from pathlib import Path
+from typing import Any
 
 import h5py
 import numpy as np
 
-from granulargas.api.engine import Engine
-from granulargas.api.params import SimulationParams
-from granulargas.io.hdf5 import ResultFileError
+from granulargas.errors import ResultFileError
 
 FORMAT = "granulargas-checkpoint"
+#: Version 2: any state dict (version 1 held the fields of a Simulation).
+FORMAT_VERSION = 2
+_VALUES = "values"
+_ORDER = "order"
 
 
-def save_checkpoint(sim, path) -> Path:
-    """Write the full state of ``sim`` (a Simulation) to ``path``."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    state = sim.engine.to_state()
-    driver = sim.driver.to_dict()
-    series = driver.pop("series")
-    snapshots = driver.pop("snapshots")
+def _write_group(group: h5py.Group, state: dict[str, Any], where: str) -> None:
+    values = {}
+    for key, value in state.items():
+        if not isinstance(key, str) or not key or "/" in key:
+            raise TypeError(f"{where}: cannot store key {key!r} in a checkpoint")
+        if isinstance(value, np.ndarray):
+            if value.dtype.hasobject:
+                raise TypeError(f"{where}/{key}: cannot store an object array in a checkpoint")
+            group.create_dataset(key, data=value)
+        elif isinstance(value, dict):
+            _write_group(group.create_group(key, track_order=True), value, f"{where}/{key}")
+        else:
+            values[key] = value
     try:
-        with h5py.File(tmp, "w") as f:
+        group.attrs[_VALUES] = json.dumps(values)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"{where}: cannot store in a checkpoint ({exc})") from exc
+    # Arrays and groups are members, values one attribute: the key order is kept apart.
+    group.attrs[_ORDER] = json.dumps(list(state))
+
+
+def _read_group(group: h5py.Group) -> dict[str, Any]:
+    out: dict[str, Any] = json.loads(group.attrs[_VALUES])
+    for key, item in group.items():
+        out[key] = _read_group(item) if isinstance(item, h5py.Group) else np.asarray(item[...])
+    return {key: out[key] for key in json.loads(group.attrs[_ORDER])}
+
+
+def save_checkpoint(state: dict[str, Any], path: str | os.PathLike) -> Path:
+    """Write the dict ``state`` to ``path`` atomically.
+
+    Parameters
+    ----------
+    state : dict
+        Arrays, dicts and JSON-able values (see the module's description).
+    path : str or path-like
+        The checkpoint file; its folder is created if needed.
+
+    Returns
+    -------
+    Path
+        The path written.
+
+    Raises
+    ------
+    ResultFileError
+        If the file cannot be written (no permission, no such folder, disk full).
+    TypeError
+        If ``state`` holds something other than arrays, dicts and JSON-able values.
+    """
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with h5py.File(tmp, "w", track_order=True) as f:
             f.attrs["format"] = FORMAT
-            f.attrs["params"] = json.dumps(sim.params.to_dict())
-            f.attrs["seed"] = sim.seed
-            f.attrs["compile_seconds"] = sim.compile_seconds
-            f.attrs["kernel_seconds"] = sim.engine.kernel_seconds
-            f.attrs["rng_state"] = json.dumps(state.pop("rng_state"))
-            f.attrs["driver"] = json.dumps(driver)
-            g = f.create_group("engine")
-            for k, v in state.items():
-                g.create_dataset(k, data=v)
-            g = f.create_group("series")
-            for k, v in series.items():
-                g.create_dataset(k, data=np.asarray(v))
-            g = f.create_group("snapshots")
-            for k, v in snapshots.items():
-                g.create_dataset(k, data=np.asarray(v))
+            f.attrs["format_version"] = FORMAT_VERSION
+            _write_group(f.create_group("state", track_order=True), state, "state")
             f.attrs["complete"] = True
+            f.flush()
+            os.fsync(f.id.get_vfd_handle())
         os.replace(tmp, path)
+    except OSError as exc:
+        raise ResultFileError(f"{path}: cannot write the checkpoint ({exc})") from exc
     finally:
         if tmp.exists():
             tmp.unlink()
     return path
 
 
-def load_checkpoint(path, params: SimulationParams | None = None, seed: int | None = None):
-    """Rebuild a Simulation from a checkpoint; None if ``path`` does not exist.
+def load_checkpoint(path: str | os.PathLike) -> dict[str, Any] | None:
+    """Read the state dict written by :func:`save_checkpoint`; None if ``path`` does not exist.
 
     Raises
     ------
     ResultFileError
-        If the file is not a complete checkpoint, or was written for other parameters or seed.
+        If the file is unreadable, not a granulargas checkpoint, of a newer format, or was
+        never completed.
     """
-    from granulargas.api.simulate import Driver, Simulation
-
     path = Path(path)
     if not path.exists():
         return None
     try:
         with h5py.File(path, "r") as f:
-            if f.attrs.get("format") != FORMAT or not f.attrs.get("complete", False):
-                raise ResultFileError(f"{path}: not a complete granulargas checkpoint")
-            stored = SimulationParams.from_dict(json.loads(f.attrs["params"]))
-            stored_seed = int(f.attrs["seed"])
-            if params is not None and params != stored:
-                raise ResultFileError(f"{path}: checkpoint was written for other parameters")
-            if seed is not None and int(seed) != stored_seed:
+            if f.attrs.get("format") != FORMAT:
+                raise ResultFileError(f"{path}: not a granulargas checkpoint")
+            version = int(f.attrs.get("format_version", 1))
+            if version != FORMAT_VERSION:
                 raise ResultFileError(
-                    f"{path}: checkpoint was written for seed {stored_seed}, not {seed}")
-            state = {k: v[...] for k, v in f["engine"].items()}
-            state["rng_state"] = json.loads(f.attrs["rng_state"])
-            driver = Driver(**json.loads(f.attrs["driver"]))
-            driver.series = {k: list(v[...]) for k, v in f["series"].items()}
-            driver.snapshots = {k: list(v[...]) for k, v in f["snapshots"].items()}
-            kernel_seconds = float(f.attrs["kernel_seconds"])
-            compile_seconds = float(f.attrs["compile_seconds"])
+                    f"{path}: checkpoint format {version}, this granulargas reads only "
+                    f"{FORMAT_VERSION} (finish the run with the version that wrote it, or "
+                    "start it again)"
+                )
+            if not bool(f.attrs.get("complete", False)):
+                raise ResultFileError(f"{path}: incomplete checkpoint (writing it was cut off)")
+            return _read_group(f["state"])
+    except ResultFileError:
+        raise
     except (OSError, KeyError, ValueError) as exc:
         raise ResultFileError(f"{path}: unreadable checkpoint ({exc})") from exc
-    sim = Simulation.__new__(Simulation)
-    sim.params = stored
-    sim.seed = stored_seed
-    sim.compile_seconds = compile_seconds
-    sim.engine = Engine.from_state(stored, state)
-    sim.engine.kernel_seconds = kernel_seconds
-    sim.driver = driver
-    return sim

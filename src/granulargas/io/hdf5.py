@@ -33,8 +33,6 @@ FORMAT_VERSION = 1
 _GROUPS = ("series", "profiles", "state", "snapshots")
 
 
-
-
 def _json_default(value):
     if isinstance(value, np.generic):
         return value.item()
@@ -57,11 +55,17 @@ def save(result: Result, path: str | os.PathLike) -> Path:
     -------
     Path
         The path written.
+
+    Raises
+    ------
+    ResultFileError
+        If the file cannot be written (no permission, a file where a folder should be, disk
+        full).
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
+        path.parent.mkdir(parents=True, exist_ok=True)
         with h5py.File(tmp, "w") as f:
             f.attrs["format"] = FORMAT
             f.attrs["format_version"] = FORMAT_VERSION
@@ -91,6 +95,8 @@ def save(result: Result, path: str | os.PathLike) -> Path:
             f.flush()
             os.fsync(f.id.get_vfd_handle())
         os.replace(tmp, path)
+    except OSError as exc:
+        raise ResultFileError(f"{path}: cannot write the result file ({exc})") from exc
     finally:
         if tmp.exists():
             tmp.unlink()

@@ -22,6 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
+from granulargas.errors import ParameterError, ResultFileError
+
 PROPERTIES = "species:S:1:pos:R:3:velo:R:3:radius:R:1"
 
 
@@ -46,7 +48,7 @@ def frames_of(result) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
                 np.asarray(snaps["velocities"], float))
     st = result.state or {}
     if "positions" not in st:
-        raise ValueError("result has neither snapshots nor a final state to export")
+        raise ParameterError("result has neither snapshots nor a final state to export")
     return (np.atleast_1d(np.asarray(st.get("time", 0.0), float)),
             np.asarray(st["positions"], float)[None], np.asarray(st["velocities"], float)[None])
 
@@ -71,22 +73,24 @@ def write_extxyz(result, path: str | os.PathLike, species: str = "D") -> Path:
 
     Raises
     ------
-    ValueError
+    ParameterError
         If the result has no positions to export (e.g. a mean-field result).
+    ResultFileError
+        If the file cannot be written.
     """
     if result.kind != "edmd":
-        raise ValueError(f"only EDMD results have positions, got kind={result.kind!r}")
+        raise ParameterError(f"only EDMD results have positions, got kind={result.kind!r}")
     times, pos, vel = frames_of(result)
     p = result.params
     lattice, origin, pbc = _cell(p)
     r = float(p["radius"])
     n = pos.shape[1]
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     lat = (f"{lattice[0]:.15g} 0 0 0 {lattice[1]:.15g} 0 0 0 {lattice[2]:.15g}")
     org = " ".join(f"{x:.15g}" for x in origin)
     try:
+        path.parent.mkdir(parents=True, exist_ok=True)
         with open(tmp, "w") as f:
             for k in range(pos.shape[0]):
                 f.write(f"{n}\n")
@@ -98,6 +102,8 @@ def write_extxyz(result, path: str | os.PathLike, species: str = "D") -> Path:
                 lines = [species + " " + " ".join(f"{x:.15g}" for x in row) for row in block]
                 f.write("\n".join(lines) + "\n")
         os.replace(tmp, path)
+    except OSError as exc:
+        raise ResultFileError(f"{path}: cannot write the trajectory ({exc})") from exc
     finally:
         if tmp.exists():
             tmp.unlink()
@@ -112,12 +118,20 @@ def read_extxyz(path: str | os.PathLike) -> list[dict]:
     list of dict
         Per frame: ``n``, ``info`` (the key=value pairs of the comment line, strings),
         ``species`` (N,), ``positions`` (N, 3), ``velocities`` (N, 3), ``radius`` (N,).
+
+    Raises
+    ------
+    ResultFileError
+        If the file cannot be read or a frame is cut short.
     """
     import shlex
 
     frames = []
-    with open(path) as f:
-        lines = f.read().splitlines()
+    try:
+        with open(path) as f:
+            lines = f.read().splitlines()
+    except OSError as exc:
+        raise ResultFileError(f"{path}: cannot read the trajectory ({exc})") from exc
     i = 0
     while i < len(lines):
         if not lines[i].strip():
@@ -127,7 +141,7 @@ def read_extxyz(path: str | os.PathLike) -> list[dict]:
         info = dict(tok.split("=", 1) for tok in shlex.split(lines[i + 1]))
         rows = [ln.split() for ln in lines[i + 2:i + 2 + n]]
         if len(rows) != n:
-            raise ValueError(f"{path}: frame {len(frames)} has {len(rows)} of {n} lines")
+            raise ResultFileError(f"{path}: frame {len(frames)} has {len(rows)} of {n} lines")
         data = np.array([[float(x) for x in row[1:]] for row in rows]).reshape(n, 7)
         frames.append({"n": n, "info": info, "species": [row[0] for row in rows],
                        "positions": data[:, 0:3], "velocities": data[:, 3:6],
