@@ -38,9 +38,9 @@ from typing import Any
 
 import numpy as np
 
-from granulargas._version import __version__
 from granulargas._core import layout as L
 from granulargas._core.structure import neighbour_counts
+from granulargas._version import __version__
 from granulargas.api.engine import Engine, enskog_collision_rate, warm_up_compiler
 from granulargas.api.feasibility import check_simulation
 from granulargas.api.histogram import VelocityHistogram
