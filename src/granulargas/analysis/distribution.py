@@ -183,6 +183,7 @@ class VelocityDistribution:
         from granulargas._core import sampling as s
 
         self._set_edges(h.lo, h.width, h.nbins)
+        assert self._counts is not None  # set by _set_edges
         m = np.asarray(h.moments, dtype=np.float64)
         self._counts += np.asarray(h.counts, dtype=np.int64)
         self._sums += (
@@ -207,13 +208,15 @@ class VelocityDistribution:
                 if not vmax > 0:
                     raise ValueError("data: the first batch has sigma = 0; give vmax")
             self._set_edges(-vmax, 2.0 * vmax / self.nbins, self.nbins)
+        assert self._counts is not None  # set by _set_edges
         # Same binning rule as the engine's kernel (floor of (v - lo) / width), so raw samples
         # and engine histograms on the same edges agree bin for bin.
         k = np.floor((v - self._lo) / self._width)
         inside = (k >= 0) & (k < self._counts.shape[0])
         self._counts += np.bincount(k[inside].astype(np.int64), minlength=self._counts.shape[0])
         v2 = v * v
-        self._sums += (v.size, v.sum(), v2.sum(), (v2 * v2).sum(), np.count_nonzero(~inside))
+        self._sums += np.array((v.size, v.sum(), v2.sum(), (v2 * v2).sum(),
+                                np.count_nonzero(~inside)), dtype=np.float64)
         self._frames += 1
 
     # -- raw accumulators -----------------------------------------------------------------------
@@ -481,6 +484,7 @@ def _derive(d: VelocityDistribution) -> dict:
     counts = d.counts.astype(np.float64)
     nb = counts.shape[0]
     n, sigma = d._sums[0], d.sigma_x
+    c: np.ndarray
     if nb == 0:
         c = np.zeros(0)
         dc = _NAN

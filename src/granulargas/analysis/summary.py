@@ -58,8 +58,10 @@ def summarize(result, alpha1_range=ALPHA1_RANGE, alpha2_range=ALPHA2_RANGE, *,
         else:
             data = result
         if not isinstance(data, VelocityDistribution):
-            data = VelocityDistribution(min_count, p0_shape=p0_shape).compute(data)
-        ae.compute(data)
+            dist = VelocityDistribution(min_count, p0_shape=p0_shape).compute(data)
+        else:
+            dist = data
+        ae.compute(dist)
     except (ValueError, np.linalg.LinAlgError):
         pass  # the NaN fits ApparentExponents starts with stand
     for tag, fit in (("alpha1", ae.fit1), ("alpha2", ae.fit2)):

@@ -168,6 +168,25 @@ class Engine:
         Per-disk table holding positions, velocities, local times and predictions.
     """
 
+    # The arrays of _STATE_ARRAYS, set by __init__ (declared for type checkers).
+    pf: np.ndarray
+    tlast: np.ndarray
+    pi: np.ndarray
+    head: np.ndarray
+    ev_t: np.ndarray
+    heap: np.ndarray
+    hkey: np.ndarray
+    slot: np.ndarray
+    perm: np.ndarray
+    kick_buf: np.ndarray
+    hist: np.ndarray
+    moments: np.ndarray
+    prof: np.ndarray
+    fpar: np.ndarray
+    ipar: np.ndarray
+    acc: np.ndarray
+    cnt: np.ndarray
+
     def __init__(self, params: SimulationParams, arrays: dict, rng: np.random.Generator):
         self.params = params
         for name in _STATE_ARRAYS:

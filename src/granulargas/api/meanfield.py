@@ -19,6 +19,7 @@ import sys
 import time
 from dataclasses import dataclass
 from datetime import UTC, datetime
+from typing import cast
 
 import numpy as np
 
@@ -439,7 +440,7 @@ def meanfield(
         raise ValueError(f"params must be a MeanFieldParams, got {type(params).__name__}")
     check_meanfield(params)
     if seed is None:
-        seed = int(np.random.SeedSequence().entropy)
+        seed = int(cast(int, np.random.SeedSequence().entropy))
     else:
         seed = _int("seed", seed, 0)
     rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed)))

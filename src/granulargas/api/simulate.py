@@ -34,7 +34,7 @@ import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -106,8 +106,8 @@ class Driver:
     @classmethod
     def from_state(cls, state: dict[str, Any]) -> Driver:
         """Rebuild a driver from :meth:`to_state`'s dict."""
-        values = {k: (list(v) if isinstance(v, list) else v) for k, v in state.items()
-                  if k not in ("series", "snapshots")}
+        values: dict[str, Any] = {k: (list(v) if isinstance(v, list) else v)
+                                  for k, v in state.items() if k not in ("series", "snapshots")}
         # 1-D arrays held numbers (tolist gives back Python ints and floats); higher ones held
         # one array per record.
         series = {k: np.asarray(v).tolist() for k, v in state["series"].items()}
@@ -136,7 +136,7 @@ class Simulation:
 
     def __init__(self, params: SimulationParams, seed: int | None = None):
         if seed is None:
-            seed = int(np.random.SeedSequence().entropy % (2**63))
+            seed = cast(int, np.random.SeedSequence().entropy) % (2**63)
         if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
             raise ParameterError(f"seed must be a non-negative integer, got {seed!r}")
         check_simulation(params)  # before compiling or allocating anything
@@ -256,7 +256,7 @@ class Simulation:
         if p.sample_dt is not None:
             d.sample_dt = p.sample_dt
         elif p.heating == "uniform":
-            d.sample_dt = p.dt
+            d.sample_dt = cast(float, p.dt)  # required with uniform heating
         elif d.warmup_collisions > 0:
             d.sample_dt = 0.5 * p.n * d.warmup_time / (2.0 * d.warmup_collisions)
         else:
@@ -348,7 +348,7 @@ class Simulation:
             if auto:
                 target = min(target, d.window_end)
             else:
-                t_stop = float(self.params.warmup)
+                t_stop = float(cast(float, self.params.warmup))
         else:
             target = min(target, d.end_collisions, snap_c)
             t_stop = min(t_stop, d.end_time)

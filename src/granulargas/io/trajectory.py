@@ -126,7 +126,7 @@ def read_extxyz(path: str | os.PathLike) -> list[dict]:
     """
     import shlex
 
-    frames = []
+    frames: list[dict] = []
     try:
         with open(path) as f:
             lines = f.read().splitlines()
