@@ -18,6 +18,7 @@ import sys
 import time
 from dataclasses import dataclass
 from datetime import UTC, datetime
+from typing import cast
 
 import numpy as np
 
@@ -25,6 +26,7 @@ from granulargas import __version__
 from granulargas._core import meanfield as _k
 from granulargas._core import sampling as _s
 from granulargas.api.declare import check_fields, declared, param
+from granulargas.api.feasibility import check_meanfield
 from granulargas.api.histogram import VelocityHistogram
 from granulargas.api.params import SEED
 from granulargas.api.result import Result
@@ -373,8 +375,9 @@ def meanfield(
         params = dataclasses.replace(params, **kwargs)
     if not isinstance(params, MeanFieldParams):
         raise TypeError(f"params must be a MeanFieldParams, got {type(params).__name__}")
+    check_meanfield(params)
     if seed is None:
-        seed = int(np.random.SeedSequence().entropy)
+        seed = int(cast(int, np.random.SeedSequence().entropy))
     else:
         seed = SEED.check(seed)
     rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed)))

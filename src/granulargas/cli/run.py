@@ -36,7 +36,8 @@ def run_command(config, **options):
     options given on the command line override it. `granulargas params` lists the parameters.
     """
     from granulargas.analysis.summary import summarize
-    from granulargas.api.simulate import Interrupted, simulate
+    from granulargas.api.simulate import Interrupted
+    from granulargas.io.run import simulate
 
     values = merge_values(config, click.get_current_context().command, options)
     p = build_params(SimulationParams, values)
