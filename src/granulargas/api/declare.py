@@ -17,6 +17,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import numbers
+import operator
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -33,7 +34,7 @@ __all__ = ["KINDS", "Param", "declared", "markdown_table", "param", "params_of"]
 KINDS = ("int", "float", "choice", "pair", "auto_float")
 
 
-def _num(x: float) -> str:
+def _num(x: float | None) -> str:
     """A bound as people write it: 0.85, 1e6, 1e-7."""
     text = f"{x:g}"
     return text.replace("e+0", "e").replace("e+", "e").replace("e-0", "e-")
@@ -99,14 +100,15 @@ class Param:
             return "one of " + ", ".join(repr(c) for c in self.choices)
         left = "(" if self.lo_open else "["
         right = ")" if self.hi_open else "]"
-        if self.lo is None and self.hi is None:
+        lo, hi = self.lo, self.hi
+        if lo is None and hi is None:
             interval = "a finite number"
-        elif self.hi is None:
-            interval = f"{'>' if self.lo_open else '>='} {_num(self.lo)}"
-        elif self.lo is None:
-            interval = f"{'<' if self.hi_open else '<='} {_num(self.hi)}"
+        elif hi is None:
+            interval = f"{'>' if self.lo_open else '>='} {_num(lo)}"
+        elif lo is None:
+            interval = f"{'<' if self.hi_open else '<='} {_num(hi)}"
         else:
-            interval = f"in {left}{_num(self.lo)}, {_num(self.hi)}{right}"
+            interval = f"in {left}{_num(lo)}, {_num(hi)}{right}"
         if self.kind == "int":
             text = f"an integer {interval}"
         elif self.kind == "pair":
@@ -142,9 +144,9 @@ class Param:
             raise self._fail(value)
         if integer:
             if isinstance(value, numbers.Integral):
-                value = int(value)
-            elif float(value).is_integer() and math.isfinite(value):
-                value = int(value)
+                value = operator.index(value)
+            elif math.isfinite(value) and float(value).is_integer():
+                value = int(float(value))
             else:
                 raise self._fail(value)
         else:

@@ -18,14 +18,14 @@ import sys
 import time
 from dataclasses import dataclass
 from datetime import UTC, datetime
-from typing import cast
+from typing import ClassVar, cast
 
 import numpy as np
 
 from granulargas import __version__
 from granulargas._core import meanfield as _k
 from granulargas._core import sampling as _s
-from granulargas.api.declare import check_fields, declared, param
+from granulargas.api.declare import Param, check_fields, declared, param
 from granulargas.api.feasibility import check_meanfield
 from granulargas.api.histogram import VelocityHistogram
 from granulargas.api.params import SEED
@@ -63,6 +63,9 @@ class MeanFieldParams:
     declarations. ``q = 0`` is allowed only with ``eta = 1`` (the undriven elastic gas);
     ``eta = 1`` with ``q > 0`` has no steady state and is refused.
     """
+
+    #: The declarations of the fields, by name (set by :func:`~granulargas.api.declare.declared`).
+    PARAMS: ClassVar[dict[str, Param]]
 
     n: int = param(1000, "int", "Number of disks.", lo=2)
     eta: float = param(0.8, "float", "Coefficient of restitution.", lo=0.0, hi=1.0)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 from granulargas.api.declare import Param, check_fields, declared, param
 from granulargas.errors import ParameterError
@@ -31,6 +32,9 @@ class SimulationParams:
     ``Parameters`` section below, the command-line options, the TOML and sweep keys and the
     table in ``docs/parameters.md`` are generated from those declarations.
     """
+
+    #: The declarations of the fields, by name (set by :func:`~granulargas.api.declare.declared`).
+    PARAMS: ClassVar[dict[str, Param]]
 
     n: int = param(350, "int", "Number of disks.", lo=2)
     phi: float = param(0.05, "float", "Area fraction: N pi r^2 / L^2 (periodic) or N r^2 / R^2 "
