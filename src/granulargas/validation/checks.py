@@ -210,23 +210,24 @@ def check_homogeneous_cooling(settings: Settings) -> Outcome:
     a2_hcs = theory.hcs_sonine_a2(eta)
     kappa, a2s, curves = [], [], []
     length = 12.0
-    seeds = [settings.seed + k for k in range(round(2 * settings.replicas * settings.scale))]
+    # never fewer than 8 replicas: the error bar is their scatter
+    count = max(8, round(2 * settings.replicas * settings.scale))
+    seeds = [settings.seed + k for k in range(count)]
     for seed in seeds:
         p = gg.SimulationParams(n=n, phi=phi, eta=eta, warmup=0.0, collisions_per_disk=length,
                                 snapshots=60)
         omega1 = enskog_collision_rate(n / p.box_area, p.radius, phi, 1.0)
         r = gg.simulate(p, seed=seed)
-        t = np.asarray(r.series["time"])
-        temp = np.asarray(r.series["kinetic_energy"]) / n
         coll = np.asarray(r.series["collisions"]) * 2.0 / n
-        use = coll >= 2.0
-        slope = np.polyfit(t[use], 1.0 / np.sqrt(temp[use]), 1)[0]
-        kappa.append(4.0 * slope / omega1)
+        t_start = np.interp(2.0, coll, np.asarray(r.series["time"]))
+        t = np.asarray(r.snapshots["time"])
         snaps = np.asarray(r.snapshots["velocities"])
-        times = np.asarray(r.snapshots["time"])
-        late = times >= np.interp(2.0, coll, t)
+        temp = np.array([0.5 * np.mean(np.sum((v - v.mean(axis=0)) ** 2, axis=1)) for v in snaps])
+        late = t >= t_start
+        slope = np.polyfit(t[late], 1.0 / np.sqrt(temp[late]), 1)[0]
+        kappa.append(4.0 * slope / omega1)
         a2s.append(np.mean([_sonine_a2(v) for v in snaps[late]]))
-        curves.append((t * omega1, temp))
+        curves.append((np.concatenate([[0.0], t * omega1]), np.concatenate([[1.0], temp])))
     ref = (1 - eta * eta) * (1 + 3 * a2_hcs / 16)
     rows = [
         _compare("haff_law", "cooling constant 4 d(T^-1/2)/dt / omega_1 (eta = 0.8)", ref, HAFF,
