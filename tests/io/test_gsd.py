@@ -6,8 +6,10 @@ import math
 import freud
 import numpy as np
 import pytest
+from click.testing import CliRunner
 
 import granulargas as gg
+from granulargas.cli.main import cli
 from granulargas.errors import ParameterError
 from granulargas.io.gsd import read_gsd
 
@@ -50,6 +52,20 @@ def test_unknown_extension_is_refused(tmp_path):
     with pytest.raises(ParameterError, match=r"extension chooses the format"):
         gg.save(r, tmp_path / "run.dat")
     assert not list(tmp_path.iterdir())
+
+
+def test_the_command_line_writes_gsd_by_extension_and_refuses_others_before_running(tmp_path):
+    out, traj = tmp_path / "run.gsd", tmp_path / "run.xyz"
+    args = ["run", "--n", "80", "--phi", "0.2", "--collisions-per-disk", "5", "--snapshots", "3",
+            "--seed", "2", "-o", str(out), "--trajectory", str(traj)]
+    res = CliRunner().invoke(cli, args)
+    assert res.exit_code == 0, res.output
+    assert len(read_gsd(out)) == 3 and traj.read_text().count("Lattice=") == 3
+    for bad in (["-o", str(tmp_path / "run.dat")], ["--trajectory", str(tmp_path / "t.h5")]):
+        res = CliRunner().invoke(cli, ["run", "--n", "80", "--phi", "0.2", *bad])
+        assert res.exit_code == 2 and "extension chooses the format" in res.output
+        assert "collisions" not in res.output  # refused before running
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.gsd", "run.xyz"]
 
 
 def test_freud_contact_value_of_an_elastic_gas_matches_henderson(tmp_path):

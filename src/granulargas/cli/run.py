@@ -21,7 +21,10 @@ CHECKPOINT_EVERY = Param("checkpoint_every", "float", 300.0, "Wall-clock seconds
 @param_options(SimulationParams.PARAMS.values())
 @param_options([SEED, CHECKPOINT_EVERY])
 @click.option("-o", "--output", type=click.Path(dir_okay=False), default=None,
-              help="Write the result file (HDF5) here.")
+              help="Write the result here; the extension chooses the format: .h5/.hdf5 "
+                   "(result file), .gsd (2D GSD trajectory of the snapshots), .xyz.")
+@click.option("--trajectory", type=click.Path(dir_okay=False), default=None,
+              help="Also write the snapshots as a trajectory (.gsd or .xyz) here.")
 @click.option("--checkpoint", type=click.Path(dir_okay=False), default=None,
               help="Checkpoint file, written periodically and on Ctrl-C/SIGTERM "
                    "[OUTPUT.ckpt when -o is given; removed after success].")
@@ -37,6 +40,7 @@ def run_command(config, **options):
     """
     from granulargas.analysis.summary import summarize
     from granulargas.api.simulate import Interrupted
+    from granulargas.io.formats import TRAJECTORY_FORMATS, format_of, save
     from granulargas.io.run import simulate
 
     values = merge_values(config, click.get_current_context().command, options)
@@ -44,6 +48,9 @@ def run_command(config, **options):
     seed = SEED.check(SEED.convert(values.get("seed")))
     every = CHECKPOINT_EVERY.check(CHECKPOINT_EVERY.convert(values.get("checkpoint_every", 300.0)))
     check_flags(values, ("resume", "progress", "json"))
+    trajectory = values.get("trajectory")
+    if trajectory is not None:  # refused before the run, not after it
+        format_of(trajectory, TRAJECTORY_FORMATS)
     resume = bool(values.get("resume", False))
     checkpoint = values.get("checkpoint")
     auto_checkpoint = checkpoint is None and values.get("output") is not None
@@ -67,6 +74,8 @@ def run_command(config, **options):
     if auto_checkpoint:
         Path(checkpoint).unlink(missing_ok=True)
     summary = summarize(result)
+    if trajectory is not None:
+        summary["trajectory"] = str(save(result, trajectory))
     if values.get("output"):
         summary["output"] = str(Path(values["output"]))
     print_summary(summary, bool(values.get("json")), title="granulargas run")

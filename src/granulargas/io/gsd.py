@@ -107,6 +107,10 @@ def write_gsd(result, path: str | os.PathLike) -> Path:
                     frame.log["granulargas/params_json"] = np.frombuffer(
                         text.encode(), dtype=np.uint8)
                 traj.append(frame)
+        # the gsd library creates files readable by their owner only; follow the umask instead
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, path)
     finally:
         if tmp.exists():
