@@ -68,18 +68,31 @@ def test_the_command_line_writes_gsd_by_extension_and_refuses_others_before_runn
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run.gsd", "run.xyz"]
 
 
-def test_freud_contact_value_of_an_elastic_gas_matches_henderson(tmp_path):
+PHI_GAS = 0.3
+
+
+@pytest.fixture(scope="module")
+def gas_gsd(tmp_path_factory):
+    """200 frames of 2000 elastic disks at phi = 0.3, 2 collisions per disk apart, as GSD."""
+    r = gg.simulate(n=2000, phi=PHI_GAS, collisions_per_disk=400, snapshots=200, warmup=20.0,
+                    seed=11)
+    return gg.save(r, tmp_path_factory.mktemp("gas") / "gas.gsd")
+
+
+def _contact(values) -> tuple[float, float]:
+    values = np.asarray(values)
+    return values.mean(), values.std(ddof=1) / math.sqrt(values.size)
+
+
+def test_freud_contact_value_of_an_elastic_gas_matches_henderson(gas_gsd):
     """g(sigma+) of elastic disks at phi = 0.3 from our GSD file through freud's RDF.
 
     Henderson's chi(phi) = (1 - 7 phi / 16) / (1 - phi)^2 is within ~0.5 % of simulations of
     hard disks at phi = 0.3. The contact value is the intercept of a quadratic fitted to g(r)
-    over sigma < r < 1.4 sigma; its error is the scatter of 10 blocks of 20 frames each
-    (frames 2 collisions per disk apart). Tolerance: 3 standard errors plus that 0.5 %.
+    over sigma < r < 1.4 sigma; its error is the scatter of 10 blocks of 20 frames each.
+    Tolerance: 3 standard errors plus that 0.5 %.
     """
-    phi = 0.3
-    r = gg.simulate(n=2000, phi=phi, collisions_per_disk=400, snapshots=200, warmup=20.0,
-                    seed=11)
-    frames = read_gsd(gg.save(r, tmp_path / "gas.gsd"))
+    frames = read_gsd(gas_gsd)
     sigma = frames[0]["diameters"][0]
     box = freud.box.Box.from_box(frames[0]["box"])
     contact = []
@@ -88,8 +101,31 @@ def test_freud_contact_value_of_an_elastic_gas_matches_henderson(tmp_path):
         for i in block:
             rdf.compute(system=(box, frames[i]["positions"]), reset=False)
         contact.append(np.polyfit(rdf.bin_centers - sigma, rdf.rdf, 2)[-1])
-    contact = np.asarray(contact)
-    mean = contact.mean()
-    err = contact.std(ddof=1) / math.sqrt(contact.size)
-    chi = (1 - 7 * phi / 16) / (1 - phi) ** 2
+    mean, err = _contact(contact)
+    chi = (1 - 7 * PHI_GAS / 16) / (1 - PHI_GAS) ** 2
+    assert abs(mean - chi) < 3 * err + 0.005 * chi, (mean, err, chi)
+
+
+def test_ovito_reads_our_gsd_as_a_2d_system(gas_gsd):
+    """OVITO marks the cell 2D by itself, and its RDF (normalised by rings, not spherical
+    shells, only in 2D) gives Henderson's contact value: 20 frames, bins of 0.035 sigma."""
+    from ovito.io import import_file
+    from ovito.modifiers import CoordinationAnalysisModifier
+
+    pipe = import_file(str(gas_gsd))
+    assert pipe.source.num_frames == 200
+    data = pipe.compute(0)
+    assert data.cell.is2D
+    assert data.particles.count == 2000
+    np.testing.assert_allclose(data.particles["Radius"][...], 1.0, rtol=1e-6)
+    sigma = 2.0
+    pipe.modifiers.append(CoordinationAnalysisModifier(cutoff=1.4 * sigma, number_of_bins=40))
+    contact = []
+    for frame in range(0, 200, 10):
+        xy = pipe.compute(frame).tables["coordination-rdf"].xy()
+        r, g = xy[:, 0], xy[:, 1]
+        near = r > sigma
+        contact.append(np.polyfit(r[near] - sigma, g[near], 2)[-1])
+    mean, err = _contact(contact)
+    chi = (1 - 7 * PHI_GAS / 16) / (1 - PHI_GAS) ** 2
     assert abs(mean - chi) < 3 * err + 0.005 * chi, (mean, err, chi)
