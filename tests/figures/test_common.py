@@ -1,4 +1,4 @@
-"""Run specs, the cache and determinism of the runner."""
+"""The figures' runs: sweep tasks with batches, the cache and determinism of the runner."""
 
 import numpy as np
 import pytest
@@ -6,14 +6,13 @@ import pytest
 from granulargas.api.params import SimulationParams
 from granulargas.figures.common import (
     Runner,
-    RunSpec,
     Settings,
     edmd_spec,
     estimated_cost,
-    execute,
     fmt_pm,
 )
 from granulargas.figures.stats import curve_stats, leave_one_out
+from granulargas.sweep.tasks import Task, execute, task_key
 
 
 def _small(settings, seed=None, **kw):
@@ -27,16 +26,22 @@ def test_key_depends_on_params_seed_and_batches(settings):
     assert a.key == _small(settings).key
     assert a.key != _small(settings, seed=settings.seed + 1).key
     assert a.key != _small(settings, kick=2.0).key
-    assert a.key != RunSpec("edmd", a.params, a.seed, batches=5).key
-    assert a.filename.endswith(f"-{a.key}.h5") and len(a.key) == 16
+    assert a.key != Task.make("edmd", a.params, a.seed, batches=5).key
+    assert a.file == f"runs/{a.label}-{a.key}.h5" and len(a.key) == 16
+    # the label names the file but is not hashed; a batched run is not the plain run
+    assert Task.make("edmd", a.params, a.seed, batches=4, label="other").key == a.key
+    plain = Task.make("edmd", a.params, a.seed)
+    assert plain.key == task_key("edmd", a.params, a.seed) != a.key
+    assert plain.file == f"runs/{plain.key}.h5"
+    assert Task.from_dict(a.to_dict()) == a and "batches" not in plain.to_dict()
 
 
 def test_spec_validation():
     p = SimulationParams(n=10, phi=0.1)
-    with pytest.raises(ValueError, match="kind"):
-        RunSpec("md", p, 1)
+    with pytest.raises(ValueError, match="model"):
+        Task.make("md", p, 1)
     with pytest.raises(ValueError, match="batches"):
-        RunSpec("edmd", p, 1, batches=0)
+        Task.make("edmd", p, 1, batches=0)
     with pytest.raises(ValueError, match="settings"):
         Settings.named("huge")
 
@@ -46,7 +51,7 @@ def test_cache_and_batches(tmp_path, settings):
     with Runner(tmp_path, workers=1) as r:
         res = r.run(spec)
         assert [label for label, _ in r.computed] == [spec.label]
-    assert (tmp_path / "runs" / spec.filename).exists()
+    assert (tmp_path / spec.file).exists()
     with Runner(tmp_path, workers=1) as r2:  # a fresh runner loads, does not recompute
         again = r2.run([spec, spec])
         assert r2.computed == []
@@ -69,7 +74,7 @@ def test_deterministic_by_seed(tiny_run, settings):
 
     outdir, _ = tiny_run
     spec = fig2.boundary_spec(350, 0.02, 0.6, settings)
-    pooled = load(outdir / "runs" / spec.filename)
+    pooled = load(outdir / spec.file)
     here = execute(spec)
     np.testing.assert_array_equal(pooled.histogram.counts, here.histogram.counts)
     assert pooled.scalars["collisions"] == here.scalars["collisions"]

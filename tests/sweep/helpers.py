@@ -105,3 +105,127 @@ def summary_rows(sweep_dir: Path) -> list[dict]:
         return [
             {k: v for k, v in row.items() if k not in TIMING_SCALARS} for row in csv.DictReader(f)
         ]
+
+
+# -- commands started as processes and stopped by signals (test_kill) ------------------------
+def start_command(args: list[str], **kw):
+    """``granulargas ARGS`` as a child process (stderr captured), in its own session."""
+    import subprocess
+    import sys
+
+    code = "from granulargas.cli.main import main; main()"
+    return subprocess.Popen(
+        [sys.executable, "-c", code, *args],
+        env=subprocess_env(),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        start_new_session=True,  # a Ctrl-C in the terminal running the tests does not reach it
+        **kw,
+    )
+
+
+class Descendants:
+    """Every process below ``pid`` seen by :meth:`poll`, identified by (pid, start time)."""
+
+    def __init__(self, pid: int):
+        import psutil
+
+        self.root = psutil.Process(pid)
+        self.seen: dict[int, float] = {}
+
+    def poll(self) -> int:
+        import psutil
+
+        try:
+            for p in self.root.children(recursive=True):
+                try:
+                    self.seen.setdefault(p.pid, p.create_time())
+                except psutil.Error:
+                    pass
+        except psutil.Error:
+            pass
+        return len(self.seen)
+
+    def alive(self) -> list[int]:
+        """Those still running (a zombie is not: it runs nothing and holds no file)."""
+        import psutil
+
+        out = []
+        for pid, created in self.seen.items():
+            try:
+                p = psutil.Process(pid)
+                if p.create_time() == created and p.status() != psutil.STATUS_ZOMBIE:
+                    out.append(pid)
+            except psutil.Error:
+                pass
+        return out
+
+    def assert_all_gone(self, timeout: float = 5.0) -> None:
+        import time
+
+        end = time.monotonic() + timeout
+        while self.alive() and time.monotonic() < end:
+            time.sleep(0.05)
+        left = self.alive()
+        for pid in left:  # do not leave them to the next test
+            try:
+                os.kill(pid, 9)
+            except OSError:
+                pass
+        assert not left, f"processes still running {timeout} s after their parent: {left}"
+
+
+def run_until(proc, descendants: Descendants, ready, timeout: float = 60.0) -> None:
+    """Poll the child and its descendants until ``ready()``; fail if it ends first."""
+    import time
+
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        descendants.poll()
+        if proc.poll() is not None:
+            raise AssertionError(
+                f"the command ended ({proc.returncode}) before it could be signalled:\n"
+                + proc.stderr.read().decode()
+            )
+        if ready():
+            descendants.poll()
+            return
+        time.sleep(0.02)
+    raise AssertionError("timed out waiting for the command to get going")
+
+
+def finish_after_signal(proc, signum: int, timeout: float = 30.0) -> str:
+    """Send ``signum`` to the child alone; wait for it; return its stderr."""
+    import signal
+
+    proc.send_signal(signum)
+    try:
+        _, err = proc.communicate(timeout=timeout)
+    except Exception:
+        proc.kill()
+        raise
+    if signum == signal.SIGKILL:
+        assert proc.returncode == -signal.SIGKILL
+    else:
+        text = err.decode()
+        assert proc.returncode == 128 + signum, text
+        lines = text.strip().splitlines()
+        assert "Traceback" not in text, text
+        assert len(lines) == 1 and "again to resume" in lines[0], text
+    return err.decode()
+
+
+def file_states(directory: Path) -> dict:
+    """name -> (inode, mtime, bytes) of every finished result file in ``directory/runs``."""
+    return {
+        p.name: (p.stat().st_ino, p.stat().st_mtime_ns, p.read_bytes())
+        for p in sorted((directory / "runs").glob("*.h5"))
+    }
+
+
+def assert_untouched(before: dict, directory: Path) -> None:
+    after = {p.name: p for p in (directory / "runs").glob("*.h5")}
+    for name, (ino, mtime, data) in before.items():
+        st = after[name].stat()
+        assert (st.st_ino, st.st_mtime_ns) == (ino, mtime), name
+        assert after[name].read_bytes() == data, name

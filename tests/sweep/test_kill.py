@@ -1,16 +1,24 @@
-"""A sweep killed with SIGKILL in the middle resumes, keeping every finished file."""
+"""A sweep stopped by a signal leaves no process behind, keeps its finished files, and resumes.
 
-import os
+Each command runs as a child process (in its own session) and is signalled alone, as `kill PID`
+or a closed terminal would do; every process below it is recorded while it runs and must be
+gone a few seconds after it ended, SIGKILL included (the workers watch their parent).
+"""
+
 import signal
-import subprocess
-import sys
-import time
 
 import pytest
 
 import granulargas
 from granulargas.sweep import load_spec, run_sweep
-from tests.sweep.helpers import subprocess_env
+from tests.sweep.helpers import (
+    Descendants,
+    assert_untouched,
+    file_states,
+    finish_after_signal,
+    run_until,
+    start_command,
+)
 
 SWEEP = """
 [sweep]
@@ -28,59 +36,51 @@ phi = [0.04, 0.06, 0.08]
 """
 
 
-@pytest.mark.parametrize("workers", [1, 2])
-def test_killed_sweep_resumes_without_losing_or_redoing_files(tmp_path, workers):
+def _interrupt_and_resume(tmp_path, args, signum, workers_seen: int):
     spec_path = tmp_path / "sweep.toml"
     spec_path.write_text(SWEEP)
     out = tmp_path / "out"
     runs = out / "runs"
     ntasks = len(load_spec(spec_path).tasks())
-    code = "from granulargas.cli.sweep import sweep_command; sweep_command()"
-    proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-c",
-            code,
-            str(spec_path),
-            "-o",
-            str(out),
-            "--workers",
-            str(workers),
-            "--no-progress",
-        ],
-        env=subprocess_env(),
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-        start_new_session=True,
-    )  # its own process group: killpg takes the workers along
+    proc = start_command(["sweep", str(spec_path), "-o", str(out), "--no-progress", *args])
+    children = Descendants(proc.pid)
     try:
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline and proc.poll() is None:
-            if runs.is_dir() and len(list(runs.glob("*.h5"))) >= 3:
-                break
-            time.sleep(0.02)
-        assert proc.poll() is None, proc.stderr.read().decode()
-        os.killpg(proc.pid, signal.SIGKILL)
+        run_until(proc, children,
+                  lambda: runs.is_dir() and len(list(runs.glob("*.h5"))) >= 3)
+        finish_after_signal(proc, signum)
     finally:
         if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-        proc.wait(timeout=30)
-    assert proc.returncode == -signal.SIGKILL
+            proc.kill()
+            proc.wait()
+    assert children.poll() >= workers_seen
+    children.assert_all_gone(timeout=5.0)
 
     finished = sorted(runs.glob("*.h5"))
     assert 3 <= len(finished) < ntasks
     for path in finished:  # a name without the temporary prefix is always a complete file
         granulargas.load(path)
-    before = {p.name: (p.stat().st_ino, p.stat().st_mtime_ns, p.read_bytes()) for p in finished}
+    if signum != signal.SIGKILL:  # stopped cleanly: its workers' temporaries are gone too
+        assert not list(out.rglob(".*.tmp"))
+        assert (out / "summary.csv").is_file()
+    before = file_states(out)
 
     report = run_sweep(spec_path, out, workers=1, progress=False)
     assert report.ok and report.skipped == len(finished)
     assert report.ran == ntasks - len(finished)
-    after = {p.name: p for p in runs.glob("*.h5")}
-    assert len(after) == ntasks
-    for name, (ino, mtime, data) in before.items():
-        st = after[name].stat()
-        assert (st.st_ino, st.st_mtime_ns) == (ino, mtime)
-        assert after[name].read_bytes() == data
-    assert not [p for p in out.rglob(".*.tmp")]  # temporaries of the killed run removed
+    assert len(list(runs.glob("*.h5"))) == ntasks
+    assert_untouched(before, out)
+    assert not list(out.rglob(".*.tmp"))  # temporaries of a killed run removed
     assert report.rows and {r["status"] for r in report.rows} == {"ok"}
+
+
+@pytest.mark.parametrize(
+    "signum", [signal.SIGTERM, signal.SIGKILL, signal.SIGHUP], ids=["TERM", "KILL", "HUP"]
+)
+def test_local_pool_stopped_by_a_signal(tmp_path, signum):
+    # two workers (and multiprocessing's resource tracker) below the sweep's process
+    _interrupt_and_resume(tmp_path, ["--workers", "2"], signum, workers_seen=2)
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGKILL], ids=["INT", "KILL"])
+def test_serial_sweep_stopped_by_a_signal(tmp_path, signum):
+    _interrupt_and_resume(tmp_path, ["--workers", "1"], signum, workers_seen=0)

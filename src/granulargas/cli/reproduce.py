@@ -10,7 +10,7 @@ The lead registers the three commands in :mod:`granulargas.cli.main`::
 
 from __future__ import annotations
 
-import os
+import sys
 import time
 
 import click
@@ -18,18 +18,23 @@ import click
 from granulargas.cli.output import cli_errors
 
 
-def _default_workers() -> int:
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # not on Linux
-        return max(1, os.cpu_count() or 1)
+def interrupted_exit(exc, outdir) -> None:
+    """One line on stderr saying how to resume, then exit with 128 + the signal number."""
+    from granulargas.sweep.runner import Interrupted
+
+    if not isinstance(exc, Interrupted):
+        exc = Interrupted()
+    click.echo(f"interrupted ({exc.signal_name}): finished runs are kept in {outdir}; run the "
+               "same command again to resume", err=True)
+    sys.exit(exc.exit_status)
 
 
 @click.command("reproduce",
                short_help="Re-create every figure of the paper and the reproduction table.")
-@click.option("--quick/--full", "quick", default=True,
-              help="Reduced statistics (minutes) or publication quality (10^6 samples per "
-                   "curve). [quick]")
+@click.option("--quick", is_flag=True,
+              help="Reduced statistics, minutes (the default).")
+@click.option("--full", is_flag=True,
+              help="Publication quality: 10^6 samples per curve.")
 @click.option("--tiny", is_flag=True, hidden=True, help="Test resolution (seconds).")
 @click.option("-o", "--output", "outdir", default="reproduction", show_default=True,
               type=click.Path(file_okay=False), help="Output directory (runs are cached in "
@@ -40,25 +45,36 @@ def _default_workers() -> int:
 @click.option("--seed", type=int, default=None, help="Root seed of every run. [2004]")
 @click.option("-q", "--quiet", is_flag=True, help="Only print the summary.")
 @cli_errors
-def reproduce_command(quick, tiny, outdir, workers, only, seed, quiet):
+def reproduce_command(quick, full, tiny, outdir, workers, only, seed, quiet):
     """Re-create Figs. 1-5 of van Zon & MacKintosh (PRL 2004) and the reproduction table.
 
     Writes fig1.png/.pdf ... fig5.png/.pdf, REPRODUCTION.md, reproduction.json and
-    checks.json into the output directory.
+    checks.json into the output directory. Interrupted (Ctrl-C, SIGTERM, SIGHUP), it stops
+    its workers and keeps the finished runs; the same command again resumes.
+
+    Exit status: 0 done, 2 a bad option, 128 + the signal number when interrupted (130 for
+    Ctrl-C).
     """
     from granulargas.figures.common import Settings
     from granulargas.figures.reproduce import reproduce
+    from granulargas.sweep.backends import default_workers
 
-    settings = Settings.tiny() if tiny else (Settings.quick() if quick else Settings.full())
+    given = [f"--{n}" for n, on in (("quick", quick), ("full", full), ("tiny", tiny)) if on]
+    if len(given) > 1:
+        raise ValueError(f"{' and '.join(given)} exclude each other: give one of them")
+    settings = Settings.tiny() if tiny else (Settings.full() if full else Settings.quick())
     if seed is not None:
         settings = settings.replace(seed=seed)
-    workers = _default_workers() if workers is None else workers
+    workers = default_workers() if workers is None else workers
     if workers < 1:
         raise ValueError(f"--workers must be >= 1, got {workers}")
     names = [s for s in only.split(",") if s.strip()] if only else None
     t0 = time.perf_counter()
     log = (lambda line: None) if quiet else click.echo
-    out = reproduce(outdir, settings, workers=workers, only=names, log=log)
+    try:
+        out = reproduce(outdir, settings, workers=workers, only=names, log=log)
+    except KeyboardInterrupt as exc:
+        interrupted_exit(exc, outdir)
     rows = out["rows"]
     n_ok = sum(r["agrees"] for r in rows)
     click.echo(f"{n_ok} of {len(rows)} statements agree; see {outdir}/REPRODUCTION.md")

@@ -125,11 +125,15 @@ def sweep_command(
     the same command again resumes: finished runs are kept, the rest runs.
 
     Exit status: 0 all runs done, 1 some failed (see DIR/summary.csv and DIR/failed/),
-    2 a bad sweep file or option (nothing was run), 130 interrupted.
+    2 a bad sweep file or option (nothing was run), 128 + the signal number when
+    interrupted (130 Ctrl-C, 143 SIGTERM, 129 SIGHUP; the finished runs are kept).
     """
     if summary_dir is not None:
         if sweep_file is not None or out_dir is not None:
             raise ValueError("--summary DIR takes no sweep file and no -o")
+        if dry_run or workers is not None or scheduler is not None:
+            raise ValueError("--summary DIR runs nothing: it takes no --dry-run, --workers "
+                             "or --scheduler")
         _summary_mode(summary_dir)
         return
     if sweep_file is None:
@@ -159,13 +163,10 @@ def sweep_command(
             progress=progress,
             retry_failed=retry_failed,
         )
-    except KeyboardInterrupt:
-        click.echo(
-            f"interrupted: finished runs are kept in {out_dir}; run the same command "
-            "again to resume",
-            err=True,
-        )
-        sys.exit(130)
+    except KeyboardInterrupt as exc:
+        from granulargas.cli.reproduce import interrupted_exit
+
+        interrupted_exit(exc, out_dir)
     grid = report.grid
     _print_table(report.rows, grid)
     where = f" on {report.backend}" if report.backend else ""

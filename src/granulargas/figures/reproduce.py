@@ -6,6 +6,8 @@ in order (each computes the runs that depend on earlier ones: calibration pilots
 choice of phi), and writes ``fig1.png/.pdf`` ... ``fig5.png/.pdf``, ``checks.json`` (every
 number the figures measured), ``reproduction.json`` and ``REPRODUCTION.md`` into the output
 directory. Runs are cached in ``DIR/runs``; a second call with the same settings only re-plots.
+SIGINT, SIGTERM and SIGHUP stop it cleanly (workers stopped, finished runs kept):
+:class:`granulargas.sweep.runner.Interrupted` is raised, and the same call again resumes.
 """
 
 from __future__ import annotations
@@ -19,6 +21,8 @@ from granulargas import __version__
 from granulargas.figures import fig1, fig2, fig3, fig4, fig5, table
 from granulargas.figures.common import Runner, Settings
 from granulargas.figures.table import _clean
+from granulargas.sweep.runner import stop_on_signals
+from granulargas.sweep.store import atomic_write_text
 
 FIGURES = {"fig1": fig1, "fig2": fig2, "fig3": fig3, "fig4": fig4, "fig5": fig5}
 
@@ -111,7 +115,18 @@ def reproduce(outdir, settings: Settings | None = None, workers: int = 1,
     -------
     dict
         ``checks`` (per figure), ``rows`` (the table), ``files``, ``seconds``.
+
+    Raises
+    ------
+    granulargas.sweep.runner.Interrupted
+        On SIGINT, SIGTERM or SIGHUP, after the workers were stopped; every finished run is
+        kept in ``outdir/runs``.
     """
+    with stop_on_signals():
+        return _reproduce(outdir, settings, workers, only, log)
+
+
+def _reproduce(outdir, settings, workers, only, log) -> dict:
     settings = settings or Settings.quick()
     log = log or (lambda line: None)
     names = list(FIGURES) if not only else [n.strip() for n in only]
@@ -133,11 +148,12 @@ def reproduce(outdir, settings: Settings | None = None, workers: int = 1,
             checks[n] = out["checks"]
             files += out["files"]
         computed = len(runner.computed)
-        cached = len(runner._memo) - computed
+        cached = runner.loaded - computed
     seconds = time.perf_counter() - t0
     merged = {**_previous_checks(outdir, settings, names), **checks}
     rows = table.build({n: merged[n] for n in FIGURES if n in merged})
-    (outdir / "checks.json").write_text(
+    atomic_write_text(
+        outdir / "checks.json",
         json.dumps(_clean({"settings": settings.to_dict(), "seconds": seconds,
                            "computed_runs": [{"label": k, "seconds": s}
                                              for k, s in runner.computed],

@@ -31,6 +31,7 @@ import math
 from pathlib import Path
 
 from granulargas.figures.common import fmt_pm
+from granulargas.sweep.store import atomic_write_text
 
 GAUSS_A2 = 0.15
 GAUSS_ALPHA = 0.15
@@ -315,7 +316,7 @@ def write(rows: list, directory, header: dict, notes: list[str] | None = None) -
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     jpath = directory / "reproduction.json"
-    jpath.write_text(json.dumps(_clean(rows), indent=1, ensure_ascii=False) + "\n")
+    atomic_write_text(jpath, json.dumps(_clean(rows), indent=1, ensure_ascii=False) + "\n")
     n_ok = sum(r["agrees"] for r in rows)
     lines = [
         "# Reproduction of van Zon & MacKintosh, PRL 93, 038001 (2004)",
@@ -345,5 +346,5 @@ def write(rows: list, directory, header: dict, notes: list[str] | None = None) -
     if notes:
         lines += ["", "## Notes", ""] + [f"- {n}" for n in notes]
     mpath = directory / "REPRODUCTION.md"
-    mpath.write_text("\n".join(lines) + "\n")
+    atomic_write_text(mpath, "\n".join(lines) + "\n")
     return [jpath, mpath]

@@ -8,18 +8,28 @@ The local pool is a Dask :class:`~distributed.LocalCluster` of single-threaded w
 processes rather than :mod:`concurrent.futures`: a worker that dies (a crash, the OOM killer)
 is restarted by its nanny and costs only the task it was running, where a
 ``ProcessPoolExecutor`` breaks and fails every pending task.
+
+No worker outlives the command that started it. Stopped (Ctrl-C, SIGTERM, SIGHUP), the sweep
+cancels its tasks and kills the local workers (:meth:`DaskBackend.cancel`) before closing the
+cluster. Killed without warning (SIGKILL, a crash), it cannot, so every local worker watches
+its parent (:func:`die_with_parent`, run in the worker at start-up as a Dask preload): on
+Linux the kernel sends it SIGKILL when the parent dies (``prctl(PR_SET_PDEATHSIG)``), and
+everywhere a thread polls the parent's pid.
 """
 
 from __future__ import annotations
 
 import logging
 import os
+import signal
+import sys
+import threading
 import time
 import uuid
 
 from granulargas.sweep.tasks import failure, run_task
 
-__all__ = ["DaskBackend", "SerialBackend", "default_workers", "make_backend"]
+__all__ = ["DaskBackend", "SerialBackend", "default_workers", "die_with_parent", "make_backend"]
 
 #: Environment of the worker processes the sweep starts: one thread per process for Numba and
 #: for any BLAS, since the parallelism is across processes.
@@ -29,6 +39,50 @@ WORKER_ENV = {
     "OPENBLAS_NUM_THREADS": "1",
     "MKL_NUM_THREADS": "1",
 }
+#: Environment variable naming the process whose death ends a local worker.
+PARENT_ENV = "GRANULARGAS_PARENT_PID"
+#: Seconds between two checks of the parent's pid by the watching thread.
+PARENT_POLL_S = 0.5
+_PR_SET_PDEATHSIG = 1
+
+
+def die_with_parent(parent: int | None = None) -> None:
+    """End this process as soon as its parent process ends.
+
+    On Linux ``prctl(PR_SET_PDEATHSIG, SIGKILL)`` makes the kernel kill it the moment the
+    parent exits, even while a compiled kernel holds the GIL; a daemon thread also polls
+    ``os.getppid()`` (the only means on other systems, effective between kernel calls).
+
+    Parameters
+    ----------
+    parent : int, optional
+        The pid to watch; default ``$GRANULARGAS_PARENT_PID``, else the current parent. If the
+        parent is already gone (the process was re-parented), exit at once.
+    """
+    if parent is None:
+        parent = int(os.environ.get(PARENT_ENV) or os.getppid())
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+        except (OSError, AttributeError):  # no prctl: the thread below still watches
+            pass
+    if os.getppid() != parent:  # died before prctl took effect
+        os._exit(1)
+
+    def watch():
+        while os.getppid() == parent:
+            time.sleep(PARENT_POLL_S)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="granulargas-parent-watch", daemon=True).start()
+
+
+def dask_setup(worker) -> None:
+    """Dask preload hook of the local workers: they end with the sweep's process."""
+    die_with_parent()
 
 
 def default_workers() -> int:
@@ -70,10 +124,11 @@ class DaskBackend:
         For messages: ``"local (K workers)"`` or the scheduler address.
     """
 
-    def __init__(self, client, owned=(), name: str = "dask"):
+    def __init__(self, client, owned=(), name: str = "dask", cluster=None):
         self.client = client
         self.owned = list(owned)
         self.name = name
+        self.cluster = cluster  # a LocalCluster this back-end started (its workers are ours)
         self._futures: dict = {}
         self._slots: tuple[int, float | None] = (0, None)  # (value, when measured)
         # Keys are unique per sweep call: two sweeps of the same task into different
@@ -93,10 +148,12 @@ class DaskBackend:
             host="127.0.0.1",
             dashboard_address=None,
             silence_logs=logging.ERROR,
-            env=dict(WORKER_ENV),
+            env={**WORKER_ENV, PARENT_ENV: str(os.getpid())},
+            preload=[__name__],  # dask_setup: the workers die with this process
         )
         client = Client(cluster)
-        return cls(client, [client, cluster], name=f"local ({workers} workers)")
+        return cls(client, [client, cluster], name=f"local ({workers} workers)",
+                   cluster=cluster)
 
     @classmethod
     def connect(cls, scheduler) -> DaskBackend:
@@ -170,13 +227,35 @@ class DaskBackend:
             yield task, outcome
 
     def cancel(self) -> None:
-        """Withdraw the tasks not finished yet (Ctrl-C)."""
+        """Withdraw the tasks not finished yet and stop the local workers (Ctrl-C, SIGTERM).
+
+        A task already running on a worker of an existing scheduler cannot be stopped from
+        here: it runs to its end there and writes its (complete) file, which the next sweep
+        then finds. The local workers are this process's own: they are killed (their
+        unfinished files are temporaries, removed by the caller), rather than asked to close,
+        which waits for the running tasks' kernels to return.
+        """
         if self._futures:
             try:
                 self.client.cancel(list(self._futures), force=True)
             except Exception:
                 pass
             self._futures = {}
+        if self.cluster is not None:
+            for nanny in list(getattr(self.cluster, "workers", {}).values()):
+                try:
+                    nanny.auto_restart = False
+                    pid = nanny.pid
+                    if pid:
+                        os.kill(pid, signal.SIGKILL)
+                except (AttributeError, ProcessLookupError, PermissionError):
+                    pass
+
+    def local_pids(self) -> list[int]:
+        """Pids of the local worker processes (empty for an existing scheduler)."""
+        if self.cluster is None:
+            return []
+        return [n.pid for n in getattr(self.cluster, "workers", {}).values() if n.pid]
 
     def close(self) -> None:
         for obj in self.owned:

@@ -1,9 +1,15 @@
-"""``run_sweep``: plan, skip what is done, run the rest, record everything."""
+"""Running tasks: ``run_sweep`` (plan, skip what is done, run the rest, record everything),
+:class:`RunCache` (the figures' cached runs, on the same store and back-ends), and how both
+stop on a signal.
+"""
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
+import time
+from collections.abc import Callable, Iterable, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -12,9 +18,162 @@ from granulargas.sweep.backends import check_backend_args, make_backend
 from granulargas.sweep.spec import load_spec
 from granulargas.sweep.store import SweepDir
 from granulargas.sweep.table import collect_rows, row_for, write_summary
-from granulargas.sweep.tasks import summary_of
+from granulargas.sweep.tasks import Task, summary_of
 
-__all__ = ["SweepReport", "plan_sweep", "run_sweep"]
+__all__ = ["Interrupted", "RunCache", "SweepReport", "plan_sweep", "run_sweep",
+           "stop_on_signals"]
+
+#: Signals that stop a sweep or a reproduction cleanly (Ctrl-C, kill / scancel, a closed
+#: terminal or ssh session).
+STOP_SIGNALS = tuple(getattr(signal, n) for n in ("SIGINT", "SIGTERM", "SIGHUP")
+                     if hasattr(signal, n))
+
+
+class Interrupted(KeyboardInterrupt):
+    """A sweep or reproduction was stopped by a signal; finished files are kept.
+
+    Attributes
+    ----------
+    signum : int
+        The signal (``signal.SIGINT`` for Ctrl-C).
+    """
+
+    def __init__(self, signum: int = signal.SIGINT):
+        self.signum = int(signum)
+        super().__init__(self.signal_name)
+
+    @property
+    def signal_name(self) -> str:
+        try:
+            return signal.Signals(self.signum).name
+        except ValueError:
+            return f"signal {self.signum}"
+
+    @property
+    def exit_status(self) -> int:
+        """``128 + signum``, the shell's convention (130 for Ctrl-C, 143 for SIGTERM)."""
+        return 128 + self.signum
+
+
+def _drain(fd) -> list[int]:
+    out = []
+    while fd is not None:
+        try:
+            data = os.read(fd, 512)
+        except (BlockingIOError, OSError):
+            break
+        if not data:
+            break
+        out += list(data)
+    return out
+
+
+@contextmanager
+def stop_on_signals():
+    """SIGINT, SIGTERM and SIGHUP raise :class:`Interrupted` in the main thread.
+
+    The code inside then cleans up on its way out (tasks cancelled, workers stopped, summary
+    written). A second signal while it does so takes the default action (the process dies at
+    once; its workers follow by themselves: :func:`granulargas.sweep.backends.die_with_parent`).
+    A plain ``KeyboardInterrupt`` raised inside, e.g. by another handler that turned SIGTERM
+    into one (``simulate`` does, to checkpoint), leaves as :class:`Interrupted` with the
+    signal that really arrived: the signal numbers are read back from a wakeup fd, which the
+    interpreter writes whichever Python handler is installed. Outside the main thread this
+    does nothing.
+    """
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    received: list[int] = []
+
+    def handler(signum, frame):
+        received.append(signum)
+        for s in STOP_SIGNALS:  # a second signal: no more clean-up, just stop
+            signal.signal(s, signal.SIG_DFL)
+        raise Interrupted(signum)
+
+    old = {s: signal.getsignal(s) for s in STOP_SIGNALS}
+    rfd = wfd = None
+    old_wakeup = -1
+    try:
+        rfd, wfd = os.pipe()
+        os.set_blocking(rfd, False)
+        os.set_blocking(wfd, False)
+        old_wakeup = signal.set_wakeup_fd(wfd, warn_on_full_buffer=False)
+    except (OSError, ValueError):
+        rfd = wfd = None
+    for s in STOP_SIGNALS:
+        signal.signal(s, handler)
+    try:
+        yield
+    except Interrupted:
+        raise
+    except KeyboardInterrupt:
+        seen = [n for n in _drain(rfd) if n in STOP_SIGNALS] + received
+        raise Interrupted(seen[0] if seen else signal.SIGINT) from None
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h if h is not None else signal.SIG_DFL)
+        if wfd is not None:
+            signal.set_wakeup_fd(old_wakeup)
+            os.close(rfd)
+            os.close(wfd)
+
+
+def execute_tasks(d: SweepDir, backend, todo: Sequence[Task]):
+    """Run ``todo`` on ``backend`` and keep the store's records; yields ``(task, outcome)``.
+
+    A success whose file the client cannot see is turned into a failure (the directory is not
+    shared with the workers); a failure is recorded in ``failed/<key>.json``, a success
+    clears an earlier record.
+    """
+    for task, outcome in backend.run(todo, str(d.root)):
+        if outcome["status"] == "ok" and not d.task_path(task).is_file():
+            outcome = {
+                "key": task.key,
+                "status": "failed",
+                "error": (
+                    f"the worker wrote {task.file} but it is not in {d.root}: the "
+                    "sweep directory must be on a file system shared by all workers"
+                ),
+                "wall_s": outcome.get("wall_s", float("nan")),
+            }
+        if outcome["status"] == "ok":
+            d.clear_failure(task.key)
+        else:
+            d.write_failure(task, outcome)
+        yield task, outcome
+
+
+def stop_backend(d: SweepDir, backend) -> None:
+    """After an interrupt: cancel the back-end's tasks, stop its local workers, and remove the
+    temporaries they left (only this process's workers wrote them; the workers of an existing
+    scheduler may still be finishing a file, so theirs stay until the next sweep starts)."""
+    if backend is None:
+        return
+    local = getattr(backend, "cluster", None) is not None
+    pids = backend.local_pids() if local else []
+    backend.cancel()
+    if local or backend.name == "serial":
+        _wait_dead(pids, 5.0)
+        d.remove_temporaries()
+
+
+def _wait_dead(pids, timeout: float) -> None:
+    """Wait until the killed workers stopped running (a zombie writes nothing more)."""
+    import psutil  # a dependency of distributed
+
+    end = time.monotonic() + timeout
+    for pid in pids:
+        while time.monotonic() < end:
+            try:
+                if psutil.Process(pid).status() == psutil.STATUS_ZOMBIE:
+                    break
+            except psutil.Error:
+                break
+            time.sleep(0.02)
 
 
 @dataclass
@@ -109,23 +268,144 @@ class _Progress:
             self.bar.close()
 
 
-@contextmanager
-def _sigterm_as_interrupt():
-    """SIGTERM (kill, scancel) ends the sweep like Ctrl-C: tasks cancelled, workers stopped,
-    summary written, instead of leaving worker processes behind."""
+class RunCache:
+    """Results of tasks, each computed once into ``directory/runs`` and loaded thereafter.
 
-    def handler(signum, frame):
-        raise KeyboardInterrupt
+    The figure recipes' runs: the same tasks (:class:`~granulargas.sweep.tasks.Task`, usually
+    batched and labelled), the same store (:class:`~granulargas.sweep.store.SweepDir`: files
+    named by the task hash, written atomically, failures in ``failed/``) and the same
+    back-ends as :func:`run_sweep`, without a manifest or a summary table. A task whose file
+    is there is loaded; the others are computed, in parallel when ``workers`` > 1.
 
-    try:
-        old = signal.signal(signal.SIGTERM, handler)
-    except ValueError:  # not the main thread: leave signals alone
-        yield
-        return
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, old)
+    Parameters
+    ----------
+    directory : path
+        The output directory; result files go to ``directory/runs``.
+    workers : int
+        Local worker processes (a Dask ``LocalCluster``, started at the first call that has
+        more than one task to compute). 1 runs in this process. Not with ``scheduler``.
+    scheduler : str, distributed.Client or cluster, optional
+        An existing Dask scheduler instead (see :func:`run_sweep`).
+    log : callable, optional
+        Called with one line of text per run started / finished.
+    order : callable, optional
+        ``order(task)`` -> a number; tasks to compute are submitted largest first (e.g. an
+        estimate of the run time, so that no core idles on a straggler at the end).
+
+    Notes
+    -----
+    Used as a context manager it holds the directory's lock (a second reproduction into the
+    same directory is refused) and stops its workers on leaving. Results do not depend on
+    ``workers``: a run depends only on its task. The attribute ``computed`` lists
+    ``(label, seconds)`` of every run computed (not loaded).
+    """
+
+    def __init__(self, directory, workers: int | None = 1, scheduler=None,
+                 log: Callable[[str], None] | None = None,
+                 order: Callable[[Task], float] | None = None):
+        check_backend_args(workers, scheduler)
+        self.store = SweepDir(directory)
+        self.workers = workers
+        self.scheduler = scheduler
+        self.log = log or (lambda line: None)
+        self.order = order
+        self.computed: list[tuple[str, float]] = []
+        self._memo: dict[str, object] = {}
+        self._backend = None
+        self._lock = None
+
+    @property
+    def loaded(self) -> int:
+        """Distinct runs held (loaded or computed)."""
+        return len(self._memo)
+
+    def path(self, task: Task) -> Path:
+        """Where the result file of ``task`` lives."""
+        return self.store.task_path(task)
+
+    def __enter__(self) -> RunCache:
+        self._lock = self.store.lock()
+        self._lock.__enter__()
+        self.store.remove_temporaries()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        try:
+            self.close()
+        finally:
+            if self._lock is not None:
+                lock, self._lock = self._lock, None
+                lock.__exit__(None, None, None)
+
+    def close(self) -> None:
+        """Stop the workers (if any were started)."""
+        if self._backend is not None:
+            backend, self._backend = self._backend, None
+            backend.close()
+
+    def run(self, tasks: Sequence[Task] | Task) -> list:
+        """Results of ``tasks`` (loaded when their file is there, else computed), in order."""
+        single = isinstance(tasks, Task)
+        tasks = [tasks] if single else list(tasks)
+        todo, seen = [], set()
+        for t in tasks:
+            if t.key in self._memo or t.key in seen:
+                continue
+            seen.add(t.key)
+            result = self.store.load_result(t)
+            if result is None:
+                if self.path(t).exists():
+                    self.log(f"  rerun {t.label}: {t.file} is not a complete result of it")
+                todo.append(t)
+            else:
+                self._memo[t.key] = result
+        self._compute(todo)
+        for t in todo:
+            result = self.store.load_result(t)
+            if result is None:
+                raise RuntimeError(f"{t.label or t.key}: no complete result in {self.path(t)}")
+            self._memo[t.key] = result
+        out = [self._memo[t.key] for t in tasks]
+        return out[0] if single else out
+
+    def prefetch(self, tasks: Iterable[Task]) -> None:
+        """Compute (in parallel) whatever of ``tasks`` has no file yet, without loading it."""
+        todo, seen = [], set()
+        for t in tasks:
+            if t.key not in seen and t.key not in self._memo and not self.path(t).exists():
+                todo.append(t)
+            seen.add(t.key)
+        self._compute(todo)
+
+    def _compute(self, todo: list[Task]) -> None:
+        if not todo:
+            return
+        if self.order is not None:
+            todo = sorted(todo, key=self.order, reverse=True)
+        if self._backend is None and len(todo) == 1 and self.scheduler is None:
+            from granulargas.sweep.backends import SerialBackend
+
+            backend = SerialBackend()  # one run: not worth starting the workers for
+        else:
+            if self._backend is None:
+                self._backend = make_backend(self.workers, self.scheduler)
+            backend = self._backend
+        for t in todo:
+            self.log(f"  run   {t.label or t.key}")
+        errors = []
+        try:
+            for t, outcome in execute_tasks(self.store, backend, todo):
+                if outcome["status"] == "ok":
+                    self.computed.append((t.label, outcome["wall_s"]))
+                    self.log(f"  done  {t.label or t.key} ({outcome['wall_s']:.1f} s)")
+                else:
+                    errors.append(f"{t.label or t.key}: {outcome['error']}")
+        except KeyboardInterrupt:
+            stop_backend(self.store, backend)
+            self.close()
+            raise
+        if errors:  # every failure, not just the first
+            raise RuntimeError("run(s) failed:\n  " + "\n  ".join(errors))
 
 
 def plan_sweep(spec_or_path, out_dir=None) -> dict:
@@ -196,8 +476,10 @@ def run_sweep(
     ------
     ValueError
         For a bad sweep or bad arguments, before any work starts.
-    KeyboardInterrupt
-        On Ctrl-C, after the unfinished tasks were cancelled and the summary written.
+    Interrupted
+        On SIGINT (Ctrl-C), SIGTERM or SIGHUP, after the unfinished tasks were cancelled, the
+        local workers stopped and the summary written (a ``KeyboardInterrupt``; its
+        ``exit_status`` is 128 + the signal number).
     """
     spec = load_spec(spec_or_path)
     tasks = spec.tasks()
@@ -208,7 +490,7 @@ def run_sweep(
     report = SweepReport(
         out_dir=d.root, summary_path=d.summary_path, planned=len(tasks), grid=list(spec.grid)
     )
-    with d.lock(), _sigterm_as_interrupt():
+    with stop_on_signals(), d.lock():
         d.remove_temporaries()
         d.write_manifest(spec, tasks)
         rows: dict[str, dict] = {}
@@ -235,28 +517,17 @@ def run_sweep(
                 report.backend = backend.name
                 pending = len(todo)
                 bar.start(min(pending, backend.slots()))
-                for task, outcome in backend.run(todo, str(d.root)):
+                for task, outcome in execute_tasks(d, backend, todo):
                     pending -= 1
                     report.ran += 1
-                    if outcome["status"] == "ok" and not d.result_path(task.key).is_file():
-                        outcome = {
-                            "status": "failed",
-                            "error": (
-                                f"the worker wrote {task.file} but it is not in {d.root}: the "
-                                "sweep directory must be on a file system shared by all workers"
-                            ),
-                        }
                     if outcome["status"] == "ok":
-                        d.clear_failure(task.key)
                         rows[task.key] = row_for(task, "ok", outcome["summary"])
                     else:
-                        d.write_failure(task, outcome)
                         rows[task.key] = row_for(task, "failed", error=outcome["error"])
                         report.failed[task.key] = outcome["error"]
                     bar.update(outcome["status"], min(pending, backend.slots()))
         except KeyboardInterrupt:
-            if backend is not None:
-                backend.cancel()
+            stop_backend(d, backend)
             raise
         finally:
             bar.close()

@@ -4,7 +4,7 @@ Layout::
 
     DIR/sweep.json          manifest: the spec and every planned task with its key
     DIR/summary.csv         one row per task: parameters, status, summary numbers
-    DIR/runs/<key>.h5       one result file per finished task
+    DIR/runs/<key>.h5       one result file per finished task (<label>-<key>.h5 with a label)
     DIR/failed/<key>.json   error of a failed task
     DIR/.lock               held (flock) while a sweep runs in DIR
 
@@ -62,6 +62,15 @@ def _is_key(stem: str) -> bool:
     return len(stem) == KEY_DIGITS and all(c in "0123456789abcdef" for c in stem)
 
 
+def key_of_file(path) -> str | None:
+    """The task key in a result file's name (``<key>.h5`` or ``<label>-<key>.h5``), or None."""
+    stem = Path(path).stem
+    if _is_key(stem):
+        return stem
+    label, sep, key = stem.rpartition("-")
+    return key if sep and label and not stem.startswith(".") and _is_key(key) else None
+
+
 class SweepDir:
     """Paths and file operations of one sweep directory.
 
@@ -85,7 +94,11 @@ class SweepDir:
         return self.root / SUMMARY
 
     def result_path(self, key: str) -> Path:
+        """Result file of an unlabelled task (a sweep's); :meth:`task_path` for any task."""
         return self.root / RUNS_DIR / f"{key}.h5"
+
+    def task_path(self, task: Task) -> Path:
+        return self.root / task.file
 
     def failure_path(self, key: str) -> Path:
         return self.root / FAILED_DIR / f"{key}.json"
@@ -190,7 +203,7 @@ class SweepDir:
         """
         from granulargas.io.hdf5 import ResultFileError, load
 
-        path = self.result_path(task.key)
+        path = self.task_path(task)
         if not path.is_file():
             return None
         try:
@@ -198,6 +211,8 @@ class SweepDir:
         except ResultFileError:
             return None
         if result.kind != task.model or result.params.get("seed") != task.seed:
+            return None
+        if result.meta.get("batches") != task.batches and task.batches is not None:
             return None
         # A result file records params.to_dict() (defaults resolved, derived values added):
         # compare with the same dict of the task's parameters, through JSON as the file was.
@@ -221,7 +236,7 @@ class SweepDir:
         d = self.root / RUNS_DIR
         if not d.is_dir():
             return []
-        return sorted(p for p in d.glob("*.h5") if _is_key(p.stem))
+        return sorted(p for p in d.glob("*.h5") if key_of_file(p) is not None)
 
     # -- failures ------------------------------------------------------------------------------
     def write_failure(self, task: Task, outcome: dict) -> Path:

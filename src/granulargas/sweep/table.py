@@ -135,7 +135,7 @@ def write_summary(sweep_dir: SweepDir, rows: list[dict]):
     return atomic_write_text(sweep_dir.summary_path, to_csv(rows))
 
 
-def _extra_task(result, key: str) -> Task:
+def _extra_task(result, key: str, name: str = "") -> Task:
     """A Task rebuilt from a result file that no manifest lists (from an earlier sweep)."""
     params = {
         k: v for k, v in result.params.items() if k not in ("seed", "radius", "box", "box_area")
@@ -147,6 +147,7 @@ def _extra_task(result, key: str) -> Task:
         seed=int(result.params.get("seed", -1)),
         seed_index=-1,
         point={},
+        label=name[: -len(f"-{key}.h5")] if name.endswith(f"-{key}.h5") else "",
     )
 
 
@@ -185,14 +186,17 @@ def collect_rows(
         from granulargas.io.hdf5 import ResultFileError, load
 
         planned = {t.key for t in tasks}
+        from granulargas.sweep.store import key_of_file
+
         for path in sweep_dir.result_files():
-            if path.stem in planned:
+            key = key_of_file(path)
+            if key in planned:
                 continue
             try:
                 result = load(path)
             except ResultFileError:
                 continue
-            task = _extra_task(result, path.stem)
+            task = _extra_task(result, key, path.name)
             rows.append(row_for(task, "ok", summary_of(result)))
     return rows
 
