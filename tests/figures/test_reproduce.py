@@ -2,6 +2,7 @@
 
 import json
 
+import pytest
 from click.testing import CliRunner
 
 from granulargas.cli.reproduce import export_command, movie_command, reproduce_command
@@ -42,6 +43,16 @@ def test_reproduce_command_rejects_unknown_figure(tmp_path):
     res = CliRunner().invoke(reproduce_command, ["--tiny", "-o", str(tmp_path), "--only",
                                                  "fig9"])
     assert res.exit_code == 2 and "fig9" in res.output
+
+
+@pytest.mark.parametrize("flags", [["--quick", "--full"], ["--full", "--tiny"],
+                                   ["--quick", "--tiny"]])
+def test_reproduce_refuses_exclusive_flags(tmp_path, flags):
+    res = CliRunner().invoke(reproduce_command, [*flags, "-o", str(tmp_path / "x")])
+    assert res.exit_code == 2
+    lines = res.output.strip().splitlines()
+    assert len(lines) == 1 and "exclude each other" in lines[0] and flags[0] in lines[0]
+    assert not (tmp_path / "x").exists()
 
 
 def _fig1_file(outdir):

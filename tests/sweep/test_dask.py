@@ -109,3 +109,57 @@ def test_external_scheduler_gives_the_same_files(serial_sweep, tmp_path, dask_sc
     assert assert_same_runs(serial_sweep, out) == 8
     # the summary rows computed on the worker are those of the serial run, timings aside
     assert summary_rows(out) == summary_rows(serial_sweep)
+
+
+def _scheduler_tasks(address: str) -> int:
+    from distributed import Client
+
+    with Client(address, timeout="30s") as client:
+        return client.run_on_scheduler(lambda dask_scheduler: len(dask_scheduler.tasks))
+
+
+def test_sweep_on_a_scheduler_stopped_by_sigkill_then_sigterm(tmp_path, dask_scheduler):
+    """The command leaves no process of its own and no task on the scheduler; the cluster's
+    worker (not the command's) goes on; the finished files survive both interruptions."""
+    import granulargas
+    from granulargas.sweep import load_spec
+    from tests.sweep.helpers import (
+        Descendants,
+        assert_untouched,
+        file_states,
+        finish_after_signal,
+        run_until,
+        start_command,
+    )
+    from tests.sweep.test_kill import SWEEP
+
+    spec_path = tmp_path / "sweep.toml"
+    spec_path.write_text(SWEEP.replace("seeds = 2", "seeds = 3"))
+    ntasks = len(load_spec(spec_path).tasks())
+    out = tmp_path / "out"
+    runs = out / "runs"
+    args = ["sweep", str(spec_path), "-o", str(out), "--no-progress", "--scheduler", dask_scheduler]
+    done = 0
+    for signum in (signal.SIGKILL, signal.SIGTERM):
+        proc = start_command(args)
+        children = Descendants(proc.pid)
+        try:
+            run_until(proc, children, lambda n=done: len(list(runs.glob("*.h5"))) >= n + 2)
+            finish_after_signal(proc, signum)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+        children.assert_all_gone(timeout=5.0)
+        # the scheduler forgets the tasks of a client that is gone (a task running on the
+        # worker at that moment finishes there and writes its complete file)
+        _wait_for(lambda: _scheduler_tasks(dask_scheduler) == 0, 15, "scheduler forgets tasks")
+        done = len(list(runs.glob("*.h5")))
+        assert done < ntasks
+    for path in runs.glob("*.h5"):
+        granulargas.load(path)
+    before = file_states(out)
+    report = run_sweep(spec_path, out, scheduler=dask_scheduler, progress=False)
+    assert report.ok and report.skipped == len(before)
+    assert len(list(runs.glob("*.h5"))) == ntasks
+    assert_untouched(before, out)

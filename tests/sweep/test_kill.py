@@ -29,10 +29,10 @@ geometry = "periodic"
 heating = "uniform"
 dt = 0.5
 eta = 0.8
-collisions = 100000  # long enough (~0.3 s a task) that the poll sees a partial sweep
+collisions = 20000  # long enough (~0.1 s a task) that the poll sees a partial sweep
 [grid]
 n = [20, 30]
-phi = [0.04, 0.06, 0.08]
+phi = [0.04, 0.08]
 """
 
 
@@ -46,7 +46,7 @@ def _interrupt_and_resume(tmp_path, args, signum, workers_seen: int):
     children = Descendants(proc.pid)
     try:
         run_until(proc, children,
-                  lambda: runs.is_dir() and len(list(runs.glob("*.h5"))) >= 3)
+                  lambda: runs.is_dir() and len(list(runs.glob("*.h5"))) >= 2)
         finish_after_signal(proc, signum)
     finally:
         if proc.poll() is None:
@@ -56,7 +56,7 @@ def _interrupt_and_resume(tmp_path, args, signum, workers_seen: int):
     children.assert_all_gone(timeout=5.0)
 
     finished = sorted(runs.glob("*.h5"))
-    assert 3 <= len(finished) < ntasks
+    assert 2 <= len(finished) < ntasks
     for path in finished:  # a name without the temporary prefix is always a complete file
         granulargas.load(path)
     if signum != signal.SIGKILL:  # stopped cleanly: its workers' temporaries are gone too
@@ -73,14 +73,49 @@ def _interrupt_and_resume(tmp_path, args, signum, workers_seen: int):
     assert report.rows and {r["status"] for r in report.rows} == {"ok"}
 
 
-@pytest.mark.parametrize(
-    "signum", [signal.SIGTERM, signal.SIGKILL, signal.SIGHUP], ids=["TERM", "KILL", "HUP"]
-)
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGKILL], ids=["TERM", "KILL"])
 def test_local_pool_stopped_by_a_signal(tmp_path, signum):
     # two workers (and multiprocessing's resource tracker) below the sweep's process
     _interrupt_and_resume(tmp_path, ["--workers", "2"], signum, workers_seen=2)
 
 
-@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGKILL], ids=["INT", "KILL"])
+# The same handler serves the three signals; the cheap serial back-end checks INT and HUP.
+@pytest.mark.parametrize(
+    "signum", [signal.SIGINT, signal.SIGHUP, signal.SIGKILL], ids=["INT", "HUP", "KILL"]
+)
 def test_serial_sweep_stopped_by_a_signal(tmp_path, signum):
     _interrupt_and_resume(tmp_path, ["--workers", "1"], signum, workers_seen=0)
+
+
+def test_a_process_that_watches_its_parent_ends_with_it(tmp_path):
+    """die_with_parent: SIGKILL of the parent ends the child within a second or so."""
+    import subprocess
+    import sys
+    import time
+
+    from tests.sweep.helpers import Descendants, subprocess_env
+
+    grandchild = (
+        "import time; from granulargas.sweep.backends import die_with_parent; "
+        "die_with_parent(); print('ready', flush=True); time.sleep(120)"
+    )
+    parent = (
+        "import subprocess, sys, time; "
+        f"p = subprocess.Popen([sys.executable, '-c', {grandchild!r}], stdout=sys.stdout); "
+        "time.sleep(120)"
+    )
+    proc = subprocess.Popen([sys.executable, "-c", parent], env=subprocess_env(),
+                            stdout=subprocess.PIPE, start_new_session=True)
+    try:
+        assert proc.stdout.readline().strip() == b"ready"
+        children = Descendants(proc.pid)
+        assert children.poll() == 1
+        t0 = time.monotonic()
+        proc.kill()
+        proc.wait()
+        children.assert_all_gone(timeout=3.0)
+        assert time.monotonic() - t0 < 3.0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
