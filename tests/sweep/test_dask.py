@@ -111,11 +111,15 @@ def test_external_scheduler_gives_the_same_files(serial_sweep, tmp_path, dask_sc
     assert summary_rows(out) == summary_rows(serial_sweep)
 
 
-def _scheduler_tasks(address: str) -> int:
+def _cluster_busy(address: str) -> int:
+    """Tasks the scheduler knows plus tasks the workers still execute (a task the scheduler
+    forgot runs to its end on its worker)."""
     from distributed import Client
 
     with Client(address, timeout="30s") as client:
-        return client.run_on_scheduler(lambda dask_scheduler: len(dask_scheduler.tasks))
+        known = client.run_on_scheduler(lambda dask_scheduler: len(dask_scheduler.tasks))
+        running = client.run(lambda dask_worker: len(dask_worker.state.executing))
+    return known + sum(running.values())
 
 
 def test_sweep_on_a_scheduler_stopped_by_sigkill_then_sigterm(tmp_path, dask_scheduler):
@@ -153,7 +157,7 @@ def test_sweep_on_a_scheduler_stopped_by_sigkill_then_sigterm(tmp_path, dask_sch
         children.assert_all_gone(timeout=5.0)
         # the scheduler forgets the tasks of a client that is gone (a task running on the
         # worker at that moment finishes there and writes its complete file)
-        _wait_for(lambda: _scheduler_tasks(dask_scheduler) == 0, 15, "scheduler forgets tasks")
+        _wait_for(lambda: _cluster_busy(dask_scheduler) == 0, 15, "scheduler forgets tasks")
         done = len(list(runs.glob("*.h5")))
         assert done < ntasks
     for path in runs.glob("*.h5"):

@@ -79,9 +79,12 @@ def test_local_pool_stopped_by_a_signal(tmp_path, signum):
     _interrupt_and_resume(tmp_path, ["--workers", "2"], signum, workers_seen=2)
 
 
-# The same handler serves the three signals; the cheap serial back-end checks INT and HUP.
+# One handler serves the three signals; the cheap serial back-end checks each of them. TERM is
+# the tricky one here: the task's simulate() has its own SIGTERM handler while it runs.
 @pytest.mark.parametrize(
-    "signum", [signal.SIGINT, signal.SIGHUP, signal.SIGKILL], ids=["INT", "HUP", "KILL"]
+    "signum",
+    [signal.SIGINT, signal.SIGTERM, signal.SIGHUP, signal.SIGKILL],
+    ids=["INT", "TERM", "HUP", "KILL"],
 )
 def test_serial_sweep_stopped_by_a_signal(tmp_path, signum):
     _interrupt_and_resume(tmp_path, ["--workers", "1"], signum, workers_seen=0)

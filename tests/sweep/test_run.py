@@ -198,6 +198,13 @@ def test_cli_runs_a_sweep_file(tmp_path):
     assert res.exit_code == 0 and "2 already done, 0 run now" in res.output
 
 
+@pytest.mark.parametrize("extra", [["--dry-run"], ["--workers", "2"], ["--scheduler", "x:1"]])
+def test_summary_mode_refuses_run_options(tmp_path, extra):
+    res = CliRunner().invoke(sweep_command, ["--summary", str(tmp_path), *extra])
+    assert res.exit_code == 2 and len(res.output.strip().splitlines()) == 1
+    assert "--summary DIR runs nothing" in res.output
+
+
 def test_bad_backend_arguments_are_refused_before_work(tmp_path):
     with pytest.raises(ValueError, match="workers"):
         run_sweep(small_spec(), tmp_path / "a", workers=0)
