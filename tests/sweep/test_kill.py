@@ -5,7 +5,9 @@ or a closed terminal would do; every process below it is recorded while it runs 
 gone a few seconds after it ended, SIGKILL included (the workers watch their parent).
 """
 
+import os
 import signal
+import sys
 
 import pytest
 
@@ -122,3 +124,25 @@ def test_a_process_that_watches_its_parent_ends_with_it(tmp_path):
         if proc.poll() is None:
             proc.kill()
             proc.wait()
+
+
+def _parent_watch():
+    import ctypes
+    import threading
+
+    sig = ctypes.c_int(0)
+    ctypes.CDLL(None).prctl(2, ctypes.byref(sig), 0, 0, 0)  # PR_GET_PDEATHSIG
+    names = [t.name for t in threading.enumerate()]
+    return sig.value, "granulargas-parent-watch" in names, os.getppid()
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="prctl is Linux's")
+def test_local_workers_watch_the_sweeps_process():
+    from granulargas.sweep.backends import DaskBackend
+
+    backend = DaskBackend.local(1)
+    try:
+        (value,) = backend.client.run(_parent_watch).values()
+    finally:
+        backend.close()
+    assert value == (signal.SIGKILL, True, os.getpid())
