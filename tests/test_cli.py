@@ -110,7 +110,7 @@ def test_sigterm_then_resume_equals_uninterrupted_run(tmp_path):
     _, err = proc.communicate(timeout=60)
     if proc.returncode == 0:
         pytest.skip("the run finished before it could be interrupted")
-    assert proc.returncode == 130, err
+    assert proc.returncode == 128 + signal.SIGTERM, err  # the shell convention, as sweeps
     assert b"checkpoint saved" in err and ckpt.exists()
     code, out = _run([*args, "--checkpoint", str(ckpt), "--resume",
                       "-o", str(tmp_path / "resumed.h5")])

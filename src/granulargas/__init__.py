@@ -9,8 +9,8 @@ from granulargas._version import __version__
 from granulargas.api.meanfield import MeanFieldParams, meanfield
 from granulargas.api.params import SimulationParams
 from granulargas.api.result import Result
-from granulargas.api.simulate import Interrupted, Simulation
-from granulargas.errors import StallError
+from granulargas.api.simulate import Simulation
+from granulargas.errors import Interrupted, StallError
 from granulargas.io.formats import save
 from granulargas.io.hdf5 import ResultFileError, load
 from granulargas.io.run import simulate

@@ -8,9 +8,12 @@ any other exception is a bug and keeps its traceback.
 
 from __future__ import annotations
 
+import signal
+
 __all__ = [
     "GranularGasError",
     "InfeasibleRunError",
+    "Interrupted",
     "ParameterError",
     "ResultFileError",
     "StallError",
@@ -39,3 +42,35 @@ class ResultFileError(GranularGasError, OSError):
 
 class StallError(GranularGasError, RuntimeError):
     """The event-driven run stalled: events pile up at one instant (inelastic collapse)."""
+
+
+class Interrupted(KeyboardInterrupt):
+    """A run, sweep, reproduction or validation was stopped by a signal; nothing is lost.
+
+    A ``KeyboardInterrupt``, not an error: whoever catches it has kept what was finished (a
+    checkpoint, the finished result files) and the same call again resumes.
+
+    Parameters
+    ----------
+    signum : int
+        The signal (``signal.SIGINT`` for Ctrl-C).
+    checkpoint : path, optional
+        Where a single run saved its checkpoint (None: none was asked for).
+    """
+
+    def __init__(self, signum: int = signal.SIGINT, checkpoint: object = None):
+        self.signum = int(signum)
+        self.checkpoint = checkpoint
+        super().__init__(self.signal_name)
+
+    @property
+    def signal_name(self) -> str:
+        try:
+            return signal.Signals(self.signum).name
+        except ValueError:
+            return f"signal {self.signum}"
+
+    @property
+    def exit_status(self) -> int:
+        """``128 + signum``, the shell's convention (130 for Ctrl-C, 143 for SIGTERM)."""
+        return 128 + self.signum

@@ -46,7 +46,7 @@ from granulargas.api.feasibility import check_simulation
 from granulargas.api.histogram import VelocityHistogram
 from granulargas.api.params import SimulationParams
 from granulargas.api.result import Result
-from granulargas.errors import ParameterError
+from granulargas.errors import Interrupted, ParameterError
 
 WARMUP_WINDOW = 10.0  # collisions per disk
 WARMUP_TOL = 0.05
@@ -61,14 +61,6 @@ CLUSTER_CUTOFF = 2.5
 SERIES_MAX = 20_000
 #: Layout version of :meth:`Simulation.to_state`; a state of another version is refused.
 STATE_VERSION = 1
-
-
-class Interrupted(KeyboardInterrupt):
-    """A run was interrupted (Ctrl-C or SIGTERM); ``checkpoint`` names where it was saved."""
-
-    def __init__(self, checkpoint: object = None):
-        super().__init__("interrupted")
-        self.checkpoint = checkpoint
 
 
 @dataclass
@@ -483,19 +475,23 @@ class Simulation:
 
 @contextmanager
 def _sigterm_as_interrupt() -> Iterator[None]:
-    """Deliver SIGTERM as KeyboardInterrupt, so that a killed run still checkpoints."""
+    """Deliver SIGTERM and SIGHUP like Ctrl-C (as :class:`Interrupted`, which is a
+    ``KeyboardInterrupt``), so that a run killed by ``kill``, ``scancel`` or a closed terminal
+    still checkpoints."""
     def handler(signum, frame):
-        raise KeyboardInterrupt
+        raise Interrupted(signum)
 
+    caught = (signal.SIGTERM, signal.SIGHUP)
     try:
-        old = signal.signal(signal.SIGTERM, handler)
+        old = {s: signal.signal(s, handler) for s in caught}
     except ValueError:  # not in the main thread: leave signals alone
         yield
         return
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, old)
+        for s, h in old.items():
+            signal.signal(s, h)
 
 
 def run(sim: Simulation, *, progress: bool = False,
@@ -541,8 +537,9 @@ def run(sim: Simulation, *, progress: bool = False,
                 if save is not None and time.perf_counter() - last_save > save_every:
                     save_now()
                     last_save = time.perf_counter()
-    except KeyboardInterrupt:
-        raise Interrupted(save_now()) from None
+    except KeyboardInterrupt as exc:
+        signum = exc.signum if isinstance(exc, Interrupted) else signal.SIGINT
+        raise Interrupted(signum, checkpoint=save_now()) from None
     except Exception:
         save_now()
         raise

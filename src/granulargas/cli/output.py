@@ -57,3 +57,19 @@ def cli_errors(func):
 def _user_error(exc: BaseException) -> None:
     click.echo(f"error: {exc}", err=True)
     sys.exit(2)
+
+
+def interrupted_exit(exc: BaseException, directory=None, *, message: str | None = None) -> None:
+    """One line on stderr saying what was kept and how to resume; exit 128 + the signal.
+
+    Give the ``directory`` that keeps the finished work (runs, checks), or a ``message`` of
+    its own (e.g. where a checkpoint went).
+    """
+    from granulargas.errors import Interrupted
+
+    if not isinstance(exc, Interrupted):
+        exc = Interrupted()
+    if message is None:
+        message = f"finished work is kept in {directory}; run the same command again to resume"
+    click.echo(f"interrupted ({exc.signal_name}): {message}", err=True)
+    sys.exit(exc.exit_status)

@@ -10,23 +10,11 @@ The lead registers the three commands in :mod:`granulargas.cli.main`::
 
 from __future__ import annotations
 
-import sys
 import time
 
 import click
 
-from granulargas.cli.output import cli_errors
-
-
-def interrupted_exit(exc, outdir) -> None:
-    """One line on stderr saying how to resume, then exit with 128 + the signal number."""
-    from granulargas.sweep.runner import Interrupted
-
-    if not isinstance(exc, Interrupted):
-        exc = Interrupted()
-    click.echo(f"interrupted ({exc.signal_name}): finished runs are kept in {outdir}; run the "
-               "same command again to resume", err=True)
-    sys.exit(exc.exit_status)
+from granulargas.cli.output import cli_errors, interrupted_exit
 
 
 @click.command("reproduce",

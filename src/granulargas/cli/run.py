@@ -9,7 +9,7 @@ import click
 
 from granulargas.api.declare import Param
 from granulargas.api.params import SEED, SimulationParams
-from granulargas.cli.output import cli_errors, print_summary
+from granulargas.cli.output import cli_errors, interrupted_exit, print_summary
 from granulargas.cli.params import build_params, check_flags, merge_values, param_options
 
 CHECKPOINT_EVERY = Param("checkpoint_every", "float", 300.0, "Wall-clock seconds between "
@@ -39,7 +39,7 @@ def run_command(config, **options):
     options given on the command line override it. `granulargas params` lists the parameters.
     """
     from granulargas.analysis.summary import summarize
-    from granulargas.api.simulate import Interrupted
+    from granulargas.errors import Interrupted
     from granulargas.io.formats import TRAJECTORY_FORMATS, format_of, save
     from granulargas.io.run import simulate
 
@@ -67,10 +67,9 @@ def run_command(config, **options):
                           checkpoint_every=every,
                           output=values.get("output"))
     except Interrupted as exc:
-        where = f"; checkpoint saved to {exc.checkpoint} (continue with --resume)" \
-            if exc.checkpoint else " (no --checkpoint given: nothing saved)"
-        click.echo(f"interrupted{where}", err=True)
-        sys.exit(130)
+        where = (f"checkpoint saved to {exc.checkpoint} (continue with --resume)"
+                 if exc.checkpoint else "no --checkpoint or -o given: nothing saved")
+        interrupted_exit(exc, message=where)
     if auto_checkpoint:
         Path(checkpoint).unlink(missing_ok=True)
     summary = summarize(result)

@@ -7,7 +7,7 @@ import sys
 
 import click
 
-from granulargas.cli.output import cli_errors, fmt_value
+from granulargas.cli.output import cli_errors, fmt_value, interrupted_exit
 
 #: Columns of the table printed at the end (the whole table is DIR/summary.csv).
 _SHOWN = ("q", "sigma_x", "a2", "kurtosis", "alpha1", "alpha2", "collision_rate")
@@ -164,7 +164,6 @@ def sweep_command(
             retry_failed=retry_failed,
         )
     except KeyboardInterrupt as exc:
-        from granulargas.cli.reproduce import interrupted_exit
 
         interrupted_exit(exc, out_dir)
     grid = report.grid

@@ -14,6 +14,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from granulargas.errors import Interrupted
 from granulargas.sweep.backends import check_backend_args, make_backend
 from granulargas.sweep.spec import load_spec
 from granulargas.sweep.store import SweepDir
@@ -29,30 +30,6 @@ STOP_SIGNALS = tuple(getattr(signal, n) for n in ("SIGINT", "SIGTERM", "SIGHUP")
                      if hasattr(signal, n))
 
 
-class Interrupted(KeyboardInterrupt):
-    """A sweep or reproduction was stopped by a signal; finished files are kept.
-
-    Attributes
-    ----------
-    signum : int
-        The signal (``signal.SIGINT`` for Ctrl-C).
-    """
-
-    def __init__(self, signum: int = signal.SIGINT):
-        self.signum = int(signum)
-        super().__init__(self.signal_name)
-
-    @property
-    def signal_name(self) -> str:
-        try:
-            return signal.Signals(self.signum).name
-        except ValueError:
-            return f"signal {self.signum}"
-
-    @property
-    def exit_status(self) -> int:
-        """``128 + signum``, the shell's convention (130 for Ctrl-C, 143 for SIGTERM)."""
-        return 128 + self.signum
 
 
 def _drain(fd) -> list[int]:
