@@ -16,6 +16,7 @@ __all__ = [
     "Interrupted",
     "ParameterError",
     "ResultFileError",
+    "RunsFailedError",
     "StallError",
 ]
 
@@ -38,6 +39,10 @@ class InfeasibleRunError(ParameterError):
 
 class ResultFileError(GranularGasError, OSError):
     """A result file or checkpoint is missing, unwritable, incomplete, or not granulargas's."""
+
+
+class RunsFailedError(GranularGasError, RuntimeError):
+    """Runs of a reproduction failed; the message lists each, the tracebacks are on file."""
 
 
 class StallError(GranularGasError, RuntimeError):

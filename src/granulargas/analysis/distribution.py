@@ -19,6 +19,7 @@ import numpy as np
 
 from granulargas.api.histogram import VelocityHistogram
 from granulargas.api.result import Result
+from granulargas.errors import ParameterError
 
 __all__ = ["VelocityDistribution", "as_distribution"]
 
@@ -107,15 +108,15 @@ class VelocityDistribution:
         p0_shape: float = 2.0,
     ) -> None:
         if int(min_count) != min_count or min_count < 1:
-            raise ValueError(f"min_count must be an integer >= 1, got {min_count!r}")
+            raise ParameterError(f"min_count must be an integer >= 1, got {min_count!r}")
         if int(nbins) != nbins or nbins < 2:
-            raise ValueError(f"nbins must be an integer >= 2, got {nbins!r}")
+            raise ParameterError(f"nbins must be an integer >= 2, got {nbins!r}")
         if vmax is not None and not (np.isfinite(vmax) and vmax > 0):
-            raise ValueError(f"vmax must be > 0 (or None), got {vmax!r}")
+            raise ParameterError(f"vmax must be > 0 (or None), got {vmax!r}")
         if not (np.isfinite(p0_range) and p0_range > 0):
-            raise ValueError(f"p0_range must be > 0, got {p0_range!r}")
+            raise ParameterError(f"p0_range must be > 0, got {p0_range!r}")
         if not (np.isfinite(p0_shape) and p0_shape > 0):
-            raise ValueError(f"p0_shape must be > 0, got {p0_shape!r}")
+            raise ParameterError(f"p0_shape must be > 0, got {p0_shape!r}")
         self.min_count = int(min_count)
         self.nbins = int(nbins)
         self.vmax = None if vmax is None else float(vmax)
@@ -159,7 +160,7 @@ class VelocityDistribution:
         """
         if isinstance(data, Result):
             if data.histogram is None:
-                raise ValueError("data: this Result has no velocity histogram")
+                raise ParameterError("data: this Result has no velocity histogram")
             data = data.histogram
         if isinstance(data, VelocityHistogram):
             self._add_histogram(data)
@@ -173,7 +174,7 @@ class VelocityDistribution:
             self._counts = np.zeros(nbins, dtype=np.int64)
             self._lo, self._width = float(lo), float(width)
         elif nbins != self._counts.shape[0] or lo != self._lo or width != self._width:
-            raise ValueError(
+            raise ParameterError(
                 "data: histogram edges differ from the accumulated ones "
                 f"(lo={lo}, width={width}, nbins={nbins} vs lo={self._lo}, "
                 f"width={self._width}, nbins={self._counts.shape[0]})"
@@ -198,7 +199,7 @@ class VelocityDistribution:
     def _add_samples(self, v: np.ndarray) -> None:
         v = v.ravel()
         if not np.all(np.isfinite(v)):
-            raise ValueError("data: velocity samples must be finite")
+            raise ParameterError("data: velocity samples must be finite")
         if self._counts is None:
             vmax = self.vmax
             if vmax is None:
@@ -206,7 +207,7 @@ class VelocityDistribution:
                     return
                 vmax = 10.0 * float(np.sqrt(np.mean(v * v)))
                 if not vmax > 0:
-                    raise ValueError("data: the first batch has sigma = 0; give vmax")
+                    raise ParameterError("data: the first batch has sigma = 0; give vmax")
             self._set_edges(-vmax, 2.0 * vmax / self.nbins, self.nbins)
         assert self._counts is not None  # set by _set_edges
         # Same binning rule as the engine's kernel (floor of (v - lo) / width), so raw samples
@@ -393,7 +394,7 @@ class VelocityDistribution:
         import matplotlib.pyplot as plt
 
         if kind not in ("density", "loglog"):
-            raise ValueError(f"kind must be 'density' or 'loglog', got {kind!r}")
+            raise ParameterError(f"kind must be 'density' or 'loglog', got {kind!r}")
         if ax is None:
             _, ax = plt.subplots()
         style = {"fmt": "o", "ms": 3, "capsize": 0, "label": "data"} | kwargs

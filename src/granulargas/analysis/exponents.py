@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from granulargas.analysis.distribution import VelocityDistribution, as_distribution
+from granulargas.errors import ParameterError
 
 __all__ = [
     "ALPHA1_RANGE",
@@ -197,7 +198,7 @@ def fit_exponent(data, c_min: float, c_max: float | None = None, *, min_points: 
     if c_max is None:
         c_max = np.inf
     if not (c_min >= 0 and c_max > c_min):
-        raise ValueError(f"need 0 <= c_min < c_max, got c_min={c_min!r}, c_max={c_max!r}")
+        raise ParameterError(f"need 0 <= c_min < c_max, got c_min={c_min!r}, c_max={c_max!r}")
     return _fit_on(as_distribution(data, **dist_kwargs), float(c_min), float(c_max), min_points)
 
 
@@ -242,7 +243,7 @@ def local_slope(data, window: int = 7, **dist_kwargs) -> LocalSlope:
         Empty arrays when there are fewer valid points than ``window``.
     """
     if int(window) != window or window < 3:
-        raise ValueError(f"window must be an integer >= 3, got {window!r}")
+        raise ParameterError(f"window must be an integer >= 3, got {window!r}")
     dist = as_distribution(data, **dist_kwargs)
     y = dist.loglog
     valid = np.flatnonzero(np.isfinite(y))
@@ -372,7 +373,7 @@ class ApparentExponents:
         ax : matplotlib.axes.Axes
         """
         if self._dist is None:
-            raise ValueError("nothing computed yet")
+            raise ParameterError("nothing computed yet")
         ax = self._dist.plot(ax=ax, kind="loglog")
         for fit, name, style in ((self.fit1, r"\alpha_1", "r-"), (self.fit2, r"\alpha_2", "b-")):
             if fit.ok:
@@ -394,7 +395,7 @@ def _check_range(name: str, rng) -> tuple[float, float]:
     lo, hi = rng
     hi = np.inf if hi is None else float(hi)
     if not (lo >= 0 and hi > lo):
-        raise ValueError(f"{name} must be (c_min, c_max) with 0 <= c_min < c_max, got {rng!r}")
+        raise ParameterError(f"{name} must be (c_min, c_max) with 0 <= c_min < c_max, got {rng!r}")
     return float(lo), hi
 
 
@@ -503,9 +504,9 @@ def fit_rouyer_menon(data, c_max: float = RM_RANGE, alpha: float = RM_ALPHA,
         NaN fields when fewer than 3 points are usable.
     """
     if not c_max > 0:
-        raise ValueError(f"c_max must be > 0, got {c_max!r}")
+        raise ParameterError(f"c_max must be > 0, got {c_max!r}")
     if not alpha > 0:
-        raise ValueError(f"alpha must be > 0, got {alpha!r}")
+        raise ParameterError(f"alpha must be > 0, got {alpha!r}")
     dist = as_distribution(data, **dist_kwargs)
     c_abs, n_g = dist.c_abs, dist.counts_abs
     sel = np.flatnonzero((n_g >= dist.min_count) & (c_abs <= c_max) & np.isfinite(c_abs))

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from granulargas.analysis.distribution import as_distribution
+from granulargas.errors import ParameterError
 
 __all__ = ["CollapseMeasure", "PowerLawFit", "collapse_measure", "fit_power_law"]
 
@@ -94,19 +95,19 @@ def fit_power_law(x, y, y_err=None) -> PowerLawFit:
     x = np.asarray(x, dtype=np.float64).ravel()
     y = np.asarray(y, dtype=np.float64).ravel()
     if x.shape != y.shape:
-        raise ValueError(f"x and y must have the same length, got {x.size} and {y.size}")
+        raise ParameterError(f"x and y must have the same length, got {x.size} and {y.size}")
     keep = ~(np.isnan(x) | np.isnan(y))
     if y_err is not None:
         e = np.asarray(y_err, dtype=np.float64).ravel()
         if e.shape != y.shape:
-            raise ValueError(f"y_err must have the length of y ({y.size}), got {e.size}")
+            raise ParameterError(f"y_err must have the length of y ({y.size}), got {e.size}")
         keep &= ~np.isnan(e)
         if np.any(e[keep] <= 0) or not np.all(np.isfinite(e[keep])):
-            raise ValueError("y_err must be positive and finite")
+            raise ParameterError("y_err must be positive and finite")
     if np.any(x[keep] <= 0) or np.any(y[keep] <= 0):
-        raise ValueError("x and y must be positive for a log-log fit")
+        raise ParameterError("x and y must be positive for a log-log fit")
     if not (np.all(np.isfinite(x[keep])) and np.all(np.isfinite(y[keep]))):
-        raise ValueError("x and y must be finite")
+        raise ParameterError("x and y must be finite")
     m = int(keep.sum())
     need = 3 if y_err is None else 2
     failed = PowerLawFit(_NAN, _NAN, _NAN, _NAN, _NAN, np.full((2, 2), _NAN), _NAN,
@@ -199,13 +200,13 @@ def collapse_measure(dists, c_range=(0.5, 3.0), quantity: str = "log_p_tilde",
     different ``c`` of one pair are not fully independent.
     """
     if quantity not in ("log_p_tilde", "loglog"):
-        raise ValueError(f"quantity must be 'log_p_tilde' or 'loglog', got {quantity!r}")
+        raise ParameterError(f"quantity must be 'log_p_tilde' or 'loglog', got {quantity!r}")
     lo, hi = c_range
     if not (0 <= lo < hi):
-        raise ValueError(f"c_range must be (lo, hi) with 0 <= lo < hi, got {c_range!r}")
+        raise ParameterError(f"c_range must be (lo, hi) with 0 <= lo < hi, got {c_range!r}")
     ds = [as_distribution(d, **dist_kwargs) for d in dists]
     if len(ds) < 2:
-        raise ValueError("dists: need at least two distributions")
+        raise ParameterError("dists: need at least two distributions")
     series = []
     for d in ds:
         if quantity == "loglog":

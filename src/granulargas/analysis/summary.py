@@ -9,6 +9,7 @@ import numpy as np
 from granulargas.analysis.distribution import VelocityDistribution
 from granulargas.analysis.exponents import ALPHA1_RANGE, ALPHA2_RANGE, ApparentExponents
 from granulargas.api.result import Result
+from granulargas.errors import ParameterError
 
 __all__ = ["EXPONENT_KEYS", "summarize"]
 
@@ -53,7 +54,7 @@ def summarize(result, alpha1_range=ALPHA1_RANGE, alpha2_range=ALPHA2_RANGE, *,
     try:
         if isinstance(result, Result):
             if result.histogram is None:
-                raise ValueError("no histogram")
+                raise ParameterError("no histogram")
             data = result.histogram
         else:
             data = result

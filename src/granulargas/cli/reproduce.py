@@ -15,6 +15,7 @@ import time
 import click
 
 from granulargas.cli.output import cli_errors, interrupted_exit
+from granulargas.errors import ParameterError
 
 
 @click.command("reproduce",
@@ -49,13 +50,13 @@ def reproduce_command(quick, full, tiny, outdir, workers, only, seed, quiet):
 
     given = [f"--{n}" for n, on in (("quick", quick), ("full", full), ("tiny", tiny)) if on]
     if len(given) > 1:
-        raise ValueError(f"{' and '.join(given)} exclude each other: give one of them")
+        raise ParameterError(f"{' and '.join(given)} exclude each other: give one of them")
     settings = Settings.tiny() if tiny else (Settings.full() if full else Settings.quick())
     if seed is not None:
         settings = settings.replace(seed=seed)
     workers = default_workers() if workers is None else workers
     if workers < 1:
-        raise ValueError(f"--workers must be >= 1, got {workers}")
+        raise ParameterError(f"--workers must be >= 1, got {workers}")
     names = [s for s in only.split(",") if s.strip()] if only else None
     t0 = time.perf_counter()
     log = (lambda line: None) if quiet else click.echo

@@ -8,6 +8,7 @@ import sys
 import click
 
 from granulargas.cli.output import cli_errors, fmt_value, interrupted_exit
+from granulargas.errors import ParameterError
 
 #: Columns of the table printed at the end (the whole table is DIR/summary.csv).
 _SHOWN = ("q", "sigma_x", "a2", "kurtosis", "alpha1", "alpha2", "collision_rate")
@@ -130,14 +131,14 @@ def sweep_command(
     """
     if summary_dir is not None:
         if sweep_file is not None or out_dir is not None:
-            raise ValueError("--summary DIR takes no sweep file and no -o")
+            raise ParameterError("--summary DIR takes no sweep file and no -o")
         if dry_run or workers is not None or scheduler is not None:
-            raise ValueError("--summary DIR runs nothing: it takes no --dry-run, --workers "
+            raise ParameterError("--summary DIR runs nothing: it takes no --dry-run, --workers "
                              "or --scheduler")
         _summary_mode(summary_dir)
         return
     if sweep_file is None:
-        raise ValueError("give a sweep file (or --summary DIR)")
+        raise ParameterError("give a sweep file (or --summary DIR)")
     if dry_run:
         from granulargas.sweep import plan_sweep
 
@@ -151,7 +152,7 @@ def sweep_command(
         )
         return
     if out_dir is None:
-        raise ValueError("give the sweep directory with -o DIR")
+        raise ParameterError("give the sweep directory with -o DIR")
     from granulargas.sweep import run_sweep
 
     try:

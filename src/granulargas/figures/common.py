@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from granulargas.errors import ParameterError
 from granulargas.sweep.runner import RunCache
 from granulargas.sweep.tasks import Task
 
@@ -124,7 +125,7 @@ class Settings:
         """The preset called ``name`` ("quick", "full" or "tiny")."""
         presets = {"quick": cls.quick, "full": cls.full, "tiny": cls.tiny}
         if name not in presets:
-            raise ValueError(f"settings must be one of {', '.join(presets)}, got {name!r}")
+            raise ParameterError(f"settings must be one of {', '.join(presets)}, got {name!r}")
         return presets[name]()
 
     def replace(self, **changes) -> Settings:

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from granulargas.errors import ParameterError
 from granulargas.figures.common import pyplot
 from granulargas.figures.fig1 import clustered_mask, draw_state
 from granulargas.io.trajectory import frames_of
@@ -51,19 +52,19 @@ def write_movie(result, path, fps: float = 8.0, dpi: int = 80) -> Path:
         No snapshots, or ``.mp4`` asked for without ffmpeg, or an unknown suffix.
     """
     if result.kind != "edmd":
-        raise ValueError(f"only EDMD results have positions, got kind={result.kind!r}")
+        raise ParameterError(f"only EDMD results have positions, got kind={result.kind!r}")
     times, pos, vel = frames_of(result)
     if pos.shape[0] < 2:
-        raise ValueError("the result has fewer than 2 snapshots; run with "
+        raise ParameterError("the result has fewer than 2 snapshots; run with "
                          "SimulationParams(snapshots=K), K >= 2")
     if not fps > 0:
-        raise ValueError(f"fps must be > 0, got {fps!r}")
+        raise ParameterError(f"fps must be > 0, got {fps!r}")
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix not in (".gif", ".mp4"):
-        raise ValueError(f"movie file must end in .gif or .mp4, got {path.name!r}")
+        raise ParameterError(f"movie file must end in .gif or .mp4, got {path.name!r}")
     if suffix == ".mp4" and shutil.which("ffmpeg") is None:
-        raise ValueError("writing .mp4 needs ffmpeg on the PATH; use a .gif file name instead")
+        raise ParameterError("writing .mp4 needs ffmpeg on the PATH; use a .gif file name instead")
     p = result.params
     box = float(p["box"]) if p.get("geometry") == "periodic" else None
     # One speed scale for the whole movie (median r.m.s. speed -> 4 radii), so that the lines

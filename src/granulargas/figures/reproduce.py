@@ -18,6 +18,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from granulargas import __version__
+from granulargas.errors import ParameterError
 from granulargas.figures import fig1, fig2, fig3, fig4, fig5, table
 from granulargas.figures.common import Runner, Settings
 from granulargas.figures.table import _clean
@@ -132,7 +133,7 @@ def _reproduce(outdir, settings, workers, only, log) -> dict:
     names = list(FIGURES) if not only else [n.strip() for n in only]
     unknown = [n for n in names if n not in FIGURES]
     if unknown:
-        raise ValueError(f"unknown figure(s) {', '.join(unknown)}; choose from "
+        raise ParameterError(f"unknown figure(s) {', '.join(unknown)}; choose from "
                          f"{', '.join(FIGURES)}")
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)

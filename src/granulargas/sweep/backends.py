@@ -27,6 +27,7 @@ import threading
 import time
 import uuid
 
+from granulargas.errors import ParameterError
 from granulargas.sweep.tasks import failure, run_task
 
 __all__ = ["DaskBackend", "SerialBackend", "default_workers", "die_with_parent", "make_backend"]
@@ -176,21 +177,21 @@ class DaskBackend:
                 client = Client(scheduler_file=text, timeout="30s")
             else:
                 if "://" not in text and ":" not in text:
-                    raise ValueError(
+                    raise ParameterError(
                         f"scheduler must be an address tcp://HOST:PORT or a "
                         f"scheduler file, got {text!r}"
                     )
                 try:
                     client = Client(text, timeout="30s")
                 except OSError as exc:
-                    raise ValueError(
+                    raise ParameterError(
                         f"cannot connect to the Dask scheduler at {text} ({exc})"
                     ) from exc
             return cls(client, [client], name=str(client.scheduler.address))
         if hasattr(scheduler, "scheduler_address"):  # a cluster object
             client = Client(scheduler)
             return cls(client, [client], name=str(scheduler.scheduler_address))
-        raise ValueError(
+        raise ParameterError(
             f"scheduler must be an address, a scheduler file, a Client or a "
             f"cluster, got {type(scheduler).__name__}"
         )
@@ -289,8 +290,8 @@ def check_backend_args(workers, scheduler) -> None:
     """Refuse impossible back-end arguments before any work starts."""
     if workers is not None:
         if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-            raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+            raise ParameterError(f"workers must be an integer >= 1, got {workers!r}")
         if scheduler is not None:
-            raise ValueError(
+            raise ParameterError(
                 "give workers or scheduler, not both (an existing scheduler has its own workers)"
             )

@@ -48,7 +48,7 @@ def _import(module: str, model: str):
     try:
         return importlib.import_module(module)
     except ImportError as exc:
-        raise ValueError(
+        raise ParameterError(
             f"model {model!r} is not available: cannot import {module} ({exc})"
         ) from exc
 

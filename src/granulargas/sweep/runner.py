@@ -14,7 +14,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from granulargas.errors import Interrupted
+from granulargas.errors import Interrupted, RunsFailedError
 from granulargas.sweep.backends import check_backend_args, make_backend
 from granulargas.sweep.spec import load_spec
 from granulargas.sweep.store import SweepDir
@@ -381,8 +381,11 @@ class RunCache:
             stop_backend(self.store, backend)
             self.close()
             raise
-        if errors:  # every failure, not just the first
-            raise RuntimeError("run(s) failed:\n  " + "\n  ".join(errors))
+        if errors:  # every failure, not just the first; each traceback is in failed/<key>.json
+            raise RunsFailedError(
+                f"{len(errors)} run(s) failed (tracebacks in {self.store.root / 'failed'}):\n  "
+                + "\n  ".join(errors)
+            )
 
 
 def plan_sweep(spec_or_path, out_dir=None) -> dict:

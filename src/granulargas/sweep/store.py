@@ -22,6 +22,7 @@ import time
 from contextlib import contextmanager
 from pathlib import Path
 
+from granulargas.errors import ParameterError, ResultFileError
 from granulargas.sweep.tasks import KEY_DIGITS, RUNS_DIR, Task
 
 __all__ = ["FAILED_DIR", "MANIFEST", "SUMMARY", "SweepDir"]
@@ -126,7 +127,7 @@ class SweepDir:
             try:
                 fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except BlockingIOError:
-                raise ValueError(
+                raise ParameterError(
                     f"{self.root} is in use by another sweep (it holds "
                     f"{self.root / LOCK}); wait for it or use another -o"
                 ) from None
@@ -185,9 +186,9 @@ class SweepDir:
         try:
             data = json.loads(path.read_text(encoding="utf-8"))
         except (OSError, json.JSONDecodeError) as exc:
-            raise ValueError(f"{path}: unreadable sweep manifest ({exc})") from exc
+            raise ResultFileError(f"{path}: unreadable sweep manifest ({exc})") from exc
         if not isinstance(data, dict) or data.get("format") != MANIFEST_FORMAT:
-            raise ValueError(f"{path}: not a granulargas sweep manifest")
+            raise ResultFileError(f"{path}: not a granulargas sweep manifest")
         return data
 
     def planned_tasks(self) -> list[Task]:

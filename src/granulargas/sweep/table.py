@@ -13,6 +13,7 @@ import io
 import json
 import math
 
+from granulargas.errors import ParameterError
 from granulargas.sweep.store import SweepDir
 from granulargas.sweep.tasks import Task
 
@@ -226,9 +227,11 @@ def rebuild_summary(out_dir) -> tuple:
     """
     d = SweepDir(out_dir)
     if not d.root.is_dir():
-        raise ValueError(f"{d.root}: no such sweep directory")
+        raise ParameterError(f"{d.root}: no such sweep directory")
     tasks = d.planned_tasks()
     if not tasks and not d.result_files():
-        raise ValueError(f"{d.root}: no sweep here (no {d.manifest_path.name}, no result files)")
+        raise ParameterError(
+            f"{d.root}: no sweep here (no {d.manifest_path.name}, no result files)"
+        )
     rows = collect_rows(d, tasks)
     return write_summary(d, rows), rows

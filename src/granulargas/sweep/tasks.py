@@ -26,6 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
+from granulargas.errors import ParameterError
+
 __all__ = ["RUNS_DIR", "Task", "derive_seed", "execute", "point_entropy", "run_task", "task_key"]
 
 #: Folder of the result files inside a sweep directory.
@@ -303,7 +305,7 @@ def execute(task: Task):
         return _batched_edmd(params, task.seed, task.batches)
     if task.model == "meanfield":
         return _replicated_meanfield(params, task.seed, task.batches)
-    raise ValueError(f"model {task.model!r} has no batched runs")
+    raise ParameterError(f"model {task.model!r} has no batched runs")
 
 
 #: Keys of the per-batch arrays in ``result.series`` (``batch_time``: EDMD only).
