@@ -32,13 +32,19 @@ from granulargas.errors import ParameterError
               help="Worker processes for the runs. [all CPUs available]")
 @click.option("--only", default=None, help="Comma-separated subset, e.g. 'fig2,fig4'.")
 @click.option("--seed", type=int, default=None, help="Root seed of every run. [2004]")
+@click.option("--sensitivity", is_flag=True,
+              help="Also rerun each disagreeing or narrowly agreeing statement under the "
+                   "modelling choices the paper leaves open (wall kick, TC time, sampling "
+                   "ring, fit windows, run length, warm-up, Fig. 5 system): SENSITIVITY.md, "
+                   "sensitivity.json, sensitivity/*.png.")
 @click.option("-q", "--quiet", is_flag=True, help="Only print the summary.")
 @cli_errors
-def reproduce_command(quick, full, tiny, outdir, workers, only, seed, quiet):
+def reproduce_command(quick, full, tiny, outdir, workers, only, seed, sensitivity, quiet):
     """Re-create Figs. 1-5 of van Zon & MacKintosh (PRL 2004) and the reproduction table.
 
     Writes fig1.png/.pdf ... fig5.png/.pdf, REPRODUCTION.md, reproduction.json and
-    checks.json into the output directory. Interrupted (Ctrl-C, SIGTERM, SIGHUP), it stops
+    checks.json into the output directory (with --sensitivity also SENSITIVITY.md,
+    sensitivity.json and sensitivity/*.png). Interrupted (Ctrl-C, SIGTERM, SIGHUP), it stops
     its workers and keeps the finished runs; the same command again resumes.
 
     Exit status: 0 done, 2 a bad option, 128 + the signal number when interrupted (130 for
@@ -61,7 +67,8 @@ def reproduce_command(quick, full, tiny, outdir, workers, only, seed, quiet):
     t0 = time.perf_counter()
     log = (lambda line: None) if quiet else click.echo
     try:
-        out = reproduce(outdir, settings, workers=workers, only=names, log=log)
+        out = reproduce(outdir, settings, workers=workers, only=names, log=log,
+                        sensitivity=sensitivity)
     except KeyboardInterrupt as exc:
         interrupted_exit(exc, outdir)
     rows = out["rows"]
@@ -70,6 +77,11 @@ def reproduce_command(quick, full, tiny, outdir, workers, only, seed, quiet):
     for r in rows:
         if not r["agrees"]:
             click.echo(f"  disagrees: {r['figure']}: {r['statement']}")
+    sens = out.get("sensitivity")
+    if sens is not None:
+        click.echo(f"sensitivity ({sens['seconds']:.1f} s): see {outdir}/SENSITIVITY.md")
+        for sid, text in sens["verdicts"].items():
+            click.echo(f"  {sid}: {text}")
     click.echo(f"{settings.name} reproduction finished in {time.perf_counter() - t0:.1f} s "
                f"({workers} worker(s))")
 

@@ -83,15 +83,15 @@ def _interpolate_phi(points: list, q_target: float) -> float:
     return float(f"{min(math.exp(x), 0.6):.3g}")
 
 
-def choose_phi(q_target: float, settings: Settings, runner: Runner) -> dict:
-    """Pick phi at N = N_BOUNDARY for a boundary-heated gas with q near ``q_target``."""
-    grid = runner.run([fig4.inset_spec(N_BOUNDARY, phi, settings)
-                       for phi in fig4.inset_phis(settings)])
+def choose_phi(q_target: float, settings: Settings, runner: Runner,
+               n: int = N_BOUNDARY) -> dict:
+    """Pick phi at N = ``n`` for a boundary-heated gas with q near ``q_target``."""
+    grid = runner.run([fig4.inset_spec(n, phi, settings) for phi in fig4.inset_phis(settings)])
     known = [(r.params["phi"], r.scalars["q"]) for r in grid]
     pilots = []
     phi = _interpolate_phi(known, q_target)
     for _ in range(MAX_PILOTS):
-        r = runner.run(fig4.inset_spec(N_BOUNDARY, phi, settings))
+        r = runner.run(fig4.inset_spec(n, phi, settings))
         q = r.scalars["q"]
         pilots.append({"phi": phi, "q": q})
         known.append((phi, q))
@@ -101,7 +101,7 @@ def choose_phi(q_target: float, settings: Settings, runner: Runner) -> dict:
         if new == phi:
             break
         phi = new
-    return {"n": N_BOUNDARY, "phi": phi, "pilots": pilots, "q_target": q_target}
+    return {"n": n, "phi": phi, "pilots": pilots, "q_target": q_target}
 
 
 def model_spec(q: float, settings: Settings):
@@ -118,13 +118,16 @@ class Fig5Data:
     checks: dict = field(default_factory=dict)
 
 
-def compute(settings: Settings, runner: Runner) -> Fig5Data:
-    """Run (or load) the three simulations and the three model curves."""
+def compute(settings: Settings, runner: Runner, n_boundary: int = N_BOUNDARY) -> Fig5Data:
+    """Run (or load) the three simulations and the three model curves.
+
+    ``n_boundary`` is the N of the boundary-heated systems (the sensitivity study varies it).
+    """
     runner.prefetch(planned(settings))
     cal, uni = fig2.uniform_runs(settings, runner)[ETA]
     sims = [(uni, {"heating": "uniform", "n": uni.params["n"], "phi": uni.params["phi"],
                    "dt": cal.dt, "why": "q >> 1 needs uniform heating"})]
-    choices = [choose_phi(q, settings, runner) for q in Q_PAPER[1:]]
+    choices = [choose_phi(q, settings, runner, n_boundary) for q in Q_PAPER[1:]]
     bnd = runner.run([fig2.boundary_spec(c["n"], c["phi"], ETA, settings) for c in choices])
     for c, r in zip(choices, bnd, strict=True):
         sims.append((r, {"heating": "boundary", "n": c["n"], "phi": c["phi"],

@@ -96,7 +96,8 @@ def _nan(x):
 
 
 def reproduce(outdir, settings: Settings | None = None, workers: int = 1,
-              only=None, log: Callable[[str], None] | None = None) -> dict:
+              only=None, log: Callable[[str], None] | None = None,
+              sensitivity: bool | dict = False) -> dict:
     """Make the figures and the reproduction table in ``outdir``.
 
     Parameters
@@ -111,11 +112,19 @@ def reproduce(outdir, settings: Settings | None = None, workers: int = 1,
         Subset of ``"fig1"`` ... ``"fig5"``.
     log : callable, optional
         Receives progress lines.
+    sensitivity : bool or dict
+        Also rerun the disagreeing and narrowly agreeing statements under the modelling
+        choices the paper leaves open (:func:`granulargas.figures.sensitivity.run`, on the
+        same runner), writing ``SENSITIVITY.md``, ``sensitivity.json`` and
+        ``sensitivity/*.png``; a dict gives its keyword arguments (``statements``,
+        ``groups``). The reproduction's own outputs do not change, except for a link to
+        ``SENSITIVITY.md`` in the notes of ``REPRODUCTION.md``.
 
     Returns
     -------
     dict
-        ``checks`` (per figure), ``rows`` (the table), ``files``, ``seconds``.
+        ``checks`` (per figure), ``rows`` (the table), ``files``, ``seconds``, and with
+        ``sensitivity`` its output under ``"sensitivity"``.
 
     Raises
     ------
@@ -124,10 +133,10 @@ def reproduce(outdir, settings: Settings | None = None, workers: int = 1,
         kept in ``outdir/runs``.
     """
     with stop_on_signals():
-        return _reproduce(outdir, settings, workers, only, log)
+        return _reproduce(outdir, settings, workers, only, log, sensitivity)
 
 
-def _reproduce(outdir, settings, workers, only, log) -> dict:
+def _reproduce(outdir, settings, workers, only, log, sensitivity=False) -> dict:
     settings = settings or Settings.quick()
     log = log or (lambda line: None)
     names = list(FIGURES) if not only else [n.strip() for n in only]
@@ -150,16 +159,32 @@ def _reproduce(outdir, settings, workers, only, log) -> dict:
             files += out["files"]
         computed = len(runner.computed)
         cached = runner.loaded - computed
-    seconds = time.perf_counter() - t0
-    merged = {**_previous_checks(outdir, settings, names), **checks}
+        computed_runs = list(runner.computed)
+        seconds = time.perf_counter() - t0
+        merged = {**_previous_checks(outdir, settings, names), **checks}
+        sens = None
+        if sensitivity:
+            from granulargas.figures import sensitivity as sensitivity_study
+
+            kw = sensitivity if isinstance(sensitivity, dict) else {}
+            sens = sensitivity_study.run(settings, outdir, runner, merged, log=log, **kw)
+            files += sens["files"]
     rows = table.build({n: merged[n] for n in FIGURES if n in merged})
     atomic_write_text(
         outdir / "checks.json",
         json.dumps(_clean({"settings": settings.to_dict(), "seconds": seconds,
                            "computed_runs": [{"label": k, "seconds": s}
-                                             for k, s in runner.computed],
+                                             for k, s in computed_runs],
                            "checks": merged}), indent=1, ensure_ascii=False) + "\n")
     header = {"mode": settings.name, "seconds": seconds, "workers": workers,
               "computed": computed, "cached": max(cached, 0), "version": __version__}
-    files += [str(p) for p in table.write(rows, outdir, header, _notes(merged, settings))]
-    return {"checks": checks, "rows": rows, "files": files, "seconds": seconds}
+    notes = _notes(merged, settings)
+    if (outdir / "SENSITIVITY.md").exists():
+        notes.append("Which modelling choices the paper leaves open move each disagreement "
+                     "(wall kick, collapse remedy, sampling ring, fit windows, run length, "
+                     "warm-up, Fig. 5 system): [SENSITIVITY.md](SENSITIVITY.md).")
+    files += [str(p) for p in table.write(rows, outdir, header, notes)]
+    out = {"checks": checks, "rows": rows, "files": files, "seconds": seconds}
+    if sens is not None:
+        out["sensitivity"] = sens
+    return out
