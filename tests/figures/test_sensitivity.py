@@ -128,13 +128,20 @@ def test_variation_tasks(settings):
     ring = VariedRunner(None, _variation("sampling ring", "0.3", settings))
     assert tuple(ring.map(curve).params["ring"]) == (0.3, 0.5)
     assert ring.map(q_only) is q_only  # q does not depend on where velocities are sampled
-    length = VariedRunner(None, _variation("run length", "2", settings))
-    assert length.map(curve).params["samples"] == 2 * curve.params["samples"]
+    length = VariedRunner(None, _variation("run length", "0.5", settings))
+    assert length.map(curve).params["samples"] == round(0.5 * curve.params["samples"])
     assert length.map(q_only).params["collisions_per_disk"] == pytest.approx(
-        2 * q_only.params["collisions_per_disk"])
+        0.5 * q_only.params["collisions_per_disk"])
     assert length.map(uniform) is uniform  # pilots calibrate dt; not a run length
     labels = {v.label for v in variations(settings)}
     assert len(labels) == len(variations(settings))  # every variation distinguishable
+    # a statement that depends on some runs only: the others stay at their default
+    only = sensitivity._only([sensitivity.BY_ID["fig4:8"]], "fig4", ring.variation)
+    panel_c = fig2.boundary_spec(100, 0.4, 0.8, settings)
+    panel_a = fig2.boundary_spec(100, 1e-3, 0.8, settings)
+    ring_c = VariedRunner(None, ring.variation, only)
+    assert tuple(ring_c.map(panel_c).params["ring"]) == (0.3, 0.5)
+    assert ring_c.map(panel_a) is panel_a
     with pytest.raises(ValueError, match="sensitivity group"):
         variations(settings, ["wall colour"])
 
@@ -154,7 +161,7 @@ def test_verdicts():
     text = v(st, [_outcome(True, False), _outcome(False, True),
                   _outcome(False, True, "no: not random")])
     assert text.startswith("agrees under 2 of 2 variations")
-    assert "consistent with the paper's text" in text and "not the paper's text: not random" in text
+    assert "consistent with the text" in text and "not the paper's text: not random" in text
     assert v(st, [_outcome(True, True), _outcome(False, False)]).startswith("fragile agreement")
 
 

@@ -130,6 +130,9 @@ class Statement:
     fit : str
         Which fit the "fit window" group varies: ``alpha1``, ``alpha2``, ``rm``, ``inset``,
         ``inset_dilute`` or ``model``.
+    runs : callable, optional
+        ``runs(params) -> bool``: the runs of the figure this statement depends on (a
+        variation leaves the others at their default, loaded from the cache); None: all.
     """
 
     sid: str
@@ -140,6 +143,7 @@ class Statement:
     groups: tuple
     why: str
     fit: str = ""
+    runs: Callable | None = field(default=None, compare=False)
 
     @property
     def figure(self) -> str:
@@ -152,6 +156,15 @@ class Statement:
 
 def _f3(i: int) -> str:
     return list(fig3.label(n, phi, eta) for n, phi, eta, _ in fig3.CURVES)[i]
+
+
+def _panel(key: str):
+    """The production runs of one Fig. 4 panel."""
+    systems = set(fig4.PANELS[key][1])
+
+    def runs(p) -> bool:
+        return p.samples is not None and (p.n, p.phi) in systems
+    return runs
 
 
 _A1 = (2.0 - 0.25, 2.0 + 0.25)
@@ -182,18 +195,18 @@ STATEMENTS = (
               "narrow: |α − 1.52| = 0.111 against 0.1 + 2σ", "rm"),
     Statement("fig4:0", "mean q, panel A", lambda c: _q_mean(c["panel A"]), 1.3,
               (1.3 / table.Q_FACTOR, 1.3 * table.Q_FACTOR), (WALL, TC, LENGTH, WARMUP),
-              "narrow: 0.75 × the paper's q (factor 1.5 allowed)"),
+              "narrow: 0.75 × the paper's q (factor 1.5 allowed)", runs=_panel("A")),
     Statement("fig4:3", "mean q, panel B", lambda c: _q_mean(c["panel B"]), 0.13,
               (0.13 / table.Q_FACTOR, 0.13 * table.Q_FACTOR), (WALL, TC, LENGTH, WARMUP),
-              "narrow: 0.67 × the paper's q (factor 1.5 allowed)"),
+              "narrow: 0.67 × the paper's q (factor 1.5 allowed)", runs=_panel("B")),
     Statement("fig4:6", "mean q, panel C", lambda c: _q_mean(c["panel C"]), 0.013,
               (0.013 / table.Q_FACTOR, 0.013 * table.Q_FACTOR), (WALL, TC, LENGTH, WARMUP),
-              "disagrees"),
+              "disagrees", runs=_panel("C")),
     Statement("fig4:7", "max/min q, panel C", lambda c: _q_spread(c["panel C"]), 1.0,
-              (1.0, table.Q_EQUAL), (WALL, TC, LENGTH, WARMUP), "disagrees"),
+              (1.0, table.Q_EQUAL), (WALL, TC, LENGTH, WARMUP), "disagrees", runs=_panel("C")),
     Statement("fig4:8", "largest collapse deviation / σ, panel C",
               lambda c: (c["panel C"]["collapse_max_significance"], float("nan")), 0.0,
-              (0.0, 3.8), (WALL, TC, RING, LENGTH, WARMUP), "disagrees"),
+              (0.0, 3.8), (WALL, TC, RING, LENGTH, WARMUP), "disagrees", runs=_panel("C")),
     Statement("fig4:9", "exponent of q(Nφ), all inset points",
               lambda c: _val(c["inset"], "exponent"), -0.5,
               (-0.5 - table.LAW_TOL, -0.5 + table.LAW_TOL), (WALL, TC, FIT, LENGTH, WARMUP),
@@ -324,8 +337,9 @@ def variations(settings: Settings, groups=None) -> list[Variation]:
                                                          {"ring": (a, b)})))
                 for a, b in ((0.3, 0.5), (0.5, 0.7))]
     if LENGTH in groups:
+        factors = (0.5, 2.0) if settings.name == "full" else (0.5,)
         out += [Variation(LENGTH, f"× {f:g}", f"len{f:g}", consistent=_FREE,
-                          changes=_length_changes(f)) for f in (0.5, 2.0)]
+                          changes=_length_changes(f)) for f in factors]
     if WARMUP in groups:
         out.append(Variation(WARMUP, "3 × the automatic warm-up", "warm3",
                              consistent=_FREE, changes=None))
@@ -387,15 +401,18 @@ class VariedRunner:
     batches, label tagged) and hand it to the reproduction's runner: one cache, one pool.
     """
 
-    def __init__(self, runner, variation: Variation):
+    def __init__(self, runner, variation: Variation, only: Callable | None = None):
         self.runner = runner
         self.variation = variation
+        self.only = only
 
     def map(self, task: Task) -> Task:
         v = self.variation
         if task.model != "edmd":
             return task
         p = task.parameters()
+        if self.only is not None and not self.only(p):
+            return task
         if v.group == WARMUP:
             if p.heating == "none" or p.samples is None:
                 return task  # the runs that only measure q keep the automatic warm-up
@@ -417,10 +434,18 @@ class VariedRunner:
         self.runner.prefetch([self.map(t) for t in tasks])
 
 
-def _sim_checks(name: str, settings: Settings, runner, v: Variation) -> dict:
+def _only(statements, name: str, v: Variation):
+    """Which runs of figure ``name`` the statements moved by ``v`` depend on (None: all)."""
+    preds = [s.runs for s in statements if s.figure == name and _applies(s, v)]
+    if not preds or any(p is None for p in preds):
+        return None
+    return lambda params: any(p(params) for p in preds)
+
+
+def _sim_checks(name: str, settings: Settings, runner, v: Variation, only=None) -> dict:
     if v.group == SYSTEM:
         return fig5.compute(settings, runner, n_boundary=v.n_boundary).checks
-    return FIGURES[name].compute(settings, VariedRunner(runner, v)).checks
+    return FIGURES[name].compute(settings, VariedRunner(runner, v, only)).checks
 
 
 def _fit_checks(name: str, base: dict, settings: Settings, runner, v: Variation) -> dict:
@@ -552,8 +577,9 @@ def run(settings: Settings, outdir, runner, base_checks: dict, *, statements=Non
             planned += [fig4.inset_spec(v.n_boundary, phi, settings)
                         for phi in fig4.inset_phis(settings)]
         elif v.group != WARMUP:
-            vr = VariedRunner(runner, v)
-            planned += [vr.map(t) for f in needed[v] for t in FIGURES[f].planned(settings)]
+            for f in needed[v]:
+                vr = VariedRunner(runner, v, _only(chosen, f, v))
+                planned += [vr.map(t) for t in FIGURES[f].planned(settings)]
     log(f"sensitivity: {len(chosen)} statements, {len(needed)} variations, "
         f"{len(planned)} planned runs")
     try:
@@ -570,7 +596,8 @@ def run(settings: Settings, outdir, runner, base_checks: dict, *, statements=Non
                 elif v.group == FIT:
                     checks = {**base_checks, f: _fit_checks(f, base_checks, settings, runner, v)}
                 else:
-                    checks = {**base_checks, f: _sim_checks(f, settings, runner, v)}
+                    checks = {**base_checks,
+                              f: _sim_checks(f, settings, runner, v, _only(chosen, f, v))}
                 err = ""
             except GranularGasError as exc:
                 checks, err = None, str(exc).splitlines()[0]
@@ -606,15 +633,17 @@ def _numbers(checks: dict) -> dict:
 
 
 def _choices(outs: list[Outcome]) -> str:
-    good = [o for o in outs if o.variation.consistent.startswith("yes")]
-    bad = [o for o in outs if not o.variation.consistent.startswith("yes")]
+    """``group: value, value (consistent with the paper's text)``, grouped."""
+    groups: dict = {}
+    for o in outs:
+        v = o.variation
+        ok = v.consistent.startswith("yes")
+        key = (v.group, ok, "" if ok else v.consistent.removeprefix("no: "))
+        groups.setdefault(key, []).append(v.name)
     parts = []
-    if good:
-        parts.append("; ".join(o.variation.label for o in good)
-                     + " (consistent with the paper's text)")
-    if bad:
-        parts.append("; ".join(f"{o.variation.label} (not the paper's text: "
-                               f"{o.variation.consistent.removeprefix('no: ')})" for o in bad))
+    for (group, ok, why), names in groups.items():
+        mark = "consistent with the text" if ok else f"not the paper's text: {why}"
+        parts.append(f"{group} {', '.join(names)} ({mark})")
     return "; ".join(parts)
 
 
@@ -633,8 +662,8 @@ def verdict(st: Statement, outcomes: list[Outcome]) -> str:
         kind = "robust agreement" if base_ok else "robust disagreement"
         return f"{kind}: none of the {len(done)} variations changes it" + tail
     if base_ok:
-        return (f"fragile agreement ({len(flips)} of {len(done)} variations disagree): "
-                f"disagrees under {_choices(flips)}" + tail)
+        return (f"fragile agreement: disagrees under {len(flips)} of {len(done)} variations: "
+                f"{_choices(flips)}" + tail)
     return (f"agrees under {len(flips)} of {len(done)} variations: {_choices(flips)}" + tail)
 
 
@@ -663,7 +692,7 @@ def plot_statement(st: Statement, outcomes: list[Outcome], number, outdir: Path,
     """The measured quantity under each variation; the paper's value and the band marked."""
     plt = pyplot()
     outcomes = [o for o in outcomes if not o.failed]
-    h = 0.9 + 0.22 * max(len(outcomes), 1)
+    h = 1.3 + 0.22 * max(len(outcomes), 1)
     fig, ax = plt.subplots(figsize=(6.2, h))
     ys = np.arange(len(outcomes))[::-1]
     lo, hi = st.band
@@ -677,9 +706,12 @@ def plot_statement(st: Statement, outcomes: list[Outcome], number, outdir: Path,
     ax.set_yticks(ys)
     ax.set_yticklabels([o.variation.label for o in outcomes], fontsize=6.5)
     ax.set_xlabel(st.quantity)
+    import textwrap
+
     num = f"#{number} " if number else ""
-    ax.set_title(f"{num}{st.sid}: blue filled = agrees, red open = disagrees "
-                 f"({settings.name})", fontsize=7.5, loc="left")
+    text = next((o.row["statement"] for o in outcomes if o.row), st.sid)
+    ax.set_title(textwrap.fill(f"{num}({st.sid}) {text}", 95) + "\nfilled: agrees; open: "
+                 f"disagrees ({settings.name})", fontsize=7, loc="left")
     ax.legend(loc="best", fontsize=6, frameon=False)
     fig.tight_layout()
     png = outdir / "sensitivity" / f"{st.sid.replace(':', '-')}.png"
@@ -720,6 +752,21 @@ def write(outcomes: list[Outcome], verdicts: dict, numbers: dict, outdir: Path,
     return files
 
 
+def _summary(by: dict, verdicts: dict) -> str:
+    """One sentence counting the kinds of verdict."""
+    def count(prefix):
+        return sum(1 for sid in by if verdicts.get(sid, "").startswith(prefix))
+
+    agree_text = [sid for sid in by if verdicts.get(sid, "").startswith("agrees under")
+                  and "(consistent with the text)" in verdicts[sid]]
+    return (f"{len(by)} statements: {count('robust disagreement')} robust disagreements, "
+            f"{count('agrees under')} disagreements that some choice turns into agreement "
+            f"({len(agree_text)} of them under a choice consistent with the paper's text), "
+            f"{count('robust agreement')} robust and {count('fragile agreement')} fragile "
+            "agreements (this mode's default rows). The numbers # are those of "
+            "REPRODUCTION.md.")
+
+
 def _drop_pdf(png: Path) -> None:
     pdf = png.with_suffix(".pdf")
     if pdf.exists():
@@ -743,6 +790,8 @@ def _markdown(by: dict, verdicts: dict, numbers: dict, settings: Settings,
         "default reproduction is not changed by anything here.",
         "",
         "## Verdicts",
+        "",
+        _summary(by, verdicts),
         "",
         "| # | Statement | Covered because | Verdict |",
         "|---|---|---|---|",
