@@ -561,6 +561,7 @@ def run(settings: Settings, outdir, runner, base_checks: dict, *, statements=Non
     """
     log = log or (lambda line: None)
     t0 = time.perf_counter()
+    n_computed = len(runner.computed)
     chosen = list(STATEMENTS) if statements is None else [_statement(s) for s in statements]
     chosen = [s for s in chosen if s.figure in base_checks]
     vs = variations(settings, groups)
@@ -610,8 +611,10 @@ def run(settings: Settings, outdir, runner, base_checks: dict, *, statements=Non
     numbers = _numbers(base_checks)
     verdicts = {s.sid: verdict(s, [o for o in outcomes if o.statement is s]) for s in chosen}
     seconds = time.perf_counter() - t0
-    files = write(outcomes, verdicts, numbers, Path(outdir), settings, seconds)
-    return {"outcomes": outcomes, "verdicts": verdicts, "files": files, "seconds": seconds}
+    computed = runner.computed[n_computed:]
+    files = write(outcomes, verdicts, numbers, Path(outdir), settings, seconds, computed)
+    return {"outcomes": outcomes, "verdicts": verdicts, "files": files, "seconds": seconds,
+            "computed": computed}
 
 
 def _statement(sid: str) -> Statement:
@@ -724,8 +727,11 @@ def _clean(x):
 
 
 def write(outcomes: list[Outcome], verdicts: dict, numbers: dict, outdir: Path,
-          settings: Settings, seconds: float) -> list[str]:
-    """``sensitivity.json``, ``SENSITIVITY.md`` and the figures."""
+          settings: Settings, seconds: float, computed=()) -> list[str]:
+    """``sensitivity.json``, ``SENSITIVITY.md`` and the figures.
+
+    ``computed``: ``(label, seconds)`` of the runs this call computed (the rest were loaded).
+    """
     outdir.mkdir(parents=True, exist_ok=True)
     files = []
     by = {}
@@ -738,6 +744,7 @@ def write(outcomes: list[Outcome], verdicts: dict, numbers: dict, outdir: Path,
     jpath = outdir / "sensitivity.json"
     atomic_write_text(jpath, json.dumps(_clean({
         "settings": settings.to_dict(), "seconds": seconds,
+        "computed_runs": [{"label": k, "seconds": t} for k, t in computed],
         "verdicts": verdicts,
         "statements": {sid: {"number": numbers.get(sid), "quantity": BY_ID[sid].quantity,
                              "paper": BY_ID[sid].paper, "band": list(BY_ID[sid].band),
@@ -747,7 +754,8 @@ def write(outcomes: list[Outcome], verdicts: dict, numbers: dict, outdir: Path,
         indent=1, ensure_ascii=False) + "\n")
     files.append(str(jpath))
     mpath = outdir / "SENSITIVITY.md"
-    atomic_write_text(mpath, _markdown(by, verdicts, numbers, settings, seconds))
+    atomic_write_text(mpath, _markdown(by, verdicts, numbers, settings, seconds,
+                                       len(computed), sum(t for _, t in computed)))
     files.append(str(mpath))
     return files
 
@@ -774,13 +782,18 @@ def _drop_pdf(png: Path) -> None:
 
 
 def _markdown(by: dict, verdicts: dict, numbers: dict, settings: Settings,
-              seconds: float) -> str:
+              seconds: float, n_computed: int = 0, run_seconds: float = 0.0) -> str:
     md = table._md
     lines = [
         "# Sensitivity of the reproduction to the modelling choices",
         "",
-        f"Mode: **{settings.name}**; {seconds:.0f} s (on top of the reproduction). Made by "
-        "`granulargas reproduce --sensitivity`; see `granulargas.figures.sensitivity`.",
+        f"Mode: **{settings.name}**; {seconds:.0f} s on top of the reproduction, "
+        f"{n_computed} varied runs computed ({run_seconds:.0f} s of worker time), the others "
+        "loaded from `runs/`. Made by "
+        f"`granulargas reproduce --sensitivity --{settings.name}`; see "
+        "`granulargas.figures.sensitivity`. The default row of each statement is this mode's "
+        "reproduction; the numbers # are the rows of REPRODUCTION.md (the same in every "
+        "mode).",
         "",
         "The paper leaves choices open (the companion paper PRE 72, 051301 fixes them). For "
         "each statement of [REPRODUCTION.md](REPRODUCTION.md) that disagrees, or agrees only "
