@@ -23,7 +23,7 @@ plugins:
           paths: [src]
           options:
             extensions:
-              - docs/_ext/griffe_granulargas.py:GranularGasDocstrings
+              - !relative $config_dir/docs/_ext/griffe_granulargas.py
             docstring_style: numpy
             show_root_heading: true
             show_root_full_path: true
@@ -38,7 +38,7 @@ markdown_extensions:
   - toc:
       permalink: true
   - pymdownx.snippets:
-      base_path: [.]
+      base_path: [!relative $config_dir]
       check_paths: true
   - mkdocs-click
 nav:
