@@ -55,4 +55,9 @@ nav:
       - The mean-field model: meanfield.md
       - Parameter sweeps: sweeps.md
       - Reproducing the figures: figures.md
-  - Reproduction report: reproduction/REPRODUCTION.md
+  - Reproduction:
+      - The figures: paper-figures.md
+      - The report: reproduction/REPRODUCTION.md
+      # docs/validation/VALIDATION.md does not exist yet; when it does, add it here:
+      # - The validation report: validation/VALIDATION.md
+      # (a page missing from nav, like a missing page in nav, fails the strict build)

@@ -122,7 +122,8 @@ def test_site_builds_strictly(tmp_path):
     assert "WARNING" not in log, log
     for page in ("index.html", "getting-started/index.html", "concepts/index.html",
                  "examples/index.html", "commands/index.html", "parameters/index.html",
-                 "api/index.html", "reproduction/REPRODUCTION/index.html"):
+                 "api/index.html", "paper-figures/index.html",
+                 "reproduction/REPRODUCTION/index.html"):
         assert (site / page).is_file(), f"{page} was not built"
     # Generated content is really there: every command, the API, the included example code.
     commands = (site / "commands" / "index.html").read_text()
