@@ -1,21 +1,23 @@
 """The documentation site builds strictly, and every example runs and produces what it claims.
 
-The examples run as scripts, in subprocesses, at reduced statistics
-(``GRANULARGAS_EXAMPLE_SCALE``), each in its own empty directory, the way a user runs them; the
-checks are on what they print and the figure they save. The site is built with ``mkdocs build
---strict`` into a temporary directory: any warning (a broken link or anchor, a page missing from
-the navigation, a docstring griffe cannot parse) fails the test.
+The examples run as scripts (``__main__``) at reduced statistics
+(``GRANULARGAS_EXAMPLE_SCALE``), each in its own empty directory; the checks are on what they
+print and the figure they save. The site is built with ``mkdocs build --strict`` into a
+temporary directory: any warning (a broken link or anchor, a page missing from the navigation,
+a docstring griffe cannot parse) fails the test.
 """
 
 from __future__ import annotations
 
 import math
-import os
 import re
+import runpy
 import subprocess
 import sys
 import tomllib
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
@@ -24,12 +26,22 @@ SCALE = "0.02"
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 
-def run_example(name: str, cwd: Path) -> str:
-    env = dict(os.environ, GRANULARGAS_EXAMPLE_SCALE=SCALE, MPLBACKEND="Agg")
-    proc = subprocess.run([sys.executable, str(EXAMPLES / f"{name}.py")], cwd=cwd, env=env,
-                          capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 0, f"{name}.py failed:\n{proc.stdout}\n{proc.stderr}"
-    return proc.stdout
+@pytest.fixture
+def run_example(tmp_path, monkeypatch, capsys):
+    """Run ``examples/NAME.py`` as ``__main__`` in an empty directory; return what it printed.
+
+    In this process rather than a subprocess: the imports (Numba, matplotlib) are then paid
+    once for all examples, which is most of their run time at reduced size.
+    """
+
+    def run(name: str) -> str:
+        monkeypatch.setenv("GRANULARGAS_EXAMPLE_SCALE", SCALE)
+        monkeypatch.chdir(tmp_path)
+        capsys.readouterr()
+        runpy.run_path(str(EXAMPLES / f"{name}.py"), run_name="__main__")
+        return capsys.readouterr().out
+
+    return run
 
 
 def numbers(text: str, key: str) -> list[float]:
@@ -47,8 +59,8 @@ def check_png(path: Path) -> None:
     assert len(data) > 10_000, f"{path.name} is nearly empty ({len(data)} bytes)"
 
 
-def test_quickstart(tmp_path):
-    out = run_example("quickstart", tmp_path)
+def test_quickstart(run_example, tmp_path):
+    out = run_example("quickstart")
     (q,), (kurtosis,) = numbers(out, "q"), numbers(out, "kurtosis")
     (alpha1,), (alpha2,) = numbers(out, "alpha1"), numbers(out, "alpha2")
     (samples,) = numbers(out, "samples")
@@ -60,8 +72,8 @@ def test_quickstart(tmp_path):
     check_png(tmp_path / "quickstart.png")
 
 
-def test_q_collapse(tmp_path):
-    out = run_example("q_collapse", tmp_path)
+def test_q_collapse(run_example, tmp_path):
+    out = run_example("q_collapse")
     q = numbers(out, "q")
     kurtosis = numbers(out, "kurtosis")
     assert len(q) == 3 and all(math.isfinite(x) and x > 0 for x in q)
@@ -76,8 +88,8 @@ def test_q_collapse(tmp_path):
     check_png(tmp_path / "q_collapse.png")
 
 
-def test_model_vs_simulation(tmp_path):
-    out = run_example("model_vs_simulation", tmp_path)
+def test_model_vs_simulation(run_example, tmp_path):
+    out = run_example("model_vs_simulation")
     q = numbers(out, "q")
     kurtosis = numbers(out, "kurtosis")
     assert len(q) == 2 and all(math.isfinite(x) and x > 0 for x in q)
