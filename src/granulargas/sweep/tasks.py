@@ -133,6 +133,8 @@ class Task:
     label : str
         Readable prefix of the file name (letters, digits, ``_.=-``); not hashed.
 
+    Notes
+    -----
     Use :meth:`make` to build a task from a parameter object: it computes the key.
     """
 
