@@ -170,6 +170,11 @@ class DaskBackend:
         from distributed import Client
 
         if isinstance(scheduler, Client):
+            if scheduler.scheduler is None:  # a closed Client, or an asynchronous one not awaited
+                raise ParameterError(
+                    f"scheduler: the Dask Client {scheduler.id} is not connected to a scheduler "
+                    f"(status {scheduler.status!r})"
+                )
             return cls(scheduler, [], name=str(scheduler.scheduler.address))
         if isinstance(scheduler, str | os.PathLike):
             text = os.fspath(scheduler)
@@ -187,6 +192,7 @@ class DaskBackend:
                     raise ParameterError(
                         f"cannot connect to the Dask scheduler at {text} ({exc})"
                     ) from exc
+            assert client.scheduler is not None  # Client() returned: it is connected
             return cls(client, [client], name=str(client.scheduler.address))
         if hasattr(scheduler, "scheduler_address"):  # a cluster object
             client = Client(scheduler)

@@ -9,10 +9,15 @@ from __future__ import annotations
 
 import importlib
 import numbers
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from granulargas.errors import ParameterError
+
+if TYPE_CHECKING:
+    from granulargas.api.meanfield import MeanFieldParams
+    from granulargas.api.params import SimulationParams
 
 __all__ = [
     "MODELS",
@@ -53,7 +58,7 @@ def _import(module: str, model: str):
         ) from exc
 
 
-def params_class(model: str) -> type:
+def params_class(model: str) -> type[SimulationParams] | type[MeanFieldParams]:
     """The frozen, validating parameter class of ``model``.
 
     Parameters

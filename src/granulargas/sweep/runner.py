@@ -10,9 +10,10 @@ import signal
 import sys
 import time
 from collections.abc import Callable, Iterable, Sequence
-from contextlib import contextmanager
+from contextlib import AbstractContextManager, contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING, overload
 
 from granulargas.errors import Interrupted, RunsFailedError
 from granulargas.sweep.backends import check_backend_args, make_backend
@@ -20,6 +21,10 @@ from granulargas.sweep.spec import load_spec
 from granulargas.sweep.store import SweepDir
 from granulargas.sweep.table import collect_rows, row_for, write_summary
 from granulargas.sweep.tasks import Task, summary_of
+
+if TYPE_CHECKING:
+    from granulargas.api.result import Result
+    from granulargas.sweep.backends import DaskBackend, SerialBackend
 
 __all__ = ["Interrupted", "RunCache", "SweepReport", "plan_sweep", "run_sweep",
            "stop_on_signals"]
@@ -72,7 +77,8 @@ def stop_on_signals():
         raise Interrupted(signum)
 
     old = {s: signal.getsignal(s) for s in STOP_SIGNALS}
-    rfd = wfd = None
+    rfd: int | None = None
+    wfd: int | None = None
     old_wakeup = -1
     try:
         rfd, wfd = os.pipe()
@@ -93,7 +99,7 @@ def stop_on_signals():
     finally:
         for s, h in old.items():
             signal.signal(s, h if h is not None else signal.SIG_DFL)
-        if wfd is not None:
+        if rfd is not None and wfd is not None:  # both or neither
             signal.set_wakeup_fd(old_wakeup)
             os.close(rfd)
             os.close(wfd)
@@ -222,6 +228,7 @@ class _Progress:
             self._post(0)
 
     def _post(self, running: int) -> None:
+        assert self.bar is not None  # called only with the bar enabled
         self.bar.set_postfix_str(
             f"ok={self.ok} failed={self.failed} running={running}", refresh=False
         )
@@ -287,9 +294,9 @@ class RunCache:
         self.log = log or (lambda line: None)
         self.order = order
         self.computed: list[tuple[str, float]] = []
-        self._memo: dict[str, object] = {}
-        self._backend = None
-        self._lock = None
+        self._memo: dict[str, Result] = {}
+        self._backend: SerialBackend | DaskBackend | None = None
+        self._lock: AbstractContextManager[None] | None = None
 
     @property
     def loaded(self) -> int:
@@ -320,10 +327,16 @@ class RunCache:
             backend, self._backend = self._backend, None
             backend.close()
 
-    def run(self, tasks: Sequence[Task] | Task) -> list:
+    @overload
+    def run(self, tasks: Task) -> Result: ...
+    @overload
+    def run(self, tasks: Sequence[Task]) -> list[Result]: ...
+
+    def run(self, tasks: Sequence[Task] | Task) -> Result | list[Result]:
         """Results of ``tasks`` (loaded when their file is there, else computed), in order."""
-        single = isinstance(tasks, Task)
-        tasks = [tasks] if single else list(tasks)
+        if isinstance(tasks, Task):
+            return self.run([tasks])[0]
+        tasks = list(tasks)
         todo, seen = [], set()
         for t in tasks:
             if t.key in self._memo or t.key in seen:
@@ -342,8 +355,7 @@ class RunCache:
             if result is None:
                 raise RuntimeError(f"{t.label or t.key}: no complete result in {self.path(t)}")
             self._memo[t.key] = result
-        out = [self._memo[t.key] for t in tasks]
-        return out[0] if single else out
+        return [self._memo[t.key] for t in tasks]
 
     def prefetch(self, tasks: Iterable[Task]) -> None:
         """Compute (in parallel) whatever of ``tasks`` has no file yet, without loading it."""
@@ -359,6 +371,7 @@ class RunCache:
             return
         if self.order is not None:
             todo = sorted(todo, key=self.order, reverse=True)
+        backend: SerialBackend | DaskBackend
         if self._backend is None and len(todo) == 1 and self.scheduler is None:
             from granulargas.sweep.backends import SerialBackend
 

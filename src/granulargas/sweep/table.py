@@ -191,6 +191,7 @@ def collect_rows(
 
         for path in sweep_dir.result_files():
             key = key_of_file(path)
+            assert key is not None  # result_files() lists only names that hold a key
             if key in planned:
                 continue
             try:

@@ -356,9 +356,13 @@ def _replicated_meanfield(params, seed: int, nb: int):
     seeds = [int(s.generate_state(1, dtype=np.uint64)[0] >> np.uint64(1))
              for s in np.random.SeedSequence(seed).spawn(nb)]
     runs = [meanfield(params, seed=s) for s in seeds]
-    hist = runs[0].histogram
-    for r in runs[1:]:
-        hist = hist.merge(r.histogram)
+    hists = []
+    for r in runs:
+        assert r.histogram is not None  # meanfield() always returns its histogram
+        hists.append(r.histogram)
+    hist = hists[0]
+    for h in hists[1:]:
+        hist = hist.merge(h)
     collisions = sum(int(r.scalars["collisions"]) for r in runs)
     heatings = sum(int(r.scalars["heatings"]) for r in runs)
     q_pair = heatings / collisions if collisions > 0 else math.nan
@@ -371,9 +375,9 @@ def _replicated_meanfield(params, seed: int, nb: int):
         "wall_time_s": time.perf_counter() - wall0,
     }
     series = {
-        "batch_counts": np.array([r.histogram.counts for r in runs]),
-        "batch_moments": np.array([r.histogram.moments for r in runs]),
-        "batch_frames": np.array([r.histogram.frames for r in runs]),
+        "batch_counts": np.array([h.counts for h in hists]),
+        "batch_moments": np.array([h.moments for h in hists]),
+        "batch_frames": np.array([h.frames for h in hists]),
         "batch_collisions": np.array([r.scalars["collisions"] for r in runs]),
         "batch_heatings": np.array([r.scalars["heatings"] for r in runs]),
     }

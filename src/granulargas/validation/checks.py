@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -121,15 +122,15 @@ def check_hard_disk_equilibrium(settings: Settings) -> Outcome:
     import granulargas as gg
     from granulargas.api.engine import enskog_collision_rate
 
-    rows, curve = [], {"phi": [], "z": [], "z_err": []}
+    rows = []
+    curve: dict[str, list[float]] = {"phi": [], "z": [], "z_err": []}
     n = 1000
     for phi in (0.1, 0.25, 0.4):
         z, rate, a2 = [], [], []
-        omega = None
+        # the same for every replica
+        p = gg.SimulationParams(n=n, phi=phi, eta=1.0, collisions_per_disk=settings.length(100.0))
+        omega = enskog_collision_rate(n / p.box_area, p.radius, phi, 1.0)
         for seed in settings.seeds():
-            p = gg.SimulationParams(n=n, phi=phi, eta=1.0,
-                                    collisions_per_disk=settings.length(100.0))
-            omega = enskog_collision_rate(n / p.box_area, p.radius, phi, 1.0)
             r = gg.simulate(p.replace(warmup=20.0 / omega), seed=seed)
             s = r.scalars
             z.append(s["compressibility"])
@@ -171,10 +172,12 @@ def check_conservation(settings: Settings) -> Outcome:
     mom = float(np.hypot(*v.sum(axis=0)) / (v.shape[0] * math.sqrt(s["temperature_final"])))
     rows.append(Row("momentum_conservation", "|P| / (N sqrt(T)) after the run", 0.0,
                     "exact (periodic box)", mom, 0.0, 1e-10, "started at zero momentum"))
-    for label, kw in (
+    # Any: with mixed values the dicts would be dict[str, object], which no keyword accepts
+    heated: tuple[tuple[str, dict[str, Any]], ...] = (
         ("boundary", dict(geometry="circle", heating="boundary", n=200, phi=0.1, eta=0.7)),
         ("uniform", dict(heating="uniform", dt=0.2, n=300, phi=0.1, eta=0.7)),
-    ):
+    )
+    for label, kw in heated:
         r = gg.simulate(collisions_per_disk=settings.length(50.0), seed=settings.seed, **kw)
         s = r.scalars
         ke_final = 0.5 * float(np.sum(r.state["velocities"] ** 2))  # lab frame

@@ -137,7 +137,8 @@ def _figures(outcomes: dict[str, Outcome], out_dir: Path) -> dict[str, str]:
             from granulargas.analysis.theory import henderson_compressibility
 
             phi = np.linspace(0.0, 0.45, 100)
-            ax.plot(phi, henderson_compressibility(phi), "k-", lw=1, label="Henderson (1975)")
+            zh = [henderson_compressibility(float(x)) for x in phi]
+            ax.plot(phi, zh, "k-", lw=1, label="Henderson (1975)")
             ax.errorbar(fig_data["phi"], fig_data["z"], yerr=fig_data["z_err"], fmt="o",
                         mfc="none", label="granulargas")
             ax.set(xlabel=r"area fraction $\phi$", ylabel=r"$Z = PA/NT$")
