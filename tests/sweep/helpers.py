@@ -211,7 +211,10 @@ def finish_after_signal(proc, signum: int, timeout: float = 30.0) -> str:
         assert proc.returncode == 128 + signum, text
         lines = text.strip().splitlines()
         assert "Traceback" not in text, text
-        assert len(lines) == 1 and "again to resume" in lines[0], text
+        # the last line is ours; distributed may warn before it (a dashboard port in use when
+        # other clusters run on the machine), which is not the command's output
+        assert lines and "again to resume" in lines[-1], text
+        assert sum("interrupted" in line for line in lines) == 1, text
     return err.decode()
 
 
