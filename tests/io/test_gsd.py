@@ -68,6 +68,17 @@ def test_the_command_line_writes_gsd_by_extension_and_refuses_others_before_runn
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run.gsd", "run.xyz"]
 
 
+def test_export_converts_a_result_file_to_gsd(tmp_path):
+    r = gg.simulate(n=60, phi=0.1, collisions_per_disk=4, snapshots=2, seed=5)
+    h5 = gg.save(r, tmp_path / "run.h5")
+    res = CliRunner().invoke(cli, ["export", str(h5), "-o", str(tmp_path / "run.gsd")])
+    assert res.exit_code == 0, res.output
+    frames = read_gsd(tmp_path / "run.gsd")
+    assert len(frames) == 2 and frames[0]["dimensions"] == 2
+    res = CliRunner().invoke(cli, ["export", str(h5), "-o", str(tmp_path / "run.h5x")])
+    assert res.exit_code == 2 and "extension chooses the format" in res.output
+
+
 PHI_GAS = 0.3
 
 

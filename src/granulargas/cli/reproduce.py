@@ -94,13 +94,16 @@ def movie_command(result, path, fps, dpi):
 @click.command("export")
 @click.argument("result", type=click.Path(dir_okay=False, exists=True))
 @click.option("-o", "--output", "path", required=True, type=click.Path(dir_okay=False),
-              help="Output file (extended XYZ, e.g. run.xyz).")
+              help="Output file; the extension chooses the format: .gsd (2D GSD: OVITO, "
+                   "freud, HOOMD) or .xyz (extended XYZ).")
 @cli_errors
 def export_command(result, path):
-    """Write the snapshots of a result file as extended XYZ frames (OVITO, ASE)."""
+    """Write the snapshots of a result file as a trajectory: GSD or extended XYZ."""
+    from granulargas.io.formats import TRAJECTORY_FORMATS, format_of, save
     from granulargas.io.hdf5 import load
-    from granulargas.io.trajectory import frames_of, write_extxyz
+    from granulargas.io.trajectory import frames_of
 
+    format_of(path, TRAJECTORY_FORMATS)
     res = load(result)
-    write_extxyz(res, path)
+    save(res, path)
     click.echo(f"wrote {path} ({frames_of(res)[0].size} frames)")
