@@ -26,23 +26,31 @@ SCALE = float(os.environ.get("GRANULARGAS_EXAMPLE_SCALE", "1"))
 if not SCALE > 0:
     raise SystemExit(f"GRANULARGAS_EXAMPLE_SCALE must be > 0, got {SCALE}")
 
-sim = gg.simulate(n=400, phi=0.0219, eta=0.8, geometry="circle", heating="boundary",
-                  samples=max(20_000, round(1_000_000 * SCALE)), seed=1)
+sim = gg.simulate(
+    n=400,
+    phi=0.0219,
+    eta=0.8,
+    geometry="circle",
+    heating="boundary",
+    samples=max(20_000, round(1_000_000 * SCALE)),
+    seed=1,
+)
 q = sim.summary()["q"]
 
 # The model's q is per particle, like the simulation's: kicks / (2 pair collisions). Each
 # sampling frame holds all n velocities, one frame per collision per particle.
 n = 1000
-model = gg.meanfield(n=n, eta=0.8, q=q, collisions=max(200_000, round(5_000_000 * SCALE)),
-                     seed=1)
+model = gg.meanfield(n=n, eta=0.8, q=q, collisions=max(200_000, round(5_000_000 * SCALE)), seed=1)
 
 fits = {}
 for name, result in (("simulation", sim), ("model", model)):
     s = result.summary()
     fits[name] = ApparentExponents().compute(result)
-    print(f"{name}: q = {s['q']:.4g}, samples = {s['samples']}, "
-          f"kurtosis = {s['kurtosis']:.4g}, alpha1 = {fits[name].alpha1:.3f}, "
-          f"alpha2 = {fits[name].alpha2:.3f}")
+    print(
+        f"{name}: q = {s['q']:.4g}, samples = {s['samples']}, "
+        f"kurtosis = {s['kurtosis']:.4g}, alpha1 = {fits[name].alpha1:.3f}, "
+        f"alpha2 = {fits[name].alpha2:.3f}"
+    )
 
 fig = Figure(figsize=(6, 4.5), layout="constrained")
 ax = fig.subplots()

@@ -30,12 +30,15 @@ SAMPLES = max(20_000, round(1_000_000 * SCALE))
 SYSTEMS = {"A": (100, 0.08), "B": (400, 0.02), "C": (100, 0.02)}  # (N, phi); A, B: N phi = 8
 dists, q = {}, {}
 for name, (n, phi) in SYSTEMS.items():
-    result = gg.simulate(n=n, phi=phi, eta=0.8, geometry="circle", heating="boundary",
-                         samples=SAMPLES, seed=1)
+    result = gg.simulate(
+        n=n, phi=phi, eta=0.8, geometry="circle", heating="boundary", samples=SAMPLES, seed=1
+    )
     q[name] = result.summary()["q"]
     dists[name] = VelocityDistribution().compute(result)
-    print(f"{name}: N = {n}, phi = {phi}, N phi = {n * phi:g}, "
-          f"q = {q[name]:.4g}, kurtosis = {dists[name].kurtosis:.4g}")
+    print(
+        f"{name}: N = {n}, phi = {phi}, N phi = {n * phi:g}, "
+        f"q = {q[name]:.4g}, kurtosis = {dists[name].kurtosis:.4g}"
+    )
 
 # Differences of ln P~ over 0.5 <= |c| <= 3 in units of their Poisson errors. Those ignore the
 # correlation between successive samples of one disk, so curves that collapse can differ by 3-4

@@ -25,8 +25,13 @@ if not SCALE > 0:
 # 0.4 < r <= 0.6 at each sampling instant, every half collision time after an automatic warm-up
 # that lasts until the temperature stops drifting.
 result = gg.simulate(
-    n=350, phi=0.02, eta=0.6, geometry="circle", heating="boundary",
-    samples=max(20_000, round(1_000_000 * SCALE)), seed=1,
+    n=350,
+    phi=0.02,
+    eta=0.6,
+    geometry="circle",
+    heating="boundary",
+    samples=max(20_000, round(1_000_000 * SCALE)),
+    seed=1,
 )
 summary = result.summary()
 

@@ -82,8 +82,7 @@ def test_q_collapse(run_example, tmp_path):
     assert q[2] > 1.5 * max(q[0], q[1])
     assert abs(kurtosis[0] - kurtosis[1]) < 0.3 and kurtosis[2] < min(kurtosis[:2]) - 0.3
     same = float(re.search(r"same q \(A, B\): largest difference = ([0-9.]+)", out).group(1))
-    other = float(re.search(r"different q \(A, C\): largest difference = ([0-9.]+)",
-                            out).group(1))
+    other = float(re.search(r"different q \(A, C\): largest difference = ([0-9.]+)", out).group(1))
     assert same < other
     check_png(tmp_path / "q_collapse.png")
 
@@ -103,8 +102,11 @@ def test_model_vs_simulation(run_example, tmp_path):
 
 def test_every_example_is_tested_and_in_the_gallery():
     scripts = sorted(p.stem for p in EXAMPLES.glob("*.py"))
-    tested = sorted(name.removeprefix("test_") for name in globals()
-                    if name.startswith("test_") and (EXAMPLES / f"{name[5:]}.py").exists())
+    tested = sorted(
+        name.removeprefix("test_")
+        for name in globals()
+        if name.startswith("test_") and (EXAMPLES / f"{name[5:]}.py").exists()
+    )
     assert scripts == tested, "every example needs a test here"
     page = (ROOT / "docs" / "examples.md").read_text()
     for name in scripts:
@@ -115,7 +117,8 @@ def test_every_example_is_tested_and_in_the_gallery():
 
 def test_docs_pins_are_in_the_test_extra():
     extras = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"][
-        "optional-dependencies"]
+        "optional-dependencies"
+    ]
     assert extras["docs"], "the docs extra is empty"
     assert all("==" in req for req in extras["docs"]), "docs dependencies must be pinned"
     missing = set(extras["docs"]) - set(extras["test"])
@@ -125,25 +128,48 @@ def test_docs_pins_are_in_the_test_extra():
 def test_site_builds_strictly(tmp_path):
     site = tmp_path / "site"
     proc = subprocess.run(
-        [sys.executable, "-m", "mkdocs", "build", "--strict", "--config-file",
-         str(ROOT / "mkdocs.yml"), "--site-dir", str(site)],
-        cwd=ROOT, capture_output=True, text=True, timeout=300,
+        [
+            sys.executable,
+            "-m",
+            "mkdocs",
+            "build",
+            "--strict",
+            "--config-file",
+            str(ROOT / "mkdocs.yml"),
+            "--site-dir",
+            str(site),
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
     )
     log = proc.stdout + proc.stderr
     assert proc.returncode == 0, f"mkdocs build --strict failed (pip install -e '.[test]'?):\n{log}"
     assert "WARNING" not in log, log
-    for page in ("index.html", "getting-started/index.html", "concepts/index.html",
-                 "examples/index.html", "commands/index.html", "parameters/index.html",
-                 "api/index.html", "paper-figures/index.html",
-                 "reproduction/REPRODUCTION/index.html"):
+    for page in (
+        "index.html",
+        "getting-started/index.html",
+        "concepts/index.html",
+        "examples/index.html",
+        "commands/index.html",
+        "parameters/index.html",
+        "api/index.html",
+        "paper-figures/index.html",
+        "reproduction/REPRODUCTION/index.html",
+    ):
         assert (site / page).is_file(), f"{page} was not built"
     # Generated content is really there: every command, the API, the included example code.
     commands = (site / "commands" / "index.html").read_text()
     for command in ("run", "meanfield", "analyze", "sweep", "reproduce", "params"):
         assert f'id="granulargas-{command}"' in commands, f"granulargas {command} not documented"
     api = (site / "api" / "index.html").read_text()
-    for obj in ("granulargas.simulate", "granulargas.SimulationParams",
-                "granulargas.analysis.ApparentExponents", "granulargas.sweep.run_sweep"):
+    for obj in (
+        "granulargas.simulate",
+        "granulargas.SimulationParams",
+        "granulargas.analysis.ApparentExponents",
+        "granulargas.sweep.run_sweep",
+    ):
         assert f'id="{obj}"' in api, f"{obj} not in the API reference"
     assert ":class:`" not in api, "a Sphinx role was left unconverted"
     # The Parameters section generated at import time (not in the source) is rendered.

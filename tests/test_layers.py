@@ -38,8 +38,9 @@ def test_io_does_not_import_higher_layers():
 
 
 def test_core_imports_only_core():
-    higher = tuple(f"granulargas.{x}" for x in ("api", "io", "analysis", "sweep", "figures",
-                                                 "cli", "errors"))
+    higher = tuple(
+        f"granulargas.{x}" for x in ("api", "io", "analysis", "sweep", "figures", "cli", "errors")
+    )
     assert _below("_core", higher) == []
 
 

@@ -30,8 +30,7 @@ def histogram_of(vel, vmax=8.0, nbins=160):
 
 def test_summary_of_gaussian_run():
     vel = np.random.default_rng(41).normal(size=(400_000, 2))
-    r = Result("edmd", {"n": 100, "phi": 0.05, "eta": 0.9}, {"q": 0.2},
-               histogram=histogram_of(vel))
+    r = Result("edmd", {"n": 100, "phi": 0.05, "eta": 0.9}, {"q": 0.2}, histogram=histogram_of(vel))
     out = summarize(r)
     assert out["n"] == 100 and out["q"] == 0.2 and "kurtosis" in out
     assert set(EXPONENT_KEYS) <= set(out)

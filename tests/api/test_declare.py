@@ -103,8 +103,10 @@ def _via_cli(model, values):
 def _via_toml(model, values, tmp_path: Path):
     cls, command = MODELS[model]
     path = tmp_path / "config.toml"
-    lines = [f"{name.replace('_', '-')} = {_toml_text(cls.PARAMS[name], v)}"
-             for name, v in values.items()]
+    lines = [
+        f"{name.replace('_', '-')} = {_toml_text(cls.PARAMS[name], v)}"
+        for name, v in values.items()
+    ]
     path.write_text("\n".join(lines) + "\n")
     return build_params(cls, read_config(str(path), command))
 

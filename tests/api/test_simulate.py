@@ -26,8 +26,16 @@ def _batch_kurtosis(seeds, **kw):
 
 def test_uniform_heating_with_frequent_kicks_is_nearly_gaussian():
     """q >> 1: van Noije & Ernst give a2 = -0.013 at eta = 0.8 (kurtosis 3(1 + a2))."""
-    r = gg.simulate(n=400, phi=0.05, eta=0.8, heating="uniform", dt=0.5, kick=0.1,
-                    collisions_per_disk=150, seed=2)
+    r = gg.simulate(
+        n=400,
+        phi=0.05,
+        eta=0.8,
+        heating="uniform",
+        dt=0.5,
+        kick=0.1,
+        collisions_per_disk=150,
+        seed=2,
+    )
     s = r.summary()
     assert s["q"] > 10
     assert abs(s["a2"]) < 0.04
@@ -35,8 +43,15 @@ def test_uniform_heating_with_frequent_kicks_is_nearly_gaussian():
 
 
 def test_boundary_heating_at_eta_06_is_strongly_non_gaussian():
-    mean, err = _batch_kurtosis(range(3), n=350, phi=0.05, eta=0.6, geometry="circle",
-                                heating="boundary", collisions_per_disk=100)
+    mean, err = _batch_kurtosis(
+        range(3),
+        n=350,
+        phi=0.05,
+        eta=0.6,
+        geometry="circle",
+        heating="boundary",
+        collisions_per_disk=100,
+    )
     # a Gaussian has 3; the paper's boundary-heated eta = 0.6 curve has fat tails
     assert mean - 3 > 1.0 and mean - 3 > 5 * err
 
@@ -45,23 +60,30 @@ def test_q_follows_inverse_sqrt_of_n_phi_at_low_density():
     points = [(100, 0.001), (100, 0.004), (200, 0.002), (400, 0.001), (400, 0.004)]
     x, q, q_err = [], [], []
     for n, phi in points:
-        s = gg.simulate(n=n, phi=phi, eta=0.9, geometry="circle", heating="boundary",
-                        collisions_per_disk=100, seed=n).summary()
+        s = gg.simulate(
+            n=n,
+            phi=phi,
+            eta=0.9,
+            geometry="circle",
+            heating="boundary",
+            collisions_per_disk=100,
+            seed=n,
+        ).summary()
         x.append(n * phi)
         q.append(s["q"])
         # counting error of a ratio of (nearly) Poisson counts
         q_err.append(s["q"] * math.sqrt(1 / s["heatings_sampled"] + 1 / s["collisions_sampled"]))
     fit = fit_power_law(np.array(x), np.array(q), np.array(q_err))
-    assert abs(fit.exponent + 0.5) < 3 * fit.exponent_err + 0.02, (fit.exponent,
-                                                                    fit.exponent_err)
+    assert abs(fit.exponent + 0.5) < 3 * fit.exponent_err + 0.02, (fit.exponent, fit.exponent_err)
     # the prefactor: a uniform-gas estimate gives about 0.35 (per-particle convention)
     assert 0.25 < fit.prefactor < 0.40
 
 
 def test_shape_does_not_depend_on_the_wall_kick_amplitude():
     """Without another velocity scale, kick -> lambda * kick only rescales velocity and time."""
-    kw = dict(n=200, phi=0.08, eta=0.7, geometry="circle", heating="boundary",
-              collisions_per_disk=150)
+    kw = dict(
+        n=200, phi=0.08, eta=0.7, geometry="circle", heating="boundary", collisions_per_disk=150
+    )
     k1, e1 = _batch_kurtosis(range(4), kick=1.0, **kw)
     k2, e2 = _batch_kurtosis(range(10, 14), kick=5.0, temperature=25.0, **kw)
     assert abs(k1 - k2) < 3 * math.hypot(e1, e2) + 0.02
@@ -71,8 +93,15 @@ def test_shape_does_not_depend_on_the_wall_kick_amplitude():
 
 
 def test_profiles_and_ring_sampling():
-    r = gg.simulate(n=300, phi=0.1, eta=0.7, geometry="circle", heating="boundary",
-                    collisions_per_disk=80, seed=4)
+    r = gg.simulate(
+        n=300,
+        phi=0.1,
+        eta=0.7,
+        geometry="circle",
+        heating="boundary",
+        collisions_per_disk=80,
+        seed=4,
+    )
     prof = r.profiles
     assert len(prof["r_edges"]) == 21
     # total disks counted per frame equals N (every disk is in some radial bin)
@@ -91,8 +120,9 @@ def test_clustered_state_is_detected():
     Cluster fraction: disks with >= 4 other centres within 2.5 r. In a uniform gas at
     phi = 0.05 the mean number of centres within 2.5 r is 6.25 phi ~ 0.3, so 4 or more is rare.
     """
-    kw = dict(n=350, phi=0.05, geometry="circle", heating="boundary", collisions_per_disk=300,
-              seed=1)
+    kw = dict(
+        n=350, phi=0.05, geometry="circle", heating="boundary", collisions_per_disk=300, seed=1
+    )
     dense = gg.simulate(eta=0.4, **kw).series["cluster_fraction"]
     dilute = gg.simulate(eta=0.95, **kw).series["cluster_fraction"]
     tail = slice(-len(dense) // 4, None)
@@ -102,9 +132,15 @@ def test_clustered_state_is_detected():
 
 def _physics(result):
     h = result.histogram
-    return (h.counts, h.moments, result.state["positions"], result.state["velocities"],
-            result.series["kinetic_energy"], result.series["time"],
-            result.snapshots["positions"])
+    return (
+        h.counts,
+        h.moments,
+        result.state["positions"],
+        result.state["velocities"],
+        result.series["kinetic_energy"],
+        result.series["time"],
+        result.snapshots["positions"],
+    )
 
 
 RESUME_CASES = [
@@ -121,8 +157,9 @@ def _resumed_equals_uninterrupted(tmp_path, params, sim, full):
     for a, b in zip(_physics(full), _physics(resumed), strict=True):
         np.testing.assert_array_equal(a, b)
     skip = {"kernel_time_s", "collisions_per_s"}
-    assert {k: v for k, v in full.scalars.items() if k not in skip} == \
-        {k: v for k, v in resumed.scalars.items() if k not in skip}
+    assert {k: v for k, v in full.scalars.items() if k not in skip} == {
+        k: v for k, v in resumed.scalars.items() if k not in skip
+    }
 
 
 @pytest.mark.parametrize("kw", RESUME_CASES)
@@ -205,8 +242,15 @@ def test_state_rebuilds_every_attribute(tmp_path, kw, steps):
 
 
 def test_state_in_the_sampling_phase_rebuilds_every_attribute(tmp_path):
-    params = gg.SimulationParams(n=120, phi=0.05, snapshots=3, geometry="circle",
-                                 heating="boundary", eta=0.7, collisions_per_disk=80)
+    params = gg.SimulationParams(
+        n=120,
+        phi=0.05,
+        snapshots=3,
+        geometry="circle",
+        heating="boundary",
+        eta=0.7,
+        collisions_per_disk=80,
+    )
     sim = Simulation(params, seed=4)
     while sim.driver.snap_index < 1:
         sim.step(event_budget=5000)
@@ -258,8 +302,16 @@ def test_interrupt_saves_a_checkpoint(tmp_path, monkeypatch):
 
 
 def test_result_file_roundtrip_and_corruption(tmp_path):
-    r = gg.simulate(n=60, phi=0.05, eta=0.8, geometry="circle", heating="boundary",
-                    collisions_per_disk=30, seed=5, output=tmp_path / "r.h5")
+    r = gg.simulate(
+        n=60,
+        phi=0.05,
+        eta=0.8,
+        geometry="circle",
+        heating="boundary",
+        collisions_per_disk=30,
+        seed=5,
+        output=tmp_path / "r.h5",
+    )
     back = gg.load(tmp_path / "r.h5")
     assert back.scalars == r.scalars and back.params == r.params
     np.testing.assert_array_equal(back.histogram.counts, r.histogram.counts)
@@ -295,20 +347,23 @@ def test_histograms_of_two_seeds_merge_exactly():
         a.merge(gg.simulate(seed=1, **{**kw, "nbins": 100}).histogram)
 
 
-@pytest.mark.parametrize("kw,needle", [
-    (dict(heating="uniform", dt=0.0), "dt must be a number > 0"),
-    (dict(heating="uniform", dt=1.0, kick=-1.0), "kick must be in"),
-    (dict(geometry="circle", heating="boundary", ring=(0.4, 1.2)), "r_out <= box_radius"),
-    (dict(heating="boundary"), "needs geometry='circle'"),
-    (dict(geometry="circle", heating="uniform", dt=1.0), "needs geometry='periodic'"),
-    (dict(heating="uniform"), "dt (time between heating steps) is required"),
-    (dict(heating="uniform", dt=1.0, fraction=0.001), "fraction * n must be >= 2"),
-    (dict(collisions=10, time=1.0), "at most one run length"),
-    (dict(samples=-1), "samples must be an integer >= 0"),
-    (dict(eta=-0.1), "eta must be in [0, 1]"),
-    (dict(heating="uniform", dt=1.0, eta=1.0), "has no steady state"),
-    (dict(geometry="square"), "geometry must be one of"),
-])
+@pytest.mark.parametrize(
+    "kw,needle",
+    [
+        (dict(heating="uniform", dt=0.0), "dt must be a number > 0"),
+        (dict(heating="uniform", dt=1.0, kick=-1.0), "kick must be in"),
+        (dict(geometry="circle", heating="boundary", ring=(0.4, 1.2)), "r_out <= box_radius"),
+        (dict(heating="boundary"), "needs geometry='circle'"),
+        (dict(geometry="circle", heating="uniform", dt=1.0), "needs geometry='periodic'"),
+        (dict(heating="uniform"), "dt (time between heating steps) is required"),
+        (dict(heating="uniform", dt=1.0, fraction=0.001), "fraction * n must be >= 2"),
+        (dict(collisions=10, time=1.0), "at most one run length"),
+        (dict(samples=-1), "samples must be an integer >= 0"),
+        (dict(eta=-0.1), "eta must be in [0, 1]"),
+        (dict(heating="uniform", dt=1.0, eta=1.0), "has no steady state"),
+        (dict(geometry="square"), "geometry must be one of"),
+    ],
+)
 def test_bad_parameters(kw, needle):
     with pytest.raises(ValueError) as exc:
         gg.SimulationParams(**{"n": 100, "phi": 0.1, "eta": 0.8, **kw})
@@ -321,8 +376,16 @@ def test_bad_seed():
 
 
 def test_partial_uniform_heating_keeps_zero_momentum_and_reports_q():
-    r = gg.simulate(n=200, phi=0.05, eta=0.8, heating="uniform", dt=0.2, fraction=0.1,
-                    collisions_per_disk=40, seed=3)
+    r = gg.simulate(
+        n=200,
+        phi=0.05,
+        eta=0.8,
+        heating="uniform",
+        dt=0.2,
+        fraction=0.1,
+        collisions_per_disk=40,
+        seed=3,
+    )
     s = r.summary()
     assert s["heatings"] == s["heating_steps"] * 20
     assert np.max(np.abs(r.state["velocities"].sum(axis=0))) < 1e-8
@@ -338,8 +401,9 @@ def test_rare_kicks_to_all_disks_vs_a_small_heated_fraction():
     2 % of the disks at the same q keeps the gas stationary, and its P(v) is non-Gaussian at any
     sampling phase: a few hot disks whose energy cascades down.
     """
-    kw = dict(n=1000, phi=0.05, eta=0.8, heating="uniform", kick=1.0, collisions_per_disk=150,
-              seed=1)
+    kw = dict(
+        n=1000, phi=0.05, eta=0.8, heating="uniform", kick=1.0, collisions_per_disk=150, seed=1
+    )
     locked = gg.simulate(dt=100.0, fraction=1.0, **kw).summary()
     averaged = gg.simulate(dt=100.0, fraction=1.0, sample_dt=7.31, **kw).summary()
     few = gg.simulate(dt=2.0, fraction=0.02, **kw).summary()

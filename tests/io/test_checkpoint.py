@@ -19,8 +19,11 @@ def _state():
         "ints": np.arange(6, dtype=np.int32).reshape(2, 3),
         "empty": np.zeros((0, 2)),
         "scalar": np.array(7.25),
-        "nested": {"z_first": np.ones(3, dtype=np.int64), "a": {"deep": "yes", "x": [1, 2]},
-                   "empty": {}},
+        "nested": {
+            "z_first": np.ones(3, dtype=np.int64),
+            "a": {"deep": "yes", "x": [1, 2]},
+            "empty": {},
+        },
         "last": 0,
     }
 

@@ -10,9 +10,11 @@ from granulargas.io.trajectory import read_extxyz, write_extxyz
 
 
 def _result():
-    return Result(kind="edmd", params={"geometry": "periodic", "radius": 1.0, "box": 10.0},
-                  state={"positions": np.ones((3, 2)), "velocities": np.zeros((3, 2)),
-                         "time": np.array(1.0)})
+    return Result(
+        kind="edmd",
+        params={"geometry": "periodic", "radius": 1.0, "box": 10.0},
+        state={"positions": np.ones((3, 2)), "velocities": np.zeros((3, 2)), "time": np.array(1.0)},
+    )
 
 
 def test_result_file_that_cannot_be_written(tmp_path):

@@ -29,8 +29,9 @@ def test_gsd_frames_are_2d_and_hold_the_snapshots(tmp_path):
         d = np.abs(back - r.snapshots["positions"][k])
         assert np.all(np.minimum(d, side - d) < 1e-5 * side)
         np.testing.assert_array_equal(f["positions"][:, 2], 0)
-        np.testing.assert_allclose(f["velocities"][:, :2], r.snapshots["velocities"][k],
-                                   rtol=1e-6, atol=1e-6)
+        np.testing.assert_allclose(
+            f["velocities"][:, :2], r.snapshots["velocities"][k], rtol=1e-6, atol=1e-6
+        )
         assert f["time"] == pytest.approx(r.snapshots["time"][k], rel=1e-15)
         half = np.float32(f["box"][0]) / 2
         assert np.all((f["positions"][:, :2] >= -half) & (f["positions"][:, :2] < half))
@@ -56,8 +57,23 @@ def test_unknown_extension_is_refused(tmp_path):
 
 def test_the_command_line_writes_gsd_by_extension_and_refuses_others_before_running(tmp_path):
     out, traj = tmp_path / "run.gsd", tmp_path / "run.xyz"
-    args = ["run", "--n", "80", "--phi", "0.2", "--collisions-per-disk", "5", "--snapshots", "3",
-            "--seed", "2", "-o", str(out), "--trajectory", str(traj)]
+    args = [
+        "run",
+        "--n",
+        "80",
+        "--phi",
+        "0.2",
+        "--collisions-per-disk",
+        "5",
+        "--snapshots",
+        "3",
+        "--seed",
+        "2",
+        "-o",
+        str(out),
+        "--trajectory",
+        str(traj),
+    ]
     res = CliRunner().invoke(cli, args)
     assert res.exit_code == 0, res.output
     assert len(read_gsd(out)) == 3 and traj.read_text().count("Lattice=") == 3
@@ -85,8 +101,9 @@ PHI_GAS = 0.3
 @pytest.fixture(scope="module")
 def gas_gsd(tmp_path_factory):
     """200 frames of 2000 elastic disks at phi = 0.3, 2 collisions per disk apart, as GSD."""
-    r = gg.simulate(n=2000, phi=PHI_GAS, collisions_per_disk=400, snapshots=200, warmup=20.0,
-                    seed=11)
+    r = gg.simulate(
+        n=2000, phi=PHI_GAS, collisions_per_disk=400, snapshots=200, warmup=20.0, seed=11
+    )
     return gg.save(r, tmp_path_factory.mktemp("gas") / "gas.gsd")
 
 

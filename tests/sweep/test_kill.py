@@ -47,8 +47,7 @@ def _interrupt_and_resume(tmp_path, args, signum, workers_seen: int):
     proc = start_command(["sweep", str(spec_path), "-o", str(out), "--no-progress", *args])
     children = Descendants(proc.pid)
     try:
-        run_until(proc, children,
-                  lambda: runs.is_dir() and len(list(runs.glob("*.h5"))) >= 2)
+        run_until(proc, children, lambda: runs.is_dir() and len(list(runs.glob("*.h5"))) >= 2)
         finish_after_signal(proc, signum)
     finally:
         if proc.poll() is None:
@@ -109,8 +108,12 @@ def test_a_process_that_watches_its_parent_ends_with_it(tmp_path):
         f"p = subprocess.Popen([sys.executable, '-c', {grandchild!r}], stdout=sys.stdout); "
         "time.sleep(120)"
     )
-    proc = subprocess.Popen([sys.executable, "-c", parent], env=subprocess_env(),
-                            stdout=subprocess.PIPE, start_new_session=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-c", parent],
+        env=subprocess_env(),
+        stdout=subprocess.PIPE,
+        start_new_session=True,
+    )
     try:
         assert proc.stdout.readline().strip() == b"ready"
         children = Descendants(proc.pid)

@@ -10,13 +10,24 @@ from granulargas.validation.report import run_validation
 from tests.sweep.helpers import Descendants, run_until, start_command
 
 
-@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP, signal.SIGKILL],
-                         ids=["TERM", "HUP", "KILL"])
+@pytest.mark.parametrize(
+    "signum", [signal.SIGTERM, signal.SIGHUP, signal.SIGKILL], ids=["TERM", "HUP", "KILL"]
+)
 def test_interrupted_validation_resumes(tmp_path, signum):
     out = tmp_path / "val"
     done = out / "checks" / "conservation.json"
-    proc = start_command(["validate", "--tiny", "--only", "conservation", "--only",
-                          "hard_disk_equilibrium", "-o", str(out)])
+    proc = start_command(
+        [
+            "validate",
+            "--tiny",
+            "--only",
+            "conservation",
+            "--only",
+            "hard_disk_equilibrium",
+            "-o",
+            str(out),
+        ]
+    )
     children = Descendants(proc.pid)
     try:
         run_until(proc, children, done.exists)
@@ -39,8 +50,12 @@ def test_interrupted_validation_resumes(tmp_path, signum):
     kept = done.stat().st_mtime_ns, done.read_bytes()
     json.loads(kept[1])  # complete
     logged = []
-    run_validation(out, Settings.named("tiny"), only=["conservation", "hard_disk_equilibrium"],
-                   log=logged.append)
+    run_validation(
+        out,
+        Settings.named("tiny"),
+        only=["conservation", "hard_disk_equilibrium"],
+        log=logged.append,
+    )
     assert logged[0].startswith("  kept  conservation")
     assert (done.stat().st_mtime_ns, done.read_bytes()) == kept
     assert (out / "checks" / "hard_disk_equilibrium.json").exists()

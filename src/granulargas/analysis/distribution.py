@@ -216,8 +216,10 @@ class VelocityDistribution:
         inside = (k >= 0) & (k < self._counts.shape[0])
         self._counts += np.bincount(k[inside].astype(np.int64), minlength=self._counts.shape[0])
         v2 = v * v
-        self._sums += np.array((v.size, v.sum(), v2.sum(), (v2 * v2).sum(),
-                                np.count_nonzero(~inside)), dtype=np.float64)
+        self._sums += np.array(
+            (v.size, v.sum(), v2.sum(), (v2 * v2).sum(), np.count_nonzero(~inside)),
+            dtype=np.float64,
+        )
         self._frames += 1
 
     # -- raw accumulators -----------------------------------------------------------------------
@@ -506,13 +508,26 @@ def _derive(d: VelocityDistribution) -> dict:
     c_abs = (member @ np.abs(c)) / sides if nf else np.zeros(0)
 
     w = _p0_weights(c, counts, d.p0_range, d.p0_shape) if n > 0 else np.zeros(0)
-    out = {"c": c, "dc": dc, "density": density, "density_err": density_err,
-           "c_abs": c_abs, "counts_abs": n_g.astype(np.int64)}
+    out = {
+        "c": c,
+        "dc": dc,
+        "density": density,
+        "density_err": density_err,
+        "c_abs": c_abs,
+        "counts_abs": n_g.astype(np.int64),
+    }
     nan_f = np.full(nf, _NAN)
     nan_ff = np.full((nf, nf), _NAN)
     if w.size == 0:
-        out |= {"p0": _NAN, "p0_err": _NAN, "p_tilde_abs": nan_f, "u": nan_f, "u_cov": nan_ff,
-                "y": nan_f.copy(), "y_cov": nan_ff.copy()}
+        out |= {
+            "p0": _NAN,
+            "p0_err": _NAN,
+            "p_tilde_abs": nan_f,
+            "u": nan_f,
+            "u_cov": nan_ff,
+            "y": nan_f.copy(),
+            "y_cov": nan_ff.copy(),
+        }
         return out
 
     used = w != 0
@@ -544,6 +559,13 @@ def _derive(d: VelocityDistribution) -> dict:
     if iy.size:
         # d(-ln(-u)) = du / (-u)
         y_cov[np.ix_(iy, iy)] = cov[np.ix_(iy, iy)] / np.outer(big_l[iy], big_l[iy])
-    out |= {"p0": p0, "p0_err": p0_err, "p_tilde_abs": p_tilde_abs, "u": u, "u_cov": cov,
-            "y": y, "y_cov": y_cov}
+    out |= {
+        "p0": p0,
+        "p0_err": p0_err,
+        "p_tilde_abs": p_tilde_abs,
+        "u": u,
+        "u_cov": cov,
+        "y": y,
+        "y_cov": y_cov,
+    }
     return out

@@ -126,8 +126,22 @@ class ExponentFit:
 
     @classmethod
     def _failed(cls, c_min: float, c_max: float, npoints: int = 0) -> ExponentFit:
-        return cls(_NAN, _NAN, _NAN, _NAN, _NAN, _NAN, np.full((2, 2), _NAN), _NAN, 0,
-                   npoints, c_min, c_max, _NAN, _NAN)
+        return cls(
+            _NAN,
+            _NAN,
+            _NAN,
+            _NAN,
+            _NAN,
+            _NAN,
+            np.full((2, 2), _NAN),
+            _NAN,
+            0,
+            npoints,
+            c_min,
+            c_max,
+            _NAN,
+            _NAN,
+        )
 
 
 def _gls(x: np.ndarray, y: np.ndarray, cov: np.ndarray):
@@ -144,8 +158,7 @@ def _gls(x: np.ndarray, y: np.ndarray, cov: np.ndarray):
     return theta, cov_theta, gain, float(r @ r)
 
 
-def _fit_on(dist: VelocityDistribution, c_min: float, c_max: float,
-            min_points: int) -> ExponentFit:
+def _fit_on(dist: VelocityDistribution, c_min: float, c_max: float, min_points: int) -> ExponentFit:
     c_abs, y = dist.c_abs, dist.loglog
     sel = np.flatnonzero(np.isfinite(y) & (c_abs >= c_min) & (c_abs <= c_max))
     if sel.size < max(min_points, 2):
@@ -164,16 +177,28 @@ def _fit_on(dist: VelocityDistribution, c_min: float, c_max: float,
     flip = np.array([[1.0, 0.0], [0.0, -1.0]])
     beta = float(np.exp(-a))
     return ExponentFit(
-        alpha=float(-b), alpha_err=float(b_err), beta=beta, beta_err=beta * float(a_err),
-        intercept=float(a), intercept_err=float(a_err), cov=flip @ ct @ flip,
-        chi2=chi2, dof=int(sel.size - 2), npoints=int(sel.size), c_min=float(c_min),
-        c_max=float(c_max), c_lo=float(c_abs[sel[0]]), c_hi=float(c_abs[sel[-1]]),
-        _index=sel, _gain=gain,
+        alpha=float(-b),
+        alpha_err=float(b_err),
+        beta=beta,
+        beta_err=beta * float(a_err),
+        intercept=float(a),
+        intercept_err=float(a_err),
+        cov=flip @ ct @ flip,
+        chi2=chi2,
+        dof=int(sel.size - 2),
+        npoints=int(sel.size),
+        c_min=float(c_min),
+        c_max=float(c_max),
+        c_lo=float(c_abs[sel[0]]),
+        c_hi=float(c_abs[sel[-1]]),
+        _index=sel,
+        _gain=gain,
     )
 
 
-def fit_exponent(data, c_min: float, c_max: float | None = None, *, min_points: int = 3,
-                 **dist_kwargs) -> ExponentFit:
+def fit_exponent(
+    data, c_min: float, c_max: float | None = None, *, min_points: int = 3, **dist_kwargs
+) -> ExponentFit:
     """Fit the apparent exponent over ``c_min <= |c| <= c_max``.
 
     Parameters
@@ -251,7 +276,7 @@ def local_slope(data, window: int = 7, **dist_kwargs) -> LocalSlope:
     cov_all = dist.loglog_cov
     cs, al, er = [], [], []
     for start in range(valid.size - window + 1):
-        sel = valid[start:start + window]
+        sel = valid[start : start + window]
         x = x_all[sel]
         try:
             theta, ct, _, _ = _gls(x, y[sel], cov_all[np.ix_(sel, sel)])
@@ -291,8 +316,14 @@ class ApparentExponents:
     exponents agree within errors the crossover is ill-defined and its error is huge.
     """
 
-    def __init__(self, alpha1_range=ALPHA1_RANGE, alpha2_range=ALPHA2_RANGE, *,
-                 min_points: int = 3, **dist_kwargs) -> None:
+    def __init__(
+        self,
+        alpha1_range=ALPHA1_RANGE,
+        alpha2_range=ALPHA2_RANGE,
+        *,
+        min_points: int = 3,
+        **dist_kwargs,
+    ) -> None:
         self.alpha1_range = _check_range("alpha1_range", alpha1_range)
         self.alpha2_range = _check_range("alpha2_range", alpha2_range)
         self.min_points = int(min_points)
@@ -378,8 +409,13 @@ class ApparentExponents:
         for fit, name, style in ((self.fit1, r"\alpha_1", "r-"), (self.fit2, r"\alpha_2", "b-")):
             if fit.ok:
                 x = np.log([fit.c_lo, fit.c_hi])
-                ax.plot(x, fit.intercept - fit.alpha * x, style, lw=2,
-                        label=rf"${name} = {fit.alpha:.3f} \pm {fit.alpha_err:.3f}$")
+                ax.plot(
+                    x,
+                    fit.intercept - fit.alpha * x,
+                    style,
+                    lw=2,
+                    label=rf"${name} = {fit.alpha:.3f} \pm {fit.alpha_err:.3f}$",
+                )
         if np.isfinite(self.c_crossover) and self.c_crossover > 0:
             ax.axvline(np.log(self.c_crossover), color="0.5", ls=":", label=r"$c_\times$")
         if rouyer_menon:
@@ -481,8 +517,9 @@ class RouyerMenonFit:
         return np.log(c), y
 
 
-def fit_rouyer_menon(data, c_max: float = RM_RANGE, alpha: float = RM_ALPHA,
-                     **dist_kwargs) -> RouyerMenonFit:
+def fit_rouyer_menon(
+    data, c_max: float = RM_RANGE, alpha: float = RM_ALPHA, **dist_kwargs
+) -> RouyerMenonFit:
     """Fit ``ln P = ln C - beta |c|^alpha`` with ``alpha`` fixed over ``|c| <= c_max``.
 
     Weighted linear least squares on the folded points with at least ``min_count`` counts
@@ -510,8 +547,9 @@ def fit_rouyer_menon(data, c_max: float = RM_RANGE, alpha: float = RM_ALPHA,
     dist = as_distribution(data, **dist_kwargs)
     c_abs, n_g = dist.c_abs, dist.counts_abs
     sel = np.flatnonzero((n_g >= dist.min_count) & (c_abs <= c_max) & np.isfinite(c_abs))
-    failed = RouyerMenonFit(_NAN, _NAN, _NAN, _NAN, float(alpha), float(c_max), _NAN, 0,
-                            int(sel.size), dist.p0)
+    failed = RouyerMenonFit(
+        _NAN, _NAN, _NAN, _NAN, float(alpha), float(c_max), _NAN, 0, int(sel.size), dist.p0
+    )
     if sel.size < 3:
         return failed
     ln_p = np.log(dist.p_tilde_abs[sel] * dist.p0)
@@ -527,8 +565,14 @@ def fit_rouyer_menon(data, c_max: float = RM_RANGE, alpha: float = RM_ALPHA,
     r = ln_p - design @ theta
     C = float(np.exp(theta[0]))
     return RouyerMenonFit(
-        C=C, C_err=C * float(np.sqrt(cov[0, 0])), beta=float(theta[1]),
-        beta_err=float(np.sqrt(cov[1, 1])), alpha=float(alpha), c_max=float(c_max),
-        chi2=float(np.sum(wt * r * r)), dof=int(sel.size - 2), npoints=int(sel.size),
+        C=C,
+        C_err=C * float(np.sqrt(cov[0, 0])),
+        beta=float(theta[1]),
+        beta_err=float(np.sqrt(cov[1, 1])),
+        alpha=float(alpha),
+        c_max=float(c_max),
+        chi2=float(np.sum(wt * r * r)),
+        dof=int(sel.size - 2),
+        npoints=int(sel.size),
         p0=dist.p0,
     )

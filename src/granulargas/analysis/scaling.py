@@ -110,8 +110,9 @@ def fit_power_law(x, y, y_err=None) -> PowerLawFit:
         raise ParameterError("x and y must be finite")
     m = int(keep.sum())
     need = 3 if y_err is None else 2
-    failed = PowerLawFit(_NAN, _NAN, _NAN, _NAN, _NAN, np.full((2, 2), _NAN), _NAN,
-                         max(m - 2, 0), m, y_err is None)
+    failed = PowerLawFit(
+        _NAN, _NAN, _NAN, _NAN, _NAN, np.full((2, 2), _NAN), _NAN, max(m - 2, 0), m, y_err is None
+    )
     lx, ly = np.log(x[keep]), np.log(y[keep])
     if m < need or np.ptp(lx) == 0:
         return failed
@@ -126,9 +127,16 @@ def fit_power_law(x, y, y_err=None) -> PowerLawFit:
     la, k = float(theta[0]), float(theta[1])
     a = float(np.exp(la))
     return PowerLawFit(
-        exponent=k, exponent_err=float(np.sqrt(cov[1, 1])), prefactor=a,
-        prefactor_err=a * float(np.sqrt(cov[0, 0])), log_prefactor=la, cov=cov, chi2=chi2,
-        dof=m - 2, npoints=m, scatter_estimated=y_err is None,
+        exponent=k,
+        exponent_err=float(np.sqrt(cov[1, 1])),
+        prefactor=a,
+        prefactor_err=a * float(np.sqrt(cov[0, 0])),
+        log_prefactor=la,
+        cov=cov,
+        chi2=chi2,
+        dof=m - 2,
+        npoints=m,
+        scatter_estimated=y_err is None,
     )
 
 
@@ -166,8 +174,9 @@ class CollapseMeasure:
     c_range: tuple
 
 
-def collapse_measure(dists, c_range=(0.5, 3.0), quantity: str = "log_p_tilde",
-                     **dist_kwargs) -> CollapseMeasure:
+def collapse_measure(
+    dists, c_range=(0.5, 3.0), quantity: str = "log_p_tilde", **dist_kwargs
+) -> CollapseMeasure:
     """Largest pairwise difference between distributions over a range of ``|c|``.
 
     Parameters
@@ -242,5 +251,4 @@ def collapse_measure(dists, c_range=(0.5, 3.0), quantity: str = "log_p_tilde",
             npts += int(z.size)
     if npts == 0:
         return CollapseMeasure(_NAN, _NAN, _NAN, _NAN, 0, quantity, (float(lo), float(hi)))
-    return CollapseMeasure(best_z, max_diff, best_c, chi2, npts, quantity,
-                           (float(lo), float(hi)))
+    return CollapseMeasure(best_z, max_diff, best_c, chi2, npts, quantity, (float(lo), float(hi)))

@@ -14,14 +14,30 @@ from granulargas.errors import ParameterError
 __all__ = ["EXPONENT_KEYS", "summarize"]
 
 EXPONENT_KEYS = (
-    "alpha1", "alpha1_err", "alpha1_chi2_dof", "alpha1_c_min", "alpha1_c_max",
-    "alpha2", "alpha2_err", "alpha2_chi2_dof", "alpha2_c_min", "alpha2_c_max",
-    "c_crossover", "c_crossover_err", "alpha_errors",
+    "alpha1",
+    "alpha1_err",
+    "alpha1_chi2_dof",
+    "alpha1_c_min",
+    "alpha1_c_max",
+    "alpha2",
+    "alpha2_err",
+    "alpha2_chi2_dof",
+    "alpha2_c_min",
+    "alpha2_c_max",
+    "c_crossover",
+    "c_crossover_err",
+    "alpha_errors",
 )
 
 
-def summarize(result, alpha1_range=ALPHA1_RANGE, alpha2_range=ALPHA2_RANGE, *,
-              min_count: int = 10, p0_shape: float = 2.0) -> dict:
+def summarize(
+    result,
+    alpha1_range=ALPHA1_RANGE,
+    alpha2_range=ALPHA2_RANGE,
+    *,
+    min_count: int = 10,
+    p0_shape: float = 2.0,
+) -> dict:
     """``result.summary()`` plus the apparent exponents of its velocity distribution.
 
     Parameters

@@ -60,9 +60,12 @@ def simulation_memory(params) -> int:
     n, r = params.n, params.radius
     side = params.box if params.geometry == "periodic" else 2.0 * params.box
     cells = min(int(side / (2.0 * r)), int(math.sqrt(2.0 * n)) + 1) ** 2
-    running = (n * (ENGINE_BYTES_PER_DISK + STATE_BYTES_PER_DISK)
-               + 8 * cells + 8 * params.nbins
-               + n * SNAPSHOT_BYTES_PER_DISK * params.snapshots)
+    running = (
+        n * (ENGINE_BYTES_PER_DISK + STATE_BYTES_PER_DISK)
+        + 8 * cells
+        + 8 * params.nbins
+        + n * SNAPSHOT_BYTES_PER_DISK * params.snapshots
+    )
     grid = math.ceil(side / (math.sqrt(2.0) * r)) ** 2
     placing = 8 * grid + 16 * n
     return int(max(running, placing))
@@ -91,8 +94,9 @@ def uniform_heating_steps(params) -> float:
     f = params.heated_per_step / params.n
     loss = 1.0 - params.eta**2  # > 0: heating with eta = 1 is refused by the parameters
     log_rate_1 = _log_collision_rate(params, 0.0)
-    log_t_steady = (2.0 / 3.0) * (math.log(2.0 * f) + 2.0 * math.log(params.kick) - log_dt
-                                  - math.log(loss) - log_rate_1)
+    log_t_steady = (2.0 / 3.0) * (
+        math.log(2.0 * f) + 2.0 * math.log(params.kick) - log_dt - math.log(loss) - log_rate_1
+    )
     log_rate = _log_collision_rate(params, max(math.log(params.temperature), log_t_steady))
     rate = math.exp(min(log_rate, 700.0))
 

@@ -10,7 +10,16 @@ from granulargas.api.histogram import VelocityHistogram
 
 # Parameter names copied into every summary, in this order, when the run has them.
 _SUMMARY_PARAMS = (
-    "kind", "n", "phi", "eta", "geometry", "heating", "radius", "box_area", "seed", "kernel",
+    "kind",
+    "n",
+    "phi",
+    "eta",
+    "geometry",
+    "heating",
+    "radius",
+    "box_area",
+    "seed",
+    "kernel",
 )
 
 

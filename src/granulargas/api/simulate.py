@@ -89,8 +89,11 @@ class Driver:
 
     def to_state(self) -> dict[str, Any]:
         """The driver as a dict: JSON-able values, series and snapshots as arrays (copies)."""
-        out = {k: (list(v) if isinstance(v, list) else v) for k, v in vars(self).items()
-               if k not in ("series", "snapshots")}
+        out = {
+            k: (list(v) if isinstance(v, list) else v)
+            for k, v in vars(self).items()
+            if k not in ("series", "snapshots")
+        }
         out["series"] = {k: np.array(v) for k, v in self.series.items()}
         out["snapshots"] = {k: np.array(v) for k, v in self.snapshots.items()}
         return out
@@ -98,21 +101,25 @@ class Driver:
     @classmethod
     def from_state(cls, state: dict[str, Any]) -> Driver:
         """Rebuild a driver from :meth:`to_state`'s dict."""
-        values: dict[str, Any] = {k: (list(v) if isinstance(v, list) else v)
-                                  for k, v in state.items() if k not in ("series", "snapshots")}
+        values: dict[str, Any] = {
+            k: (list(v) if isinstance(v, list) else v)
+            for k, v in state.items()
+            if k not in ("series", "snapshots")
+        }
         # 1-D arrays held numbers (tolist gives back Python ints and floats); higher ones held
         # one array per record.
         series = {k: np.asarray(v).tolist() for k, v in state["series"].items()}
-        snapshots = {k: (np.asarray(v).tolist() if np.ndim(v) == 1 else list(np.array(v)))
-                     for k, v in state["snapshots"].items()}
+        snapshots = {
+            k: (np.asarray(v).tolist() if np.ndim(v) == 1 else list(np.array(v)))
+            for k, v in state["snapshots"].items()
+        }
         return cls(**values, series=series, snapshots=snapshots)
 
 
 def _cluster_fraction(engine: Engine, positions: np.ndarray) -> float:
     counts = np.empty(engine.n, dtype=np.int64)
     p = engine.params
-    neighbour_counts(positions, CLUSTER_CUTOFF * p.radius, p.geometry == "periodic", p.box,
-                     counts)
+    neighbour_counts(positions, CLUSTER_CUTOFF * p.radius, p.geometry == "periodic", p.box, counts)
     return float(np.mean(counts >= CLUSTER_NEIGHBOURS))
 
 
@@ -252,8 +259,9 @@ class Simulation:
         elif d.warmup_collisions > 0:
             d.sample_dt = 0.5 * p.n * d.warmup_time / (2.0 * d.warmup_collisions)
         else:
-            d.sample_dt = 0.5 / enskog_collision_rate(p.n / p.box_area, p.radius, p.phi,
-                                                      e.temperature())
+            d.sample_dt = 0.5 / enskog_collision_rate(
+                p.n / p.box_area, p.radius, p.phi, e.temperature()
+            )
         # Round sigma up to a power of sqrt(2): independent runs with the same parameters then
         # usually share their histogram edges and merge exactly (a given vmax guarantees it).
         sigma = 2.0 ** (math.ceil(2.0 * math.log2(sigma)) / 2.0)
@@ -414,8 +422,9 @@ class Simulation:
             "energy_dissipated": float(e.acc[L.A_DISSIPATED]),
             "energy_injected": float(e.acc[L.A_INJECTED]),
             "kernel_time_s": e.kernel_seconds,
-            "collisions_per_s": (int(cnt[L.C_COLLISIONS]) / e.kernel_seconds
-                                 if e.kernel_seconds > 0 else math.nan),
+            "collisions_per_s": (
+                int(cnt[L.C_COLLISIONS]) / e.kernel_seconds if e.kernel_seconds > 0 else math.nan
+            ),
         }
         if p.heating != "none":
             q_pair = kicks_s / coll_s if coll_s > 0 else math.inf
@@ -424,20 +433,27 @@ class Simulation:
             scalars["heatings_sampled"] = kicks_s
             scalars["heating_rate"] = kicks_s / (p.n * span) if span > 0 else math.nan
         if p.geometry == "periodic":
-            pressure = (p.n * t_mean + e.acc[L.A_VIRIAL] / (2.0 * span)) / area if span > 0 \
-                else math.nan
+            pressure = (
+                (p.n * t_mean + e.acc[L.A_VIRIAL] / (2.0 * span)) / area if span > 0 else math.nan
+            )
             scalars["pressure"] = pressure
-            scalars["compressibility"] = pressure * area / (p.n * t_mean) if t_mean > 0 \
-                else math.nan
+            scalars["compressibility"] = (
+                pressure * area / (p.n * t_mean) if t_mean > 0 else math.nan
+            )
         else:
-            scalars["pressure"] = (e.acc[L.A_WALL_IMPULSE] / (2 * math.pi * p.box * span)
-                                   if span > 0 else math.nan)
+            scalars["pressure"] = (
+                e.acc[L.A_WALL_IMPULSE] / (2 * math.pi * p.box * span) if span > 0 else math.nan
+            )
         hist = None
         if d.phase in ("sampling", "done"):
             frames = int(cnt[L.C_SAMPLES] - start[L.C_SAMPLES])
-            hist = VelocityHistogram(e.hist.copy(), float(e.fpar[L.F_HIST_LO]),
-                                     1.0 / float(e.fpar[L.F_HIST_INVW]), e.moments.copy(),
-                                     frames)
+            hist = VelocityHistogram(
+                e.hist.copy(),
+                float(e.fpar[L.F_HIST_LO]),
+                1.0 / float(e.fpar[L.F_HIST_INVW]),
+                e.moments.copy(),
+                frames,
+            )
         profiles = {}
         if e.prof.shape[0] > 0 and hist is not None and hist.frames > 0:
             edges = np.linspace(0.0, p.box, p.profile_bins + 1)
@@ -465,11 +481,19 @@ class Simulation:
         params = p.to_dict()
         params["seed"] = self.seed
         return Result(
-            kind="edmd", params=params, scalars=scalars, histogram=hist, series=series,
+            kind="edmd",
+            params=params,
+            scalars=scalars,
+            histogram=hist,
+            series=series,
             profiles=profiles,
-            state={"positions": e.positions(), "velocities": e.vel.copy(),
-                   "time": np.array(e.time)},
-            snapshots=snaps, meta=meta,
+            state={
+                "positions": e.positions(),
+                "velocities": e.vel.copy(),
+                "time": np.array(e.time),
+            },
+            snapshots=snaps,
+            meta=meta,
         )
 
 
@@ -478,6 +502,7 @@ def _sigterm_as_interrupt() -> Iterator[None]:
     """Deliver SIGTERM and SIGHUP like Ctrl-C (as :class:`Interrupted`, which is a
     ``KeyboardInterrupt``), so that a run killed by ``kill``, ``scancel`` or a closed terminal
     still checkpoints."""
+
     def handler(signum, frame):
         raise Interrupted(signum)
 
@@ -494,9 +519,13 @@ def _sigterm_as_interrupt() -> Iterator[None]:
             signal.signal(s, h)
 
 
-def run(sim: Simulation, *, progress: bool = False,
-        save: Callable[[Simulation], object] | None = None,
-        save_every: float = 300.0) -> Result:
+def run(
+    sim: Simulation,
+    *,
+    progress: bool = False,
+    save: Callable[[Simulation], object] | None = None,
+    save_every: float = 300.0,
+) -> Result:
     """Drive ``sim`` to its end and return its :class:`Result`.
 
     Parameters
@@ -550,8 +579,13 @@ def run(sim: Simulation, *, progress: bool = False,
     return sim.result(wall_time=sim.wall_seconds)
 
 
-def simulate(params: SimulationParams | None = None, seed: int | None = None, *,
-             progress: bool = False, **kwargs) -> Result:
+def simulate(
+    params: SimulationParams | None = None,
+    seed: int | None = None,
+    *,
+    progress: bool = False,
+    **kwargs,
+) -> Result:
     """Run an event-driven simulation in memory and return its :class:`Result`.
 
     :func:`granulargas.simulate` is this function with checkpoints and a result file
@@ -587,8 +621,7 @@ class _ProgressBar:
         from tqdm import tqdm
 
         self.sim = sim
-        self.bar = tqdm(total=None, unit="", dynamic_ncols=True, leave=False,
-                        desc="warm-up")
+        self.bar = tqdm(total=None, unit="", dynamic_ncols=True, leave=False, desc="warm-up")
         self.t0 = time.perf_counter()
         self.c0 = sim.engine.counter(L.C_COLLISIONS)
         self.last = 0.0

@@ -32,8 +32,12 @@ def analyze_command(path, as_json):
 
 
 @cli.command("params")
-@click.option("--model", type=click.Choice(["edmd", "meanfield"]), default=None,
-              help="Only this model's parameters. [both]")
+@click.option(
+    "--model",
+    type=click.Choice(["edmd", "meanfield"]),
+    default=None,
+    help="Only this model's parameters. [both]",
+)
 @click.option("--markdown", is_flag=True, help="Print the Markdown table of docs/parameters.md.")
 @cli_errors
 def params_command(model, markdown):

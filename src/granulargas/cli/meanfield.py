@@ -14,10 +14,16 @@ from granulargas.cli.params import build_params, check_flags, merge_values, para
 @click.argument("config", required=False, type=click.Path(dir_okay=False))
 @param_options(MeanFieldParams.PARAMS.values())
 @param_options([SEED])
-@click.option("--json", "json", is_flag=True, default=None,
-              help="Print the summary as one JSON object.")
-@click.option("-o", "--output", type=click.Path(dir_okay=False), default=None,
-              help="Write the result to this HDF5 file.")
+@click.option(
+    "--json", "json", is_flag=True, default=None, help="Print the summary as one JSON object."
+)
+@click.option(
+    "-o",
+    "--output",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="Write the result to this HDF5 file.",
+)
 @click.option("--progress/--no-progress", default=None, help="Progress bar on stderr. [off]")
 @cli_errors
 def meanfield_command(config, **options):

@@ -18,6 +18,7 @@ from granulargas.errors import ParameterError
 
 __all__ = ["build_params", "merge_values", "param_options", "read_config"]
 
+
 def _click_type(p: Param):
     if p.kind == "int":
         return click.INT

@@ -12,22 +12,42 @@ from granulargas.api.params import SEED, SimulationParams
 from granulargas.cli.output import cli_errors, interrupted_exit, print_summary
 from granulargas.cli.params import build_params, check_flags, merge_values, param_options
 
-CHECKPOINT_EVERY = Param("checkpoint_every", "float", 300.0, "Wall-clock seconds between "
-                         "checkpoints.", lo=0.0, lo_open=True, unit="s")
+CHECKPOINT_EVERY = Param(
+    "checkpoint_every",
+    "float",
+    300.0,
+    "Wall-clock seconds between checkpoints.",
+    lo=0.0,
+    lo_open=True,
+    unit="s",
+)
 
 
 @click.command("run")
 @click.argument("config", required=False, type=click.Path(dir_okay=False))
 @param_options(SimulationParams.PARAMS.values())
 @param_options([SEED, CHECKPOINT_EVERY])
-@click.option("-o", "--output", type=click.Path(dir_okay=False), default=None,
-              help="Write the result here; the extension chooses the format: .h5/.hdf5 "
-                   "(result file), .gsd (2D GSD trajectory of the snapshots), .xyz.")
-@click.option("--trajectory", type=click.Path(dir_okay=False), default=None,
-              help="Also write the snapshots as a trajectory (.gsd or .xyz) here.")
-@click.option("--checkpoint", type=click.Path(dir_okay=False), default=None,
-              help="Checkpoint file, written periodically and on Ctrl-C/SIGTERM "
-                   "[OUTPUT.ckpt when -o is given; removed after success].")
+@click.option(
+    "-o",
+    "--output",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="Write the result here; the extension chooses the format: .h5/.hdf5 "
+    "(result file), .gsd (2D GSD trajectory of the snapshots), .xyz.",
+)
+@click.option(
+    "--trajectory",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="Also write the snapshots as a trajectory (.gsd or .xyz) here.",
+)
+@click.option(
+    "--checkpoint",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="Checkpoint file, written periodically and on Ctrl-C/SIGTERM "
+    "[OUTPUT.ckpt when -o is given; removed after success].",
+)
 @click.option("--resume", is_flag=True, default=None, help="Continue from --checkpoint.")
 @click.option("--progress/--no-progress", default=None, help="Progress bar on stderr.")
 @click.option("--json", "json", is_flag=True, default=None, help="Print JSON.")
@@ -62,13 +82,21 @@ def run_command(config, **options):
     if progress is None:
         progress = sys.stderr.isatty()
     try:
-        result = simulate(p, seed, progress=progress,
-                          checkpoint=checkpoint, resume=resume,
-                          checkpoint_every=every,
-                          output=values.get("output"))
+        result = simulate(
+            p,
+            seed,
+            progress=progress,
+            checkpoint=checkpoint,
+            resume=resume,
+            checkpoint_every=every,
+            output=values.get("output"),
+        )
     except Interrupted as exc:
-        where = (f"checkpoint saved to {exc.checkpoint} (continue with --resume)"
-                 if exc.checkpoint else "no --checkpoint or -o given: nothing saved")
+        where = (
+            f"checkpoint saved to {exc.checkpoint} (continue with --resume)"
+            if exc.checkpoint
+            else "no --checkpoint or -o given: nothing saved"
+        )
         interrupted_exit(exc, message=where)
     if auto_checkpoint:
         Path(checkpoint).unlink(missing_ok=True)

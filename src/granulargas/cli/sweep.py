@@ -133,8 +133,9 @@ def sweep_command(
         if sweep_file is not None or out_dir is not None:
             raise ParameterError("--summary DIR takes no sweep file and no -o")
         if dry_run or workers is not None or scheduler is not None:
-            raise ParameterError("--summary DIR runs nothing: it takes no --dry-run, --workers "
-                             "or --scheduler")
+            raise ParameterError(
+                "--summary DIR runs nothing: it takes no --dry-run, --workers or --scheduler"
+            )
         _summary_mode(summary_dir)
         return
     if sweep_file is None:
@@ -165,7 +166,6 @@ def sweep_command(
             retry_failed=retry_failed,
         )
     except KeyboardInterrupt as exc:
-
         interrupted_exit(exc, out_dir)
     grid = report.grid
     _print_table(report.rows, grid)

@@ -101,11 +101,12 @@ def write_gsd(result, path: str | os.PathLike) -> Path:
                 frame.log["granulargas/time"] = np.array([times[k]], dtype=np.float64)
                 if k == 0:
                     frame.log["granulargas/box_radius"] = np.array(
-                        [float(p.get("box_radius", 0.0))
-                         if p.get("geometry") == "circle" else 0.0])
+                        [float(p.get("box_radius", 0.0)) if p.get("geometry") == "circle" else 0.0]
+                    )
                     text = json.dumps(p, default=str)
                     frame.log["granulargas/params_json"] = np.frombuffer(
-                        text.encode(), dtype=np.uint8)
+                        text.encode(), dtype=np.uint8
+                    )
                 traj.append(frame)
         # the gsd library creates files readable by their owner only; follow the umask instead
         umask = os.umask(0)
@@ -127,13 +128,15 @@ def read_gsd(path: str | os.PathLike) -> list[dict]:
     with gsd.hoomd.open(str(path), mode="r") as traj:
         for frame in traj:
             t = frame.log.get("granulargas/time")
-            frames.append({
-                "time": float(t[0]) if t is not None else float(frame.configuration.step),
-                "dimensions": int(frame.configuration.dimensions),
-                "box": np.asarray(frame.configuration.box, dtype=float),
-                "positions": np.asarray(frame.particles.position, dtype=float),
-                "velocities": np.asarray(frame.particles.velocity, dtype=float),
-                "diameters": np.asarray(frame.particles.diameter, dtype=float),
-                "types": list(frame.particles.types),
-            })
+            frames.append(
+                {
+                    "time": float(t[0]) if t is not None else float(frame.configuration.step),
+                    "dimensions": int(frame.configuration.dimensions),
+                    "box": np.asarray(frame.configuration.box, dtype=float),
+                    "positions": np.asarray(frame.particles.position, dtype=float),
+                    "velocities": np.asarray(frame.particles.velocity, dtype=float),
+                    "diameters": np.asarray(frame.particles.diameter, dtype=float),
+                    "types": list(frame.particles.types),
+                }
+            )
     return frames

@@ -24,8 +24,9 @@ from granulargas.io.formats import save as save_result
 __all__ = ["resume_simulation", "simulate"]
 
 
-def resume_simulation(path: str | os.PathLike, params: SimulationParams | None = None,
-                      seed: int | None = None) -> Simulation | None:
+def resume_simulation(
+    path: str | os.PathLike, params: SimulationParams | None = None, seed: int | None = None
+) -> Simulation | None:
     """The simulation saved in the checkpoint ``path``; None if there is no such file.
 
     Parameters
@@ -56,10 +57,17 @@ def resume_simulation(path: str | os.PathLike, params: SimulationParams | None =
     return sim
 
 
-def simulate(params: SimulationParams | None = None, seed: int | None = None, *,
-             progress: bool = False, checkpoint: str | os.PathLike | None = None,
-             checkpoint_every: float = 300.0, resume: bool = False,
-             output: str | os.PathLike | None = None, **kwargs) -> Result:
+def simulate(
+    params: SimulationParams | None = None,
+    seed: int | None = None,
+    *,
+    progress: bool = False,
+    checkpoint: str | os.PathLike | None = None,
+    checkpoint_every: float = 300.0,
+    resume: bool = False,
+    output: str | os.PathLike | None = None,
+    **kwargs,
+) -> Result:
     """Run an event-driven simulation and return its :class:`Result`.
 
     Parameters

@@ -44,13 +44,19 @@ def frames_of(result) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """
     snaps = result.snapshots or {}
     if snaps.get("positions") is not None and len(snaps["positions"]) > 0:
-        return (np.asarray(snaps["time"], float), np.asarray(snaps["positions"], float),
-                np.asarray(snaps["velocities"], float))
+        return (
+            np.asarray(snaps["time"], float),
+            np.asarray(snaps["positions"], float),
+            np.asarray(snaps["velocities"], float),
+        )
     st = result.state or {}
     if "positions" not in st:
         raise ParameterError("result has neither snapshots nor a final state to export")
-    return (np.atleast_1d(np.asarray(st.get("time", 0.0), float)),
-            np.asarray(st["positions"], float)[None], np.asarray(st["velocities"], float)[None])
+    return (
+        np.atleast_1d(np.asarray(st.get("time", 0.0), float)),
+        np.asarray(st["positions"], float)[None],
+        np.asarray(st["velocities"], float)[None],
+    )
 
 
 def write_extxyz(result, path: str | os.PathLike, species: str = "D") -> Path:
@@ -87,18 +93,28 @@ def write_extxyz(result, path: str | os.PathLike, species: str = "D") -> Path:
     n = pos.shape[1]
     path = Path(path)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    lat = (f"{lattice[0]:.15g} 0 0 0 {lattice[1]:.15g} 0 0 0 {lattice[2]:.15g}")
+    lat = f"{lattice[0]:.15g} 0 0 0 {lattice[1]:.15g} 0 0 0 {lattice[2]:.15g}"
     org = " ".join(f"{x:.15g}" for x in origin)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         with open(tmp, "w") as f:
             for k in range(pos.shape[0]):
                 f.write(f"{n}\n")
-                f.write(f'Lattice="{lat}" Origin="{org}" Properties={PROPERTIES} '
-                        f'Time={times[k]:.15g} Step={k} pbc="{pbc}"\n')
-                block = np.column_stack([pos[k, :, 0], pos[k, :, 1], np.zeros(n),
-                                         vel[k, :, 0], vel[k, :, 1], np.zeros(n),
-                                         np.full(n, r)])
+                f.write(
+                    f'Lattice="{lat}" Origin="{org}" Properties={PROPERTIES} '
+                    f'Time={times[k]:.15g} Step={k} pbc="{pbc}"\n'
+                )
+                block = np.column_stack(
+                    [
+                        pos[k, :, 0],
+                        pos[k, :, 1],
+                        np.zeros(n),
+                        vel[k, :, 0],
+                        vel[k, :, 1],
+                        np.zeros(n),
+                        np.full(n, r),
+                    ]
+                )
                 lines = [species + " " + " ".join(f"{x:.15g}" for x in row) for row in block]
                 f.write("\n".join(lines) + "\n")
         os.replace(tmp, path)
@@ -139,12 +155,19 @@ def read_extxyz(path: str | os.PathLike) -> list[dict]:
             continue
         n = int(lines[i])
         info = dict(tok.split("=", 1) for tok in shlex.split(lines[i + 1]))
-        rows = [ln.split() for ln in lines[i + 2:i + 2 + n]]
+        rows = [ln.split() for ln in lines[i + 2 : i + 2 + n]]
         if len(rows) != n:
             raise ResultFileError(f"{path}: frame {len(frames)} has {len(rows)} of {n} lines")
         data = np.array([[float(x) for x in row[1:]] for row in rows]).reshape(n, 7)
-        frames.append({"n": n, "info": info, "species": [row[0] for row in rows],
-                       "positions": data[:, 0:3], "velocities": data[:, 3:6],
-                       "radius": data[:, 6]})
+        frames.append(
+            {
+                "n": n,
+                "info": info,
+                "species": [row[0] for row in rows],
+                "positions": data[:, 0:3],
+                "velocities": data[:, 3:6],
+                "radius": data[:, 6],
+            }
+        )
         i += 2 + n
     return frames

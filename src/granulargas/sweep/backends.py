@@ -153,8 +153,7 @@ class DaskBackend:
             preload=[__name__],  # dask_setup: the workers die with this process
         )
         client = Client(cluster)
-        return cls(client, [client, cluster], name=f"local ({workers} workers)",
-                   cluster=cluster)
+        return cls(client, [client, cluster], name=f"local ({workers} workers)", cluster=cluster)
 
     @classmethod
     def connect(cls, scheduler) -> DaskBackend:

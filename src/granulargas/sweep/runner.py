@@ -26,15 +26,13 @@ if TYPE_CHECKING:
     from granulargas.api.result import Result
     from granulargas.sweep.backends import DaskBackend, SerialBackend
 
-__all__ = ["Interrupted", "RunCache", "SweepReport", "plan_sweep", "run_sweep",
-           "stop_on_signals"]
+__all__ = ["Interrupted", "RunCache", "SweepReport", "plan_sweep", "run_sweep", "stop_on_signals"]
 
 #: Signals that stop a sweep or a reproduction cleanly (Ctrl-C, kill / scancel, a closed
 #: terminal or ssh session).
-STOP_SIGNALS = tuple(getattr(signal, n) for n in ("SIGINT", "SIGTERM", "SIGHUP")
-                     if hasattr(signal, n))
-
-
+STOP_SIGNALS = tuple(
+    getattr(signal, n) for n in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, n)
+)
 
 
 def _drain(fd) -> list[int]:
@@ -284,9 +282,14 @@ class RunCache:
     ``(label, seconds)`` of every run computed (not loaded).
     """
 
-    def __init__(self, directory, workers: int | None = 1, scheduler=None,
-                 log: Callable[[str], None] | None = None,
-                 order: Callable[[Task], float] | None = None):
+    def __init__(
+        self,
+        directory,
+        workers: int | None = 1,
+        scheduler=None,
+        log: Callable[[str], None] | None = None,
+        order: Callable[[Task], float] | None = None,
+    ):
         check_backend_args(workers, scheduler)
         self.store = SweepDir(directory)
         self.workers = workers

@@ -148,8 +148,17 @@ class Task:
     label: str = ""
 
     @classmethod
-    def make(cls, model: str, params, seed: int, *, batches: int | None = None,
-             label: str = "", seed_index: int = 0, point: dict | None = None) -> Task:
+    def make(
+        cls,
+        model: str,
+        params,
+        seed: int,
+        *,
+        batches: int | None = None,
+        label: str = "",
+        seed_index: int = 0,
+        point: dict | None = None,
+    ) -> Task:
         """A task with its key, from a parameter object (or a dict of its fields).
 
         Parameters
@@ -175,8 +184,10 @@ class Task:
 
         cls_ = params_class(model)  # refuses an unknown model
         if not isinstance(params, dict | cls_):
-            raise ParameterError(f"params of a {model} task must be a {cls_.__name__} or a "
-                                 f"dict, got {type(params).__name__}")
+            raise ParameterError(
+                f"params of a {model} task must be a {cls_.__name__} or a "
+                f"dict, got {type(params).__name__}"
+            )
         if batches is not None:
             if isinstance(batches, bool) or int(batches) != batches or batches < 1:
                 raise ParameterError(f"batches must be an integer >= 1, got {batches!r}")
@@ -184,8 +195,16 @@ class Task:
         if isinstance(params, dict):
             params = make_params(model, params)
         canon = canonical_params(params)
-        return cls(task_key(model, canon, seed, batches), model, canon, int(seed),
-                   int(seed_index), dict(point or {}), batches, _slug(label))
+        return cls(
+            task_key(model, canon, seed, batches),
+            model,
+            canon,
+            int(seed),
+            int(seed_index),
+            dict(point or {}),
+            batches,
+            _slug(label),
+        )
 
     @property
     def file(self) -> str:
@@ -311,8 +330,14 @@ def execute(task: Task):
 
 
 #: Keys of the per-batch arrays in ``result.series`` (``batch_time``: EDMD only).
-BATCH_SERIES = ("batch_counts", "batch_moments", "batch_frames", "batch_collisions",
-                "batch_heatings", "batch_time")
+BATCH_SERIES = (
+    "batch_counts",
+    "batch_moments",
+    "batch_frames",
+    "batch_collisions",
+    "batch_heatings",
+    "batch_time",
+)
 
 
 def _batched_edmd(params, seed: int, nb: int):
@@ -326,8 +351,16 @@ def _batched_edmd(params, seed: int, nb: int):
 
     def mark(r):
         h, s = r.histogram, r.scalars
-        marks.append((h.counts.copy(), h.moments.copy(), h.frames, s["collisions_sampled"],
-                      s.get("heatings_sampled", 0), s["time_sampled"]))
+        marks.append(
+            (
+                h.counts.copy(),
+                h.moments.copy(),
+                h.frames,
+                s["collisions_sampled"],
+                s.get("heatings_sampled", 0),
+                s["time_sampled"],
+            )
+        )
 
     next_b = 1
     while sim.step():
@@ -355,8 +388,10 @@ def _replicated_meanfield(params, seed: int, nb: int):
     from granulargas.api.result import Result
 
     wall0 = time.perf_counter()
-    seeds = [int(s.generate_state(1, dtype=np.uint64)[0] >> np.uint64(1))
-             for s in np.random.SeedSequence(seed).spawn(nb)]
+    seeds = [
+        int(s.generate_state(1, dtype=np.uint64)[0] >> np.uint64(1))
+        for s in np.random.SeedSequence(seed).spawn(nb)
+    ]
     runs = [meanfield(params, seed=s) for s in seeds]
     hists = []
     for r in runs:
@@ -370,10 +405,15 @@ def _replicated_meanfield(params, seed: int, nb: int):
     q_pair = heatings / collisions if collisions > 0 else math.nan
     first = runs[0].scalars
     scalars = {
-        "q": 0.5 * q_pair, "q_pair": q_pair, "collisions": collisions, "heatings": heatings,
+        "q": 0.5 * q_pair,
+        "q_pair": q_pair,
+        "collisions": collisions,
+        "heatings": heatings,
         "temperature": hist.temperature,
-        "temperature_theory": first["temperature_theory"], "a2_theory": first["a2_theory"],
-        "replicas": nb, "replica_seeds": seeds,
+        "temperature_theory": first["temperature_theory"],
+        "a2_theory": first["a2_theory"],
+        "replicas": nb,
+        "replica_seeds": seeds,
         "wall_time_s": time.perf_counter() - wall0,
     }
     series = {
@@ -386,8 +426,14 @@ def _replicated_meanfield(params, seed: int, nb: int):
     out_params = {**params.to_dict(), "seed": seed, "replicas": nb}
     meta = dict(runs[0].meta)
     meta.update(wall_time_s=scalars["wall_time_s"], batches=nb)
-    return Result(kind="meanfield", params=out_params, scalars=scalars, histogram=hist,
-                  series=series, meta=meta)
+    return Result(
+        kind="meanfield",
+        params=out_params,
+        scalars=scalars,
+        histogram=hist,
+        series=series,
+        meta=meta,
+    )
 
 
 def summary_of(result) -> dict:

@@ -79,8 +79,9 @@ class Row:
     note: str = ""
 
     def __post_init__(self):
-        self.passes = bool(math.isfinite(self.ours) and abs(self.ours - self.reference)
-                           <= self.tolerance)
+        self.passes = bool(
+            math.isfinite(self.ours) and abs(self.ours - self.reference) <= self.tolerance
+        )
 
     def to_dict(self) -> dict:
         return dict(self.__dict__)
@@ -137,16 +138,40 @@ def check_hard_disk_equilibrium(settings: Settings) -> Outcome:
             rate.append(s["collision_rate"] / math.sqrt(s["temperature"]))
             a2.append(_sonine_a2(r.state["velocities"]))
         zref = theory.henderson_compressibility(phi)
-        rows.append(_compare(f"hard_disk_eos_phi{phi:g}", f"Z = PA/NT at phi = {phi:g}", zref,
-                             HENDERSON, z, 0.005 * zref,
-                             "elastic, periodic, N = 1000; Henderson within 0.5 % for phi <= 0.5"))
+        rows.append(
+            _compare(
+                f"hard_disk_eos_phi{phi:g}",
+                f"Z = PA/NT at phi = {phi:g}",
+                zref,
+                HENDERSON,
+                z,
+                0.005 * zref,
+                "elastic, periodic, N = 1000; Henderson within 0.5 % for phi <= 0.5",
+            )
+        )
         if phi == 0.1:
-            rows.append(_compare("enskog_rate_phi0.1", "collisions per disk per sqrt(T) time",
-                                 omega, ENSKOG, rate, 0.005 * omega,
-                                 "Enskog (molecular chaos) is within 0.5 % at phi = 0.1"))
-            rows.append(_compare("maxwellian_phi0.1", "Sonine a2 of the final velocities", 0.0,
-                                 "Maxwell-Boltzmann (equilibrium)", a2, 2.0 / n,
-                                 "fixed total energy shifts a2 by O(1/N)"))
+            rows.append(
+                _compare(
+                    "enskog_rate_phi0.1",
+                    "collisions per disk per sqrt(T) time",
+                    omega,
+                    ENSKOG,
+                    rate,
+                    0.005 * omega,
+                    "Enskog (molecular chaos) is within 0.5 % at phi = 0.1",
+                )
+            )
+            rows.append(
+                _compare(
+                    "maxwellian_phi0.1",
+                    "Sonine a2 of the final velocities",
+                    0.0,
+                    "Maxwell-Boltzmann (equilibrium)",
+                    a2,
+                    2.0 / n,
+                    "fixed total energy shifts a2 by O(1/N)",
+                )
+            )
         m, e = _mean_err(z)
         curve["phi"].append(phi)
         curve["z"].append(m)
@@ -164,14 +189,32 @@ def check_conservation(settings: Settings) -> Outcome:
     s = r.scalars
     e0 = s["kinetic_energy_initial"]
     drift = abs(s["kinetic_energy_final"] - e0) / e0
-    rows.append(Row("energy_conservation",
-                    f"relative energy drift over {c:.1e} elastic collisions", 0.0,
-                    "exact (elastic collisions)", drift, 0.0, 1e-10,
-                    "round-off only; tolerance 1e-10"))
+    rows.append(
+        Row(
+            "energy_conservation",
+            f"relative energy drift over {c:.1e} elastic collisions",
+            0.0,
+            "exact (elastic collisions)",
+            drift,
+            0.0,
+            1e-10,
+            "round-off only; tolerance 1e-10",
+        )
+    )
     v = r.state["velocities"]
     mom = float(np.hypot(*v.sum(axis=0)) / (v.shape[0] * math.sqrt(s["temperature_final"])))
-    rows.append(Row("momentum_conservation", "|P| / (N sqrt(T)) after the run", 0.0,
-                    "exact (periodic box)", mom, 0.0, 1e-10, "started at zero momentum"))
+    rows.append(
+        Row(
+            "momentum_conservation",
+            "|P| / (N sqrt(T)) after the run",
+            0.0,
+            "exact (periodic box)",
+            mom,
+            0.0,
+            1e-10,
+            "started at zero momentum",
+        )
+    )
     # Any: with mixed values the dicts would be dict[str, object], which no keyword accepts
     heated: tuple[tuple[str, dict[str, Any]], ...] = (
         ("boundary", dict(geometry="circle", heating="boundary", n=200, phi=0.1, eta=0.7)),
@@ -183,10 +226,18 @@ def check_conservation(settings: Settings) -> Outcome:
         ke_final = 0.5 * float(np.sum(r.state["velocities"] ** 2))  # lab frame
         change = ke_final - s["kinetic_energy_initial"]  # the initial momentum is zero
         balance = abs(change - (s["energy_injected"] - s["energy_dissipated"]))
-        rows.append(Row(f"energy_bookkeeping_{label}",
-                        "|dE - (injected - dissipated)| / injected", 0.0,
-                        "exact (every kick and collision accounted)",
-                        balance / s["energy_injected"], 0.0, 1e-10, f"{label} heating"))
+        rows.append(
+            Row(
+                f"energy_bookkeeping_{label}",
+                "|dE - (injected - dissipated)| / injected",
+                0.0,
+                "exact (every kick and collision accounted)",
+                balance / s["energy_injected"],
+                0.0,
+                1e-10,
+                f"{label} heating",
+            )
+        )
     return Outcome(rows)
 
 
@@ -217,8 +268,9 @@ def check_homogeneous_cooling(settings: Settings) -> Outcome:
     count = max(8, round(2 * settings.replicas * settings.scale))
     seeds = [settings.seed + k for k in range(count)]
     for seed in seeds:
-        p = gg.SimulationParams(n=n, phi=phi, eta=eta, warmup=0.0, collisions_per_disk=length,
-                                snapshots=60)
+        p = gg.SimulationParams(
+            n=n, phi=phi, eta=eta, warmup=0.0, collisions_per_disk=length, snapshots=60
+        )
         omega1 = enskog_collision_rate(n / p.box_area, p.radius, phi, 1.0)
         r = gg.simulate(p, seed=seed)
         coll = np.asarray(r.series["collisions"]) * 2.0 / n
@@ -233,15 +285,30 @@ def check_homogeneous_cooling(settings: Settings) -> Outcome:
         curves.append((np.concatenate([[0.0], t * omega1]), np.concatenate([[1.0], temp])))
     ref = (1 - eta * eta) * (1 + 3 * a2_hcs / 16)
     rows = [
-        _compare("haff_law", "cooling constant 4 d(T^-1/2)/dt / omega_1 (eta = 0.8)", ref, HAFF,
-                 kappa, 0.01 * ref, "N = 4000, phi = 0.02, 12 collisions per disk; 1 % "
-                 "for the Enskog rate and the Sonine approximation"),
-        _compare("hcs_a2", "Sonine a2 of the homogeneous cooling state (eta = 0.8)", a2_hcs, VNE,
-                 a2s, 0.005, "the first Sonine approximation is good to ~0.005 at eta = 0.8"),
+        _compare(
+            "haff_law",
+            "cooling constant 4 d(T^-1/2)/dt / omega_1 (eta = 0.8)",
+            ref,
+            HAFF,
+            kappa,
+            0.01 * ref,
+            "N = 4000, phi = 0.02, 12 collisions per disk; 1 % "
+            "for the Enskog rate and the Sonine approximation",
+        ),
+        _compare(
+            "hcs_a2",
+            "Sonine a2 of the homogeneous cooling state (eta = 0.8)",
+            a2_hcs,
+            VNE,
+            a2s,
+            0.005,
+            "the first Sonine approximation is good to ~0.005 at eta = 0.8",
+        ),
     ]
     t_theory = np.linspace(0.0, max(c[0][-1] for c in curves), 200)
-    return Outcome(rows, {"kind": "haff", "eta": eta, "ref": ref, "curves": curves,
-                          "t_theory": t_theory})
+    return Outcome(
+        rows, {"kind": "haff", "eta": eta, "ref": ref, "curves": curves, "t_theory": t_theory}
+    )
 
 
 def check_white_noise_driving(settings: Settings) -> Outcome:
@@ -252,15 +319,33 @@ def check_white_noise_driving(settings: Settings) -> Outcome:
     eta, kick = 0.8, 0.1
     a2s, eps = [], []
     for seed in settings.seeds():
-        r = gg.simulate(n=400, phi=0.05, eta=eta, heating="uniform", dt=0.5, kick=kick,
-                        collisions_per_disk=settings.length(150.0), seed=seed)
+        r = gg.simulate(
+            n=400,
+            phi=0.05,
+            eta=eta,
+            heating="uniform",
+            dt=0.5,
+            kick=kick,
+            collisions_per_disk=settings.length(150.0),
+            seed=seed,
+        )
         s = r.summary()
         a2s.append(s["a2"])
         eps.append(kick * kick / (2.0 * s["temperature"]))
     ref = hard_disk_sonine_a2(eta, float(np.mean(eps)))
-    return Outcome([_compare("white_noise_a2", "Sonine a2 under uniform heating (eta = 0.8)",
-                             ref, VNE + ", with the discrete-kick correction", a2s, 0.005,
-                             f"q >> 1; kick^2 / 2T = {np.mean(eps):.2g}")])
+    return Outcome(
+        [
+            _compare(
+                "white_noise_a2",
+                "Sonine a2 under uniform heating (eta = 0.8)",
+                ref,
+                VNE + ", with the discrete-kick correction",
+                a2s,
+                0.005,
+                f"q >> 1; kick^2 / 2T = {np.mean(eps):.2g}",
+            )
+        ]
+    )
 
 
 # -- mean-field model ------------------------------------------------------------------------
@@ -276,14 +361,28 @@ def check_meanfield(settings: Settings) -> Outcome:
         temps.append(r.scalars["temperature"])
         a2s.append(r.summary()["a2"])
     t_ref = steady_temperature(n, eta, q, 1.0)
-    return Outcome([
-        _compare("meanfield_temperature", "steady temperature, Maxwell kernel", t_ref,
-                 "exact balance of kicks and collisions (docs/meanfield.md)", temps, 0.0,
-                 f"N = {n}, eta = {eta}, q = {q}"),
-        _compare("meanfield_a2", "Sonine a2, Maxwell kernel", maxwell_a2(eta, q),
-                 "exact fourth-moment balance, N -> infinity (docs/meanfield.md)", a2s, 4.0 / n,
-                 "finite N: O(1/N)"),
-    ])
+    return Outcome(
+        [
+            _compare(
+                "meanfield_temperature",
+                "steady temperature, Maxwell kernel",
+                t_ref,
+                "exact balance of kicks and collisions (docs/meanfield.md)",
+                temps,
+                0.0,
+                f"N = {n}, eta = {eta}, q = {q}",
+            ),
+            _compare(
+                "meanfield_a2",
+                "Sonine a2, Maxwell kernel",
+                maxwell_a2(eta, q),
+                "exact fourth-moment balance, N -> infinity (docs/meanfield.md)",
+                a2s,
+                4.0 / n,
+                "finite N: O(1/N)",
+            ),
+        ]
+    )
 
 
 def check_q_scaling(settings: Settings) -> Outcome:
@@ -294,17 +393,40 @@ def check_q_scaling(settings: Settings) -> Outcome:
     points = [(100, 0.001), (100, 0.004), (200, 0.002), (400, 0.001), (400, 0.004)]
     x, q, q_err = [], [], []
     for n, phi in points:
-        s = gg.simulate(n=n, phi=phi, eta=0.9, geometry="circle", heating="boundary",
-                        collisions_per_disk=settings.length(100.0), seed=settings.seed).summary()
+        s = gg.simulate(
+            n=n,
+            phi=phi,
+            eta=0.9,
+            geometry="circle",
+            heating="boundary",
+            collisions_per_disk=settings.length(100.0),
+            seed=settings.seed,
+        ).summary()
         x.append(n * phi)
         q.append(s["q"])
         q_err.append(s["q"] * math.sqrt(1 / s["heatings_sampled"] + 1 / s["collisions_sampled"]))
     fit = fit_power_law(np.array(x), np.array(q), np.array(q_err))
-    row = Row("q_scaling", "exponent of q vs N phi (boundary heating, N phi <= 1.6)", -0.5,
-              "van Zon & MacKintosh, PRL 93, 038001 (2004)", fit.exponent, fit.exponent_err,
-              K_SIGMA * fit.exponent_err + 0.02, "counting errors; 0.02 for the fit window")
-    return Outcome([row], {"kind": "q_scaling", "x": x, "q": q, "q_err": q_err,
-                           "prefactor": fit.prefactor, "exponent": fit.exponent})
+    row = Row(
+        "q_scaling",
+        "exponent of q vs N phi (boundary heating, N phi <= 1.6)",
+        -0.5,
+        "van Zon & MacKintosh, PRL 93, 038001 (2004)",
+        fit.exponent,
+        fit.exponent_err,
+        K_SIGMA * fit.exponent_err + 0.02,
+        "counting errors; 0.02 for the fit window",
+    )
+    return Outcome(
+        [row],
+        {
+            "kind": "q_scaling",
+            "x": x,
+            "q": q,
+            "q_err": q_err,
+            "prefactor": fit.prefactor,
+            "exponent": fit.exponent,
+        },
+    )
 
 
 # -- interoperability ------------------------------------------------------------------------
@@ -319,8 +441,14 @@ def check_gsd_contact_value(settings: Settings) -> Outcome:
     from granulargas.io.gsd import read_gsd
 
     phi = 0.3
-    r = gg.simulate(n=2000, phi=phi, collisions_per_disk=settings.length(400.0), snapshots=200,
-                    warmup=20.0, seed=settings.seed)
+    r = gg.simulate(
+        n=2000,
+        phi=phi,
+        collisions_per_disk=settings.length(400.0),
+        snapshots=200,
+        warmup=20.0,
+        seed=settings.seed,
+    )
     with tempfile.TemporaryDirectory() as tmp:
         frames = read_gsd(gg.save(r, Path(tmp) / "gas.gsd"))
     sigma = frames[0]["diameters"][0]
@@ -332,9 +460,19 @@ def check_gsd_contact_value(settings: Settings) -> Outcome:
             rdf.compute(system=(box, frames[i]["positions"]), reset=False)
         contact.append(np.polyfit(rdf.bin_centers - sigma, rdf.rdf, 2)[-1])
     chi = theory.henderson_chi(phi)
-    return Outcome([_compare("gsd_freud_contact_value", "g(sigma+) from freud's RDF of our GSD",
-                             chi, HENDERSON, contact, 0.005 * chi,
-                             "10 blocks of frames; quadratic fit over sigma < r < 1.4 sigma")])
+    return Outcome(
+        [
+            _compare(
+                "gsd_freud_contact_value",
+                "g(sigma+) from freud's RDF of our GSD",
+                chi,
+                HENDERSON,
+                contact,
+                0.005 * chi,
+                "10 blocks of frames; quadratic fit over sigma < r < 1.4 sigma",
+            )
+        ]
+    )
 
 
 #: Every check, by name, in report order.

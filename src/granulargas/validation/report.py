@@ -62,8 +62,12 @@ def _load_cached(path: Path, settings: Settings) -> Outcome | None:
     return Outcome(rows, data.get("figure"))
 
 
-def run_validation(out_dir, settings: Settings, only: Iterable[str] | None = None,
-                   log: Callable[[str], None] | None = None) -> dict[str, Outcome]:
+def run_validation(
+    out_dir,
+    settings: Settings,
+    only: Iterable[str] | None = None,
+    log: Callable[[str], None] | None = None,
+) -> dict[str, Outcome]:
     """Run the checks (or read back those already done with the same settings).
 
     Parameters
@@ -103,9 +107,15 @@ def run_validation(out_dir, settings: Settings, only: Iterable[str] | None = Non
         t0 = time.perf_counter()
         outcome = CHECKS[name](settings)
         seconds = time.perf_counter() - t0
-        _write_json(path, {"settings": settings.__dict__, "seconds": seconds,
-                           "rows": [r.to_dict() for r in outcome.rows],
-                           "figure": outcome.figure})
+        _write_json(
+            path,
+            {
+                "settings": settings.__dict__,
+                "seconds": seconds,
+                "rows": [r.to_dict() for r in outcome.rows],
+                "figure": outcome.figure,
+            },
+        )
         verdict = "all pass" if all(r.passes for r in outcome.rows) else "SOME FAIL"
         log(f"  done  {name} ({seconds:.1f} s, {verdict})")
         outcomes[name] = outcome
@@ -139,26 +149,53 @@ def _figures(outcomes: dict[str, Outcome], out_dir: Path) -> dict[str, str]:
             phi = np.linspace(0.0, 0.45, 100)
             zh = [henderson_compressibility(float(x)) for x in phi]
             ax.plot(phi, zh, "k-", lw=1, label="Henderson (1975)")
-            ax.errorbar(fig_data["phi"], fig_data["z"], yerr=fig_data["z_err"], fmt="o",
-                        mfc="none", label="granulargas")
+            ax.errorbar(
+                fig_data["phi"],
+                fig_data["z"],
+                yerr=fig_data["z_err"],
+                fmt="o",
+                mfc="none",
+                label="granulargas",
+            )
             ax.set(xlabel=r"area fraction $\phi$", ylabel=r"$Z = PA/NT$")
         elif kind == "haff":
             for k, (tau, temp) in enumerate(fig_data["curves"]):
-                ax.loglog(np.asarray(tau)[1:], np.asarray(temp)[1:], "-", color="C0", lw=0.6,
-                          alpha=0.6, label="granulargas (replicas)" if k == 0 else None)
+                ax.loglog(
+                    np.asarray(tau)[1:],
+                    np.asarray(temp)[1:],
+                    "-",
+                    color="C0",
+                    lw=0.6,
+                    alpha=0.6,
+                    label="granulargas (replicas)" if k == 0 else None,
+                )
             tau = np.asarray(fig_data["t_theory"])[1:]
-            ax.loglog(tau, 1.0 / (1.0 + tau * fig_data["ref"] / 4.0) ** 2, "k--", lw=1,
-                      label="Haff's law, first Sonine")
-            ax.set(xlabel=r"$t\,\omega_1$ (Enskog rate at $T=1$)", ylabel="T",
-                   title=f"free cooling, eta = {fig_data['eta']}")
+            ax.loglog(
+                tau,
+                1.0 / (1.0 + tau * fig_data["ref"] / 4.0) ** 2,
+                "k--",
+                lw=1,
+                label="Haff's law, first Sonine",
+            )
+            ax.set(
+                xlabel=r"$t\,\omega_1$ (Enskog rate at $T=1$)",
+                ylabel="T",
+                title=f"free cooling, eta = {fig_data['eta']}",
+            )
         elif kind == "q_scaling":
             x = np.asarray(fig_data["x"])
-            ax.errorbar(x, fig_data["q"], yerr=fig_data["q_err"], fmt="s", mfc="none",
-                        label="granulargas")
+            ax.errorbar(
+                x, fig_data["q"], yerr=fig_data["q_err"], fmt="s", mfc="none", label="granulargas"
+            )
             xs = np.geomspace(x.min() * 0.8, x.max() * 1.25, 50)
-            ax.loglog(xs, fig_data["prefactor"] * xs ** fig_data["exponent"], "C1-", lw=1,
-                      label=f"fit, slope {fig_data['exponent']:.3f}")
-            ax.loglog(xs, fig_data["prefactor"] * xs ** -0.5, "k--", lw=1, label="slope -1/2")
+            ax.loglog(
+                xs,
+                fig_data["prefactor"] * xs ** fig_data["exponent"],
+                "C1-",
+                lw=1,
+                label=f"fit, slope {fig_data['exponent']:.3f}",
+            )
+            ax.loglog(xs, fig_data["prefactor"] * xs**-0.5, "k--", lw=1, label="slope -1/2")
             ax.set(xlabel=r"$N\phi$", ylabel="q (per particle)")
         ax.legend(frameon=False, fontsize=7)
         save_figure(fig, out_dir, f"validation_{name}", dpi=120)
@@ -166,8 +203,9 @@ def _figures(outcomes: dict[str, Outcome], out_dir: Path) -> dict[str, str]:
     return made
 
 
-def write_report(outcomes: dict[str, Outcome], out_dir, settings: Settings,
-                 wall_seconds: float | None = None) -> dict:
+def write_report(
+    outcomes: dict[str, Outcome], out_dir, settings: Settings, wall_seconds: float | None = None
+) -> dict:
     """Write ``VALIDATION.md``, ``validation.json`` and the figures; returns the JSON data."""
     from granulargas import __version__
 
@@ -185,8 +223,7 @@ def write_report(outcomes: dict[str, Outcome], out_dir, settings: Settings,
         "wall_time_s": wall_seconds,
         "passed": len(rows) - len(failed),
         "failed": len(failed),
-        "checks": [{"group": name, **r.to_dict()} for name, o in outcomes.items()
-                   for r in o.rows],
+        "checks": [{"group": name, **r.to_dict()} for name, o in outcomes.items() for r in o.rows],
     }
     _write_json(out_dir / "validation.json", data)
     lines = [
@@ -194,8 +231,8 @@ def write_report(outcomes: dict[str, Outcome], out_dir, settings: Settings,
         "",
         f"`granulargas validate --{settings.name}` (version {__version__}, {data['created']}):"
         f" **{data['passed']} of {len(rows)} checks pass**"
-        + (f", {len(failed)} fail: " + ", ".join(f"`{r.check}`" for r in failed) if failed
-           else "") + ".",
+        + (f", {len(failed)} fail: " + ", ".join(f"`{r.check}`" for r in failed) if failed else "")
+        + ".",
         "",
         f"Each comparison: our value with its one-sigma error ({settings.replicas} independent "
         "replicas unless the note says otherwise), the reference with its citation, and the "
@@ -206,8 +243,17 @@ def write_report(outcomes: dict[str, Outcome], out_dir, settings: Settings,
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
-        cells = [f"`{r.check}`", r.quantity, _fmt(r.reference), _fmt(r.ours), _fmt(r.error),
-                 _fmt(r.tolerance), "yes" if r.passes else "**NO**", r.citation, r.note]
+        cells = [
+            f"`{r.check}`",
+            r.quantity,
+            _fmt(r.reference),
+            _fmt(r.ours),
+            _fmt(r.error),
+            _fmt(r.tolerance),
+            "yes" if r.passes else "**NO**",
+            r.citation,
+            r.note,
+        ]
         lines.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
     lines.append("")
     for name, png in figures.items():
