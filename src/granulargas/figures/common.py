@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import os
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -29,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from granulargas.errors import ParameterError
+from granulargas.io.atomic import atomic_path
 from granulargas.sweep.runner import RunCache
 from granulargas.sweep.tasks import Task
 
@@ -229,13 +229,8 @@ def save_figure(fig, directory, name: str, dpi: int = 150) -> list[Path]:
     paths = [directory / f"{name}.png", directory / f"{name}.pdf"]
     for path, kw in zip(paths, ({"dpi": dpi}, {}), strict=True):
         # through a temporary and a rename: an interrupted reproduction leaves no cut-off figure
-        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-        try:
+        with atomic_path(path) as tmp:
             fig.savefig(tmp, format=path.suffix[1:], **kw)
-            os.replace(tmp, path)
-        finally:
-            if tmp.exists():
-                tmp.unlink()
     pyplot().close(fig)
     return paths
 

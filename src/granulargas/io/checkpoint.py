@@ -22,6 +22,7 @@ import h5py
 import numpy as np
 
 from granulargas.errors import ResultFileError
+from granulargas.io.atomic import atomic_path
 
 FORMAT = "granulargas-checkpoint"
 #: Version 2: any state dict (version 1 held the fields of a Simulation).
@@ -81,22 +82,16 @@ def save_checkpoint(state: dict[str, Any], path: str | os.PathLike) -> Path:
         If ``state`` holds something other than arrays, dicts and JSON-able values.
     """
     path = Path(path)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with h5py.File(tmp, "w", track_order=True) as f:
+        with atomic_path(path) as tmp, h5py.File(tmp, "w", track_order=True) as f:
             f.attrs["format"] = FORMAT
             f.attrs["format_version"] = FORMAT_VERSION
             _write_group(f.create_group("state", track_order=True), state, "state")
             f.attrs["complete"] = True
             f.flush()
             os.fsync(f.id.get_vfd_handle())
-        os.replace(tmp, path)
     except OSError as exc:
         raise ResultFileError(f"{path}: cannot write the checkpoint ({exc})") from exc
-    finally:
-        if tmp.exists():
-            tmp.unlink()
     return path
 
 

@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from granulargas.errors import ResultFileError
+from granulargas.io.atomic import atomic_path
 
 __all__ = ["read_gsd", "write_gsd"]
 
@@ -75,47 +76,48 @@ def write_gsd(result, path: str | os.PathLike) -> Path:
     n = pos.shape[1]
     diameter = np.full(n, 2.0 * float(p["radius"]), dtype=np.float32)
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
-        with gsd.hoomd.open(str(tmp), mode="w") as traj:
-            for k in range(pos.shape[0]):
-                frame = gsd.hoomd.Frame()
-                frame.configuration.step = k
-                frame.configuration.dimensions = 2
-                frame.configuration.box = [side, side, 0.0, 0.0, 0.0, 0.0]
-                frame.particles.N = n
-                frame.particles.types = [TYPE_NAME]
-                frame.particles.typeid = np.zeros(n, dtype=np.uint32)
-                xyz = np.zeros((n, 3), dtype=np.float32)
-                xyz[:, :2] = pos[k] + shift
-                # GSD stores float32: a disk just below L/2 can round onto the box's edge,
-                # which readers take as outside the box; it is the same point as -L/2.
-                half = np.float32(side) / np.float32(2.0)
-                xyz[:, :2][xyz[:, :2] >= half] -= np.float32(side)
-                frame.particles.position = xyz
-                v = np.zeros((n, 3), dtype=np.float32)
-                v[:, :2] = vel[k]
-                frame.particles.velocity = v
-                frame.particles.diameter = diameter
-                frame.log["granulargas/time"] = np.array([times[k]], dtype=np.float64)
-                if k == 0:
-                    frame.log["granulargas/box_radius"] = np.array(
-                        [float(p.get("box_radius", 0.0)) if p.get("geometry") == "circle" else 0.0]
-                    )
-                    text = json.dumps(p, default=str)
-                    frame.log["granulargas/params_json"] = np.frombuffer(
-                        text.encode(), dtype=np.uint8
-                    )
-                traj.append(frame)
-        # the gsd library creates files readable by their owner only; follow the umask instead
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+        with atomic_path(path) as tmp:
+            with gsd.hoomd.open(str(tmp), mode="w") as traj:
+                for k in range(pos.shape[0]):
+                    frame = gsd.hoomd.Frame()
+                    frame.configuration.step = k
+                    frame.configuration.dimensions = 2
+                    frame.configuration.box = [side, side, 0.0, 0.0, 0.0, 0.0]
+                    frame.particles.N = n
+                    frame.particles.types = [TYPE_NAME]
+                    frame.particles.typeid = np.zeros(n, dtype=np.uint32)
+                    xyz = np.zeros((n, 3), dtype=np.float32)
+                    xyz[:, :2] = pos[k] + shift
+                    # GSD stores float32: a disk just below L/2 can round onto the box's edge,
+                    # which readers take as outside the box; it is the same point as -L/2.
+                    half = np.float32(side) / np.float32(2.0)
+                    xyz[:, :2][xyz[:, :2] >= half] -= np.float32(side)
+                    frame.particles.position = xyz
+                    v = np.zeros((n, 3), dtype=np.float32)
+                    v[:, :2] = vel[k]
+                    frame.particles.velocity = v
+                    frame.particles.diameter = diameter
+                    frame.log["granulargas/time"] = np.array([times[k]], dtype=np.float64)
+                    if k == 0:
+                        frame.log["granulargas/box_radius"] = np.array(
+                            [
+                                float(p.get("box_radius", 0.0))
+                                if p.get("geometry") == "circle"
+                                else 0.0
+                            ]
+                        )
+                        text = json.dumps(p, default=str)
+                        frame.log["granulargas/params_json"] = np.frombuffer(
+                            text.encode(), dtype=np.uint8
+                        )
+                    traj.append(frame)
+            # the gsd library creates files readable by their owner only; follow the umask instead
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(tmp, 0o666 & ~umask)
+    except OSError as exc:
+        raise ResultFileError(f"{path}: cannot write the trajectory ({exc})") from exc
     return path
 
 

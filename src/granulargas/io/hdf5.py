@@ -27,6 +27,7 @@ from granulargas._core.sampling import MOMENT_NAMES
 from granulargas.api.histogram import VelocityHistogram
 from granulargas.api.result import Result
 from granulargas.errors import ResultFileError
+from granulargas.io.atomic import atomic_path
 
 FORMAT = "granulargas-result"
 FORMAT_VERSION = 1
@@ -63,10 +64,8 @@ def save(result: Result, path: str | os.PathLike) -> Path:
         full).
     """
     path = Path(path)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with h5py.File(tmp, "w") as f:
+        with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
             f.attrs["format"] = FORMAT
             f.attrs["format_version"] = FORMAT_VERSION
             f.attrs["kind"] = result.kind
@@ -94,12 +93,8 @@ def save(result: Result, path: str | os.PathLike) -> Path:
             f.attrs["complete"] = True
             f.flush()
             os.fsync(f.id.get_vfd_handle())
-        os.replace(tmp, path)
     except OSError as exc:
         raise ResultFileError(f"{path}: cannot write the result file ({exc})") from exc
-    finally:
-        if tmp.exists():
-            tmp.unlink()
     return path
 
 

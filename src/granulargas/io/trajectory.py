@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from granulargas.errors import ParameterError, ResultFileError
+from granulargas.io.atomic import atomic_path
 
 PROPERTIES = "species:S:1:pos:R:3:velo:R:3:radius:R:1"
 
@@ -92,12 +93,10 @@ def write_extxyz(result, path: str | os.PathLike, species: str = "D") -> Path:
     r = float(p["radius"])
     n = pos.shape[1]
     path = Path(path)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     lat = f"{lattice[0]:.15g} 0 0 0 {lattice[1]:.15g} 0 0 0 {lattice[2]:.15g}"
     org = " ".join(f"{x:.15g}" for x in origin)
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with open(tmp, "w") as f:
+        with atomic_path(path) as tmp, open(tmp, "w") as f:
             for k in range(pos.shape[0]):
                 f.write(f"{n}\n")
                 f.write(
@@ -117,12 +116,8 @@ def write_extxyz(result, path: str | os.PathLike, species: str = "D") -> Path:
                 )
                 lines = [species + " " + " ".join(f"{x:.15g}" for x in row) for row in block]
                 f.write("\n".join(lines) + "\n")
-        os.replace(tmp, path)
     except OSError as exc:
         raise ResultFileError(f"{path}: cannot write the trajectory ({exc})") from exc
-    finally:
-        if tmp.exists():
-            tmp.unlink()
     return path
 
 

@@ -17,12 +17,12 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import time
 from contextlib import contextmanager
 from pathlib import Path
 
 from granulargas.errors import ParameterError, ResultFileError
+from granulargas.io.atomic import atomic_write_text
 from granulargas.sweep.tasks import KEY_DIGITS, RUNS_DIR, Task
 
 __all__ = ["FAILED_DIR", "MANIFEST", "SUMMARY", "SweepDir"]
@@ -41,22 +41,6 @@ def _json_default(value):
     if isinstance(value, tuple):
         return list(value)
     raise TypeError(f"cannot store {type(value).__name__} in JSON")
-
-
-def atomic_write_text(path: Path, text: str) -> Path:
-    """Write ``text`` to ``path`` through a temporary file and a rename."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        with open(tmp, "w", encoding="utf-8", newline="") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return path
 
 
 def _is_key(stem: str) -> bool:

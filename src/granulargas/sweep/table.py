@@ -131,7 +131,7 @@ def to_csv(rows: list[dict]) -> str:
 
 def write_summary(sweep_dir: SweepDir, rows: list[dict]):
     """Write ``summary.csv`` atomically; returns its path."""
-    from granulargas.sweep.store import atomic_write_text
+    from granulargas.io.atomic import atomic_write_text
 
     return atomic_write_text(sweep_dir.summary_path, to_csv(rows))
 

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from granulargas.io.atomic import atomic_write_text
 from granulargas.validation.checks import CHECKS, Outcome, Row, Settings
 
 __all__ = ["run_validation", "write_report"]
@@ -35,13 +36,7 @@ def _plain(value):
 
 
 def _write_json(path: Path, data) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        tmp.write_text(json.dumps(_plain(data), indent=1, allow_nan=True))
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    atomic_write_text(path, json.dumps(_plain(data), indent=1, allow_nan=True))
 
 
 def _load_cached(path: Path, settings: Settings) -> Outcome | None:
