@@ -8,6 +8,7 @@ import pytest
 from granulargas._core import layout as L
 from granulargas.api.engine import Engine, StallError, enskog_collision_rate
 from granulargas.api.params import SimulationParams
+from granulargas.errors import ParameterError
 
 
 def _engine(seed=1, **kw):
@@ -156,3 +157,17 @@ def test_dense_systems_are_placed_on_a_melted_lattice(geometry, phi):
 def test_placement_is_reproducible():
     a, b = _engine(seed=3, n=200, phi=0.3), _engine(seed=3, n=200, phi=0.3)
     assert np.array_equal(a.pos, b.pos)
+
+
+def test_enable_trace_records_events_until_full_and_checks_capacity():
+    p = SimulationParams(n=50, phi=0.2, eta=0.9)
+    e = Engine.create(p, np.random.default_rng(4))
+    with pytest.raises(ParameterError, match="capacity"):
+        e.enable_trace(0)
+    e.enable_trace(40)
+    assert e.run_until() == L.S_TRACE_FULL
+    assert e.counter(L.C_TRACE) == 40
+    assert np.all(e.trace[:, 1] == L.KIND_PAIR)  # periodic box: pair events only
+    assert np.all(e.trace[:, 2] < e.trace[:, 3])
+    assert np.all(np.diff(e.trace[:, 0]) >= 0)
+    assert e.counter(L.C_COLLISIONS) == 40

@@ -22,8 +22,7 @@ N_EVENTS = 150
 def _engine_trace(params, pos, vel, tc, n_events):
     e = Engine.create(params, np.random.default_rng(0), positions=pos, velocities=vel)
     e.fpar[L.F_TC] = tc
-    e.ipar[L.I_TRACE] = 1
-    e.trace = np.zeros((n_events, 4))
+    e.enable_trace(n_events)
     e.run_until()  # returns when the trace buffer is full
     return e
 
@@ -78,8 +77,7 @@ def test_boundary_heating_matches_reference_with_the_same_kicks():
                         wall_kick=lambda i, n_hat: kick * abs(stream.standard_normal()))
     e = Engine.create(params, np.random.default_rng(1), positions=pos, velocities=vel)
     e.fpar[L.F_TC] = 0.0
-    e.ipar[L.I_TRACE] = 1
-    e.trace = np.zeros((N_EVENTS, 4))
+    e.enable_trace(N_EVENTS)
     e.run_until()
     ev = ref["events"]
     assert np.count_nonzero(ev[:, 1] == 1) > 10  # the comparison does exercise the wall
@@ -102,8 +100,7 @@ def test_heating_step_shortcut_equals_rebuilding_every_prediction(fraction):
     plain = Engine.create(params.replace(heating="none", dt=None, fraction=1.0),
                           np.random.default_rng(0), positions=pos, velocities=vel)
     plain.fpar[L.F_TC] = 0.0
-    plain.ipar[L.I_TRACE] = 1
-    plain.trace = np.zeros((n_events + 1, 4))
+    plain.enable_trace(n_events + 1)
     rng = np.random.default_rng(0)  # the stream the fast engine's kicks came from
     perm = np.arange(n)
     t_heat = dt

@@ -8,7 +8,7 @@ re-deriving it from its (rounded) position, so that cell membership is always co
 
 import numba as nb
 
-from granulargas._core.layout import PI_CELL, PI_NEXT, PI_PREV
+from granulargas._core import layout as L
 
 
 @nb.njit(cache=True, inline="always")
@@ -23,21 +23,59 @@ def cell_of(x, y, origin, inv_w, m):
 @nb.njit(cache=True, inline="always")
 def cell_insert(pi, head, i, c):
     first = head[c]
-    pi[i, PI_CELL] = c
-    pi[i, PI_PREV] = -1
-    pi[i, PI_NEXT] = first
+    pi[i, L.PI_CELL] = c
+    pi[i, L.PI_PREV] = -1
+    pi[i, L.PI_NEXT] = first
     if first >= 0:
-        pi[first, PI_PREV] = i
+        pi[first, L.PI_PREV] = i
     head[c] = i
 
 
 @nb.njit(cache=True, inline="always")
 def cell_remove(pi, head, i):
-    p = pi[i, PI_PREV]
-    nx = pi[i, PI_NEXT]
+    p = pi[i, L.PI_PREV]
+    nx = pi[i, L.PI_NEXT]
     if p >= 0:
-        pi[p, PI_NEXT] = nx
+        pi[p, L.PI_NEXT] = nx
     else:
-        head[pi[i, PI_CELL]] = nx
+        head[pi[i, L.PI_CELL]] = nx
     if nx >= 0:
-        pi[nx, PI_PREV] = p
+        pi[nx, L.PI_PREV] = p
+
+
+@nb.njit(cache=True)
+def move_cell(i, code, pf, pi, head, fpar, ipar):
+    """Put disk i into the cell beyond face ``code``, wrapping its position in the periodic box.
+
+    ``code``: 0 = +x, 1 = -x, 2 = +y, 3 = -y (as stored in ``PI_CROSS``).
+    """
+    m = ipar[L.I_M]
+    c = pi[i, L.PI_CELL]
+    cx = c % m
+    cy = c // m
+    box = fpar[L.F_BOX]
+    periodic = ipar[L.I_GEOM] == L.GEOM_PERIODIC
+    if code == 0:
+        cx += 1
+        if cx == m:
+            cx = 0
+            pf[i, L.PF_X] -= box
+    elif code == 1:
+        cx -= 1
+        if cx < 0:
+            cx = m - 1
+            pf[i, L.PF_X] += box
+    elif code == 2:
+        cy += 1
+        if cy == m:
+            cy = 0
+            pf[i, L.PF_Y] -= box
+    else:
+        cy -= 1
+        if cy < 0:
+            cy = m - 1
+            pf[i, L.PF_Y] += box
+    if not periodic and (cx < 0 or cx >= m or cy < 0 or cy >= m):
+        return  # cannot happen: the wall is hit first; kept as a guard against round-off
+    cell_remove(pi, head, i)
+    cell_insert(pi, head, i, cx + m * cy)

@@ -48,14 +48,25 @@ def wall_contact_time(x, y, vx, vy, rwall2):
 
 
 @nb.njit(cache=True, inline="always")
-def normal_impulse(dx, dy, dvx, dvy, restitution):
-    """Eq. (1) of the paper: the velocity change of disk i along the unit normal.
+def contact_normal(dx, dy, dvx, dvy):
+    """Unit normal r̂ = (dx, dy) / |(dx, dy)| and normal relative speed gn = (v_i - v_j)·r̂.
 
-    Returns ``(nx, ny, s)`` with r̂ = (nx, ny) and v_i' = v_i - s r̂, v_j' = v_j + s r̂, where
-    s = (1 + e)/2 (v_i - v_j)·r̂. ``s`` is negative for an approaching pair.
+    ``(dx, dy)`` is r_i - r_j at contact and ``(dvx, dvy)`` is v_i - v_j; ``gn`` is negative
+    for an approaching pair.
     """
     inv = 1.0 / math.sqrt(dx * dx + dy * dy)
     nx = dx * inv
     ny = dy * inv
-    gn = dvx * nx + dvy * ny
+    return nx, ny, dvx * nx + dvy * ny
+
+
+@nb.njit(cache=True, inline="always")
+def normal_impulse(dx, dy, dvx, dvy, restitution):
+    """Eq. (1) of the paper: the velocity change of disk i along the unit normal.
+
+    Returns ``(nx, ny, s, gn)``: r̂ = (nx, ny), the normal relative speed gn = (v_i - v_j)·r̂
+    (negative for an approaching pair), and s = (1 + e)/2 gn, so that v_i' = v_i - s r̂ and
+    v_j' = v_j + s r̂.
+    """
+    nx, ny, gn = contact_normal(dx, dy, dvx, dvy)
     return nx, ny, 0.5 * (1.0 + restitution) * gn, gn

@@ -8,31 +8,10 @@ of cells that has just become adjacent needs scanning, the rest of the old predi
 
 import numba as nb
 
-from granulargas._core.collision import INF, pair_contact_time, wall_contact_time
-from granulargas._core.layout import (
-    F_BOX,
-    F_CELL_W,
-    F_ORIGIN,
-    F_RADIUS,
-    GEOM_CIRCLE,
-    GEOM_PERIODIC,
-    I_GEOM,
-    I_M,
-    PF_CAND_T,
-    PF_CROSS_T,
-    PF_TLOC,
-    PF_VX,
-    PF_VY,
-    PF_WALL_T,
-    PF_X,
-    PF_Y,
-    PI_CAND_C,
-    PI_CAND_P,
-    PI_CELL,
-    PI_COUNT,
-    PI_CROSS,
-    PI_NEXT,
-)
+from granulargas._core import layout as L
+from granulargas._core.collision import INF
+from granulargas._core.interactions import pair_predict
+from granulargas._core.walls import wall_predict
 
 
 @nb.njit(cache=True, inline="always")
@@ -66,91 +45,91 @@ def scan_cell(i, c, shx, shy, t, xi, yi, vxi, vyi, pf, pi, head, diam2, best_t, 
     k = head[c]
     while k >= 0:
         if k != i:
-            dtk = t - pf[k, PF_TLOC]
-            vxk = pf[k, PF_VX]
-            vyk = pf[k, PF_VY]
-            dx = xi - (pf[k, PF_X] + vxk * dtk + shx)
-            dy = yi - (pf[k, PF_Y] + vyk * dtk + shy)
-            tc = t + pair_contact_time(dx, dy, vxi - vxk, vyi - vyk, diam2)
+            dtk = t - pf[k, L.PF_TLOC]
+            vxk = pf[k, L.PF_VX]
+            vyk = pf[k, L.PF_VY]
+            dx = xi - (pf[k, L.PF_X] + vxk * dtk + shx)
+            dy = yi - (pf[k, L.PF_Y] + vyk * dtk + shy)
+            tc = t + pair_predict(dx, dy, vxi - vxk, vyi - vyk, diam2)
             if tc < best_t:
                 best_t = tc
                 best_p = k
-        k = pi[k, PI_NEXT]
+        k = pi[k, L.PI_NEXT]
     return best_t, best_p
 
 
 @nb.njit(cache=True, inline="always")
 def _store_candidate(i, best_t, best_p, pf, pi):
-    pf[i, PF_CAND_T] = best_t
-    pi[i, PI_CAND_P] = best_p
-    pi[i, PI_CAND_C] = pi[best_p, PI_COUNT] if best_p >= 0 else 0
+    pf[i, L.PF_CAND_T] = best_t
+    pi[i, L.PI_CAND_P] = best_p
+    pi[i, L.PI_CAND_C] = pi[best_p, L.PI_COUNT] if best_p >= 0 else 0
 
 
 @nb.njit(cache=True, inline="always")
 def predict_crossing(i, t, pf, pi, fpar, ipar):
     """Next time disk i (at its local time t) leaves its cell, and through which face."""
-    m = ipar[I_M]
-    periodic = ipar[I_GEOM] == GEOM_PERIODIC
-    w = fpar[F_CELL_W]
-    o = fpar[F_ORIGIN]
-    c = pi[i, PI_CELL]
+    m = ipar[L.I_M]
+    periodic = ipar[L.I_GEOM] == L.GEOM_PERIODIC
+    w = fpar[L.F_CELL_W]
+    o = fpar[L.F_ORIGIN]
+    c = pi[i, L.PI_CELL]
     cx = c % m
     cy = c // m
-    vx = pf[i, PF_VX]
-    vy = pf[i, PF_VY]
+    vx = pf[i, L.PF_VX]
+    vy = pf[i, L.PF_VY]
     tx = INF
     cdx = -1
     if vx > 0.0:
         if periodic or cx + 1 < m:
-            tx = (o + (cx + 1) * w - pf[i, PF_X]) / vx
+            tx = (o + (cx + 1) * w - pf[i, L.PF_X]) / vx
             cdx = 0
     elif vx < 0.0:
         if periodic or cx > 0:
-            tx = (o + cx * w - pf[i, PF_X]) / vx
+            tx = (o + cx * w - pf[i, L.PF_X]) / vx
             cdx = 1
     ty = INF
     cdy = -1
     if vy > 0.0:
         if periodic or cy + 1 < m:
-            ty = (o + (cy + 1) * w - pf[i, PF_Y]) / vy
+            ty = (o + (cy + 1) * w - pf[i, L.PF_Y]) / vy
             cdy = 2
     elif vy < 0.0:
         if periodic or cy > 0:
-            ty = (o + cy * w - pf[i, PF_Y]) / vy
+            ty = (o + cy * w - pf[i, L.PF_Y]) / vy
             cdy = 3
     if ty < tx:
         tx = ty
         cdx = cdy
     if tx < 0.0:
         tx = 0.0  # round-off put the centre a hair past the face: cross now
-    pf[i, PF_CROSS_T] = t + tx
-    pi[i, PI_CROSS] = cdx
+    pf[i, L.PF_CROSS_T] = t + tx
+    pi[i, L.PI_CROSS] = cdx
 
 
 @nb.njit(cache=True, inline="always")
 def event_time(i, pf):
-    t = pf[i, PF_CAND_T]
-    if pf[i, PF_CROSS_T] < t:
-        t = pf[i, PF_CROSS_T]
-    if pf[i, PF_WALL_T] < t:
-        t = pf[i, PF_WALL_T]
+    t = pf[i, L.PF_CAND_T]
+    if pf[i, L.PF_CROSS_T] < t:
+        t = pf[i, L.PF_CROSS_T]
+    if pf[i, L.PF_WALL_T] < t:
+        t = pf[i, L.PF_WALL_T]
     return t
 
 
 @nb.njit(cache=True)
 def predict(i, pf, pi, head, ev_t, fpar, ipar):
     """Recompute every part of disk i's next event from scratch (i must be at its local time)."""
-    t = pf[i, PF_TLOC]
-    m = ipar[I_M]
-    periodic = ipar[I_GEOM] == GEOM_PERIODIC
-    box = fpar[F_BOX]
-    r = fpar[F_RADIUS]
+    t = pf[i, L.PF_TLOC]
+    m = ipar[L.I_M]
+    periodic = ipar[L.I_GEOM] == L.GEOM_PERIODIC
+    box = fpar[L.F_BOX]
+    r = fpar[L.F_RADIUS]
     diam2 = 4.0 * r * r
-    xi = pf[i, PF_X]
-    yi = pf[i, PF_Y]
-    vxi = pf[i, PF_VX]
-    vyi = pf[i, PF_VY]
-    c = pi[i, PI_CELL]
+    xi = pf[i, L.PF_X]
+    yi = pf[i, L.PF_Y]
+    vxi = pf[i, L.PF_VX]
+    vyi = pf[i, L.PF_VY]
+    c = pi[i, L.PI_CELL]
     cx = c % m
     cy = c // m
     best_t = INF
@@ -165,11 +144,7 @@ def predict(i, pf, pi, head, ev_t, fpar, ipar):
                 )
     _store_candidate(i, best_t, best_p, pf, pi)
     predict_crossing(i, t, pf, pi, fpar, ipar)
-    if ipar[I_GEOM] == GEOM_CIRCLE:
-        rw = box - r
-        pf[i, PF_WALL_T] = t + wall_contact_time(xi, yi, vxi, vyi, rw * rw)
-    else:
-        pf[i, PF_WALL_T] = INF
+    pf[i, L.PF_WALL_T] = wall_predict(t, xi, yi, vxi, vyi, fpar, ipar)
     ev_t[i] = event_time(i, pf)
 
 
@@ -181,24 +156,24 @@ def rescan_after_crossing(i, code, pf, pi, head, ev_t, fpar, ipar):
     candidate went stale (its partner changed velocity), in which case the full prediction is
     redone: the stale candidate may have hidden the true next contact among the old cells.
     """
-    p = pi[i, PI_CAND_P]
-    if p >= 0 and pi[p, PI_COUNT] != pi[i, PI_CAND_C]:
+    p = pi[i, L.PI_CAND_P]
+    if p >= 0 and pi[p, L.PI_COUNT] != pi[i, L.PI_CAND_C]:
         predict(i, pf, pi, head, ev_t, fpar, ipar)
         return
-    t = pf[i, PF_TLOC]
-    m = ipar[I_M]
-    periodic = ipar[I_GEOM] == GEOM_PERIODIC
-    box = fpar[F_BOX]
-    r = fpar[F_RADIUS]
+    t = pf[i, L.PF_TLOC]
+    m = ipar[L.I_M]
+    periodic = ipar[L.I_GEOM] == L.GEOM_PERIODIC
+    box = fpar[L.F_BOX]
+    r = fpar[L.F_RADIUS]
     diam2 = 4.0 * r * r
-    xi = pf[i, PF_X]
-    yi = pf[i, PF_Y]
-    vxi = pf[i, PF_VX]
-    vyi = pf[i, PF_VY]
-    c = pi[i, PI_CELL]
+    xi = pf[i, L.PF_X]
+    yi = pf[i, L.PF_Y]
+    vxi = pf[i, L.PF_VX]
+    vyi = pf[i, L.PF_VY]
+    c = pi[i, L.PI_CELL]
     cx = c % m
     cy = c // m
-    best_t = pf[i, PF_CAND_T]
+    best_t = pf[i, L.PF_CAND_T]
     best_p = p
     for s in range(-1, 2):
         if code == 0:
@@ -231,28 +206,28 @@ def predict_all_before(horizon, pf, pi, head, ev_t, fpar, ipar):
     scheduled at all. Every disk must be at the current local time.
     """
     n = pf.shape[0]
-    m = ipar[I_M]
-    periodic = ipar[I_GEOM] == GEOM_PERIODIC
-    box = fpar[F_BOX]
-    r = fpar[F_RADIUS]
+    m = ipar[L.I_M]
+    periodic = ipar[L.I_GEOM] == L.GEOM_PERIODIC
+    box = fpar[L.F_BOX]
+    r = fpar[L.F_RADIUS]
     diam2 = 4.0 * r * r
     for i in range(n):
-        pf[i, PF_CAND_T] = INF
-        pi[i, PI_CAND_P] = -1
+        pf[i, L.PF_CAND_T] = INF
+        pi[i, L.PI_CAND_P] = -1
     for c in range(m * m):
         cx = c % m
         cy = c // m
         i = head[c]
         while i >= 0:
-            t = pf[i, PF_TLOC]
-            xi = pf[i, PF_X]
-            yi = pf[i, PF_Y]
-            vxi = pf[i, PF_VX]
-            vyi = pf[i, PF_VY]
+            t = pf[i, L.PF_TLOC]
+            xi = pf[i, L.PF_X]
+            yi = pf[i, L.PF_Y]
+            vxi = pf[i, L.PF_VX]
+            vyi = pf[i, L.PF_VY]
             # the rest of the own cell, then the cells E, NE, N, NW: each pair exactly once
             for s in range(5):
                 if s == 0:
-                    k = pi[i, PI_NEXT]
+                    k = pi[i, L.PI_NEXT]
                     shx = 0.0
                     shy = 0.0
                 else:
@@ -263,32 +238,28 @@ def predict_all_before(horizon, pf, pi, head, ev_t, fpar, ipar):
                         continue
                     k = head[nc]
                 while k >= 0:
-                    dtk = t - pf[k, PF_TLOC]
-                    vxk = pf[k, PF_VX]
-                    vyk = pf[k, PF_VY]
-                    ddx = xi - (pf[k, PF_X] + vxk * dtk + shx)
-                    ddy = yi - (pf[k, PF_Y] + vyk * dtk + shy)
-                    tc = t + pair_contact_time(ddx, ddy, vxi - vxk, vyi - vyk, diam2)
+                    dtk = t - pf[k, L.PF_TLOC]
+                    vxk = pf[k, L.PF_VX]
+                    vyk = pf[k, L.PF_VY]
+                    ddx = xi - (pf[k, L.PF_X] + vxk * dtk + shx)
+                    ddy = yi - (pf[k, L.PF_Y] + vyk * dtk + shy)
+                    tc = t + pair_predict(ddx, ddy, vxi - vxk, vyi - vyk, diam2)
                     if tc < horizon:
-                        if tc < pf[i, PF_CAND_T]:
-                            pf[i, PF_CAND_T] = tc
-                            pi[i, PI_CAND_P] = k
-                        if tc < pf[k, PF_CAND_T]:
-                            pf[k, PF_CAND_T] = tc
-                            pi[k, PI_CAND_P] = i
-                    k = pi[k, PI_NEXT]
-            i = pi[i, PI_NEXT]
+                        if tc < pf[i, L.PF_CAND_T]:
+                            pf[i, L.PF_CAND_T] = tc
+                            pi[i, L.PI_CAND_P] = k
+                        if tc < pf[k, L.PF_CAND_T]:
+                            pf[k, L.PF_CAND_T] = tc
+                            pi[k, L.PI_CAND_P] = i
+                    k = pi[k, L.PI_NEXT]
+            i = pi[i, L.PI_NEXT]
     for i in range(n):
-        p = pi[i, PI_CAND_P]
-        pi[i, PI_CAND_C] = pi[p, PI_COUNT] if p >= 0 else 0
-        predict_crossing(i, pf[i, PF_TLOC], pf, pi, fpar, ipar)
-        if pf[i, PF_CROSS_T] >= horizon:
-            pf[i, PF_CROSS_T] = INF
-            pi[i, PI_CROSS] = -1
-        if ipar[I_GEOM] == GEOM_CIRCLE:
-            rw = box - r
-            pf[i, PF_WALL_T] = pf[i, PF_TLOC] + wall_contact_time(
-                pf[i, PF_X], pf[i, PF_Y], pf[i, PF_VX], pf[i, PF_VY], rw * rw)
-        else:
-            pf[i, PF_WALL_T] = INF
+        p = pi[i, L.PI_CAND_P]
+        pi[i, L.PI_CAND_C] = pi[p, L.PI_COUNT] if p >= 0 else 0
+        predict_crossing(i, pf[i, L.PF_TLOC], pf, pi, fpar, ipar)
+        if pf[i, L.PF_CROSS_T] >= horizon:
+            pf[i, L.PF_CROSS_T] = INF
+            pi[i, L.PI_CROSS] = -1
+        pf[i, L.PF_WALL_T] = wall_predict(pf[i, L.PF_TLOC], pf[i, L.PF_X], pf[i, L.PF_Y],
+                                          pf[i, L.PF_VX], pf[i, L.PF_VY], fpar, ipar)
         ev_t[i] = event_time(i, pf)

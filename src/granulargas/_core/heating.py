@@ -4,18 +4,7 @@ import math
 
 import numba as nb
 
-from granulargas._core.layout import (
-    A_INJECTED,
-    A_KE,
-    A_PX,
-    A_PY,
-    PF_TLOC,
-    PF_VX,
-    PF_VY,
-    PF_X,
-    PF_Y,
-    PI_COUNT,
-)
+from granulargas._core import layout as L
 
 
 @nb.njit(cache=True)
@@ -53,22 +42,22 @@ def uniform_kicks(idx, k, t, pf, pi, kick_buf, kick_std, acc, rng):
     de = 0.0
     for a in range(k):
         i = idx[a]
-        dt = t - pf[i, PF_TLOC]
-        pf[i, PF_X] += pf[i, PF_VX] * dt
-        pf[i, PF_Y] += pf[i, PF_VY] * dt
-        pf[i, PF_TLOC] = t
-        vx = pf[i, PF_VX]
-        vy = pf[i, PF_VY]
+        dt = t - pf[i, L.PF_TLOC]
+        pf[i, L.PF_X] += pf[i, L.PF_VX] * dt
+        pf[i, L.PF_Y] += pf[i, L.PF_VY] * dt
+        pf[i, L.PF_TLOC] = t
+        vx = pf[i, L.PF_VX]
+        vy = pf[i, L.PF_VY]
         nvx = vx + kick_buf[a, 0] - mx
         nvy = vy + kick_buf[a, 1] - my
         de += 0.5 * (nvx * nvx + nvy * nvy - vx * vx - vy * vy)
-        acc[A_PX] += nvx - vx
-        acc[A_PY] += nvy - vy
-        pf[i, PF_VX] = nvx
-        pf[i, PF_VY] = nvy
-        pi[i, PI_COUNT] += 1
-    acc[A_KE] += de
-    acc[A_INJECTED] += de
+        acc[L.A_PX] += nvx - vx
+        acc[L.A_PY] += nvy - vy
+        pf[i, L.PF_VX] = nvx
+        pf[i, L.PF_VY] = nvy
+        pi[i, L.PI_COUNT] += 1
+    acc[L.A_KE] += de
+    acc[L.A_INJECTED] += de
 
 
 @nb.njit(cache=True, inline="always")

@@ -100,6 +100,7 @@ S_COLLISIONS = 1  # reached the collision target
 S_BUDGET = 2  # event budget of this call used up
 S_TRACE_FULL = 3
 S_STALL = 4
+S_NONE = -1  # returned by an event handler to the loop: carry on
 
 KIND_PAIR = 0
 KIND_WALL = 1

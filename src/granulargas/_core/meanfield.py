@@ -36,7 +36,7 @@ centre-of-mass velocity) every ``bound_every`` collisions, at fixed collision co
 random stream does not depend on how a run is cut into chunks. ``B`` only changes when the state
 changes, so within the selection of one collision every candidate sees the same ``B`` and the
 accepted pair has probability exactly proportional to ``|g|``. Rejected candidates change nothing
-and are counted separately (``I_CANDIDATES``).
+and are counted separately (``IST_CANDIDATES``).
 
 Random numbers
 --------------
@@ -65,7 +65,7 @@ Every guard against an index reaching ``n`` through rounding is kept although ``
 
 Sampling
 --------
-A frame is taken just *before* the collision whose zero-based number equals ``I_NEXT_SAMPLE``,
+A frame is taken just *before* the collision whose zero-based number equals ``IST_NEXT_SAMPLE``,
 i.e. after all heatings that followed the previous collision. Read as a continuous-time process
 (collisions and heatings as independent Poisson streams), this is a Poisson sampling instant, so
 frame averages are time averages (PASTA); for the Maxwell kernel the frame-averaged centre-of-mass
@@ -80,30 +80,31 @@ from granulargas._core import sampling as _s
 KERNEL_MAXWELL = 0
 KERNEL_HARD_DISK = 1
 
-# Layout of the int64 state vector ``istate``.
-I_COLLISIONS = 0  # pair collisions performed (accepted ones only)
-I_HEATINGS = 1  # heating kicks performed
-I_CANDIDATES = 2  # hard-disk kernel: candidate pairs examined (accepted + rejected)
-I_FRAMES = 3  # sampling frames taken (rows of ``series`` filled)
-I_NEXT_SAMPLE = 4  # collision count at which the next frame is taken; < 0: not sampling
-I_NEXT_BOUND = 5  # collision count at which the hard-disk speed bound is recomputed
+# Layout of the int64 state vector ``istate`` (IST_), the float64 state vector ``fstate``
+# (FST_) and the per-frame ``series`` (SER_). The prefixes name the arrays, and differ from the
+# event-driven engine's tables (granulargas._core.layout) on purpose.
+IST_COLLISIONS = 0  # pair collisions performed (accepted ones only)
+IST_HEATINGS = 1  # heating kicks performed
+IST_CANDIDATES = 2  # hard-disk kernel: candidate pairs examined (accepted + rejected)
+IST_FRAMES = 3  # sampling frames taken (rows of ``series`` filled)
+IST_NEXT_SAMPLE = 4  # collision count at which the next frame is taken; < 0: not sampling
+IST_NEXT_BOUND = 5  # collision count at which the hard-disk speed bound is recomputed
 N_ISTATE = 6
 
-# Layout of the float64 state vector ``fstate``.
-F_PX = 0  # total momentum, maintained incrementally (only kicks change it)
-F_PY = 1
-F_CX = 2  # reference velocity c of the hard-disk speed bound
-F_CY = 3
-F_S2 = 4  # S^2: upper bound on |v_k - c|^2 for every particle k
-F_INJECTED = 5  # energy injected by kicks, centre-of-mass frame
-F_DISSIPATED = 6  # energy lost in collisions (the same in every frame)
+FST_PX = 0  # total momentum, maintained incrementally (only kicks change it)
+FST_PY = 1
+FST_CX = 2  # reference velocity c of the hard-disk speed bound
+FST_CY = 3
+FST_S2 = 4  # S^2: upper bound on |v_k - c|^2 for every particle k
+FST_INJECTED = 5  # energy injected by kicks, centre-of-mass frame
+FST_DISSIPATED = 6  # energy lost in collisions (the same in every frame)
 N_FSTATE = 7
 
-# Columns of the float64 ``series`` array (one row per sampling frame).
-S_COLLISIONS = 0
-S_HEATINGS = 1
-S_KINETIC_ENERGY = 2  # centre-of-mass kinetic energy at the frame
-S_SUM_V4 = 3  # sum over particles of |v - V|^4 at the frame
+# ``series``: one row per sampling frame
+SER_COLLISIONS = 0
+SER_HEATINGS = 1
+SER_KINETIC_ENERGY = 2  # centre-of-mass kinetic energy at the frame
+SER_SUM_V4 = 3  # sum over particles of |v - V|^4 at the frame
 N_SERIES = 4
 
 # The event uniform is reused for an index only if the probability of that event kind is at
@@ -133,11 +134,11 @@ def init_state(vel, istate, fstate, next_sample, bound_every):
     for i in range(n):
         px += vel[i, 0]
         py += vel[i, 1]
-    fstate[F_PX] = px
-    fstate[F_PY] = py
-    istate[I_NEXT_SAMPLE] = next_sample
+    fstate[FST_PX] = px
+    fstate[FST_PY] = py
+    istate[IST_NEXT_SAMPLE] = next_sample
     _reset_bound(vel, fstate)
-    istate[I_NEXT_BOUND] = istate[I_COLLISIONS] + bound_every
+    istate[IST_NEXT_BOUND] = istate[IST_COLLISIONS] + bound_every
 
 
 @nb.njit(cache=True)
@@ -158,9 +159,133 @@ def _reset_bound(vel, fstate):
         d2 = dx * dx + dy * dy
         if d2 > s2:
             s2 = d2
-    fstate[F_CX] = cx
-    fstate[F_CY] = cy
-    fstate[F_S2] = s2
+    fstate[FST_CX] = cx
+    fstate[FST_CY] = cy
+    fstate[FST_S2] = s2
+
+
+@nb.njit(cache=True, inline="always")
+def _index(u, scale, n):
+    """Index ``int(u * scale)`` kept below ``n``, and its leftover fraction (module docstring)."""
+    y = u * scale
+    i = int(y)
+    f = y - i
+    if i >= n:  # cannot happen for u < 1 (module docstring); keeps the index valid anyway
+        i = n - 1
+        f = 0.0
+    return i, f
+
+
+@nb.njit(cache=True, inline="always")
+def _partner(i, n, nm1, rng):
+    """A uniform partner j != i and the leftover fraction of the uniform that chose it."""
+    j, frac = _index(rng.random(), nm1, n - 1)
+    if j >= i:
+        j += 1
+    return j, frac
+
+
+@nb.njit(cache=True, inline="always")
+def _relative(vel, i, j):
+    gx = vel[i, 0] - vel[j, 0]
+    gy = vel[i, 1] - vel[j, 1]
+    return gx, gy, gx * gx + gy * gy
+
+
+@nb.njit(cache=True, inline="always")
+def _within_bound(x, y, cx, cy, s2):
+    """The speed bound S^2 raised, if needed, to cover a velocity (x, y) around (cx, cy)."""
+    ex = x - cx
+    ey = y - cy
+    e2 = ex * ex + ey * ey
+    return e2 if e2 > s2 else s2
+
+
+@nb.njit(cache=True, inline="always")
+def heating_event(vel, kp, kick, px, py, inv_n, half_com, rng):
+    """Heating: a Gaussian kick of std ``kick`` per component on particle kp.
+
+    Returns the energy it injects in the c.o.m. frame (u.d + |d|^2 (1 - 1/N) / 2, see
+    docs/meanfield.md; ``half_com`` = (1 - 1/N) / 2), the kick (dx, dy) and the new velocity.
+    """
+    dx = kick * rng.standard_normal()
+    dy = kick * rng.standard_normal()
+    ux = vel[kp, 0] - px * inv_n
+    uy = vel[kp, 1] - py * inv_n
+    de = ux * dx + uy * dy + half_com * (dx * dx + dy * dy)
+    wx = vel[kp, 0] + dx
+    wy = vel[kp, 1] + dy
+    vel[kp, 0] = wx
+    vel[kp, 1] = wy
+    return de, dx, dy, wx, wy
+
+
+@nb.njit(cache=True, inline="always")
+def sampling_frame(vel, collisions, heatings, istate, hist, lo, inv_width, moments, series):
+    """Take a frame: accumulate every velocity (c.o.m. frame) and fill one row of ``series``."""
+    frame = istate[IST_FRAMES]
+    if frame >= series.shape[0]:
+        raise IndexError("meanfield: series capacity exceeded")
+    sum_v2, sum_v4 = _s.accumulate_all(vel, hist, lo, inv_width, moments)
+    series[frame, SER_COLLISIONS] = collisions
+    series[frame, SER_HEATINGS] = heatings
+    series[frame, SER_KINETIC_ENERGY] = 0.5 * sum_v2
+    series[frame, SER_SUM_V4] = sum_v4
+    istate[IST_FRAMES] = frame + 1
+
+
+@nb.njit(cache=True, inline="always")
+def maxwell_pair(i, n, nm1, vel, rng):
+    """Maxwell kernel: partner uniform among the others. Returns (j, frac, gx, gy, g2, 1)."""
+    j, frac = _partner(i, n, nm1, rng)
+    gx, gy, g2 = _relative(vel, i, j)
+    return i, j, frac, gx, gy, g2, 1
+
+
+@nb.njit(cache=True, inline="always")
+def hard_disk_pair(i, fi, n, nf, nm1, bsq, vel, rng):
+    """Hard-disk kernel: candidate pairs accepted with probability |g| / B (B^2 = bsq).
+
+    The first candidate's i (and its leftover fraction fi, the acceptance uniform) comes from
+    the event uniform, later ones from fresh uniforms. All candidates of this selection see the
+    same B: nothing changes until one is accepted. Returns (i, j, frac, gx, gy, g2, candidates).
+    """
+    examined = 0
+    while True:
+        j, frac = _partner(i, n, nm1, rng)
+        gx, gy, g2 = _relative(vel, i, j)
+        examined += 1
+        # Accept if fi <= |g| / B, without a square root; fi is uniform and independent
+        # of i, j and of the fraction that gives s. ``<=`` also ends the loop in the
+        # degenerate state where every velocity is equal (B = 0).
+        if fi * fi * bsq <= g2:
+            return i, j, frac, gx, gy, g2, examined
+        i, fi = _index(rng.random(), nf, n)
+
+
+@nb.njit(cache=True, inline="always")
+def pair_collision(vel, i, j, gx, gy, frac, k_coll):
+    """The pair rule (module docstring): s = sin(theta) = 2 frac - 1 and k = (1 + eta) / 2.
+
+    Updates both velocities; returns them and c2 = cos^2(theta), the energy lost being
+    (1 - eta^2) / 4 |g|^2 c2.
+    """
+    # sin(theta) = b / 2r, uniform in (-1, 1), from the fractional part of the uniform that
+    # chose j: it is independent of j and has at least 53 - log2(N) bits (module docstring).
+    s = 2.0 * frac - 1.0
+    c2 = 1.0 - s * s
+    cs = s * np.sqrt(c2)
+    ddx = k_coll * (c2 * gx + cs * gy)
+    ddy = k_coll * (c2 * gy - cs * gx)
+    ax = vel[i, 0] - ddx
+    ay = vel[i, 1] - ddy
+    bx = vel[j, 0] + ddx
+    by = vel[j, 1] + ddy
+    vel[i, 0] = ax
+    vel[i, 1] = ay
+    vel[j, 0] = bx
+    vel[j, 1] = by
+    return ax, ay, bx, by, c2
 
 
 @nb.njit(cache=True)
@@ -205,9 +330,9 @@ def run_events(
     sample_every : int
         Collisions between sampling frames.
     istate : (N_ISTATE,) int64 ndarray
-        Counters, updated in place (see the ``I_*`` constants).
+        Counters, updated in place (see the ``IST_*`` constants).
     fstate : (N_FSTATE,) float64 ndarray
-        Momentum, bound and energy sums, updated in place (see the ``F_*`` constants).
+        Momentum, bound and energy sums, updated in place (see the ``FST_*`` constants).
     hist : (nbins,) int64 ndarray
         Velocity-component histogram (shared accumulator), updated at each frame.
     lo, inv_width : float
@@ -215,7 +340,7 @@ def run_events(
     moments : (N_MOMENTS,) float64 ndarray
         Raw power sums (shared accumulator), updated at each frame.
     series : (F, N_SERIES) float64 ndarray
-        One row per frame (see the ``S_*`` constants).
+        One row per frame (see the ``SER_*`` constants).
 
     Raises
     ------
@@ -227,7 +352,6 @@ def run_events(
     inv_n = 1.0 / nf
     k_coll = 0.5 * (1.0 + eta)
     loss = 0.25 * (1.0 - eta * eta)
-    # Kick energy in the c.o.m. frame: u.d + |d|^2 (1 - 1/N) / 2, see docs/meanfield.md.
     half_com = 0.5 * (1.0 - inv_n)
     # Rescale the event uniform into an index where its grid stays fine (module docstring);
     # otherwise that kind of event is rare and a fresh uniform costs nothing.
@@ -238,157 +362,73 @@ def run_events(
     nm1 = float(n - 1)
     hard = kernel == KERNEL_HARD_DISK
 
-    px = fstate[F_PX]
-    py = fstate[F_PY]
-    cx = fstate[F_CX]
-    cy = fstate[F_CY]
-    s2 = fstate[F_S2]
+    # The state lives in local scalars during the loop (registers), and goes back to the
+    # state vectors once at the end.
+    px = fstate[FST_PX]
+    py = fstate[FST_PY]
+    cx = fstate[FST_CX]
+    cy = fstate[FST_CY]
+    s2 = fstate[FST_S2]
     bsq = 4.0 * s2 * _BOUND_PAD
-    injected = fstate[F_INJECTED]
-    dissipated = fstate[F_DISSIPATED]
-    collisions = istate[I_COLLISIONS]
-    heatings = istate[I_HEATINGS]
-    candidates = istate[I_CANDIDATES]
-    next_sample = istate[I_NEXT_SAMPLE]
-    next_bound = istate[I_NEXT_BOUND]
+    injected = fstate[FST_INJECTED]
+    dissipated = fstate[FST_DISSIPATED]
+    collisions = istate[IST_COLLISIONS]
+    heatings = istate[IST_HEATINGS]
+    candidates = istate[IST_CANDIDATES]
+    next_sample = istate[IST_NEXT_SAMPLE]
+    next_bound = istate[IST_NEXT_BOUND]
     end = collisions + max_collisions
 
     while collisions < end:
         x = rng.random()
         if x < p_heat:
-            # --- heating: Gaussian kick of std ``kick`` per component on a random particle.
-            kp = int((x if reuse_h else rng.random()) * scale_h)
-            if kp >= n:
-                kp = n - 1
-            dx = kick * rng.standard_normal()
-            dy = kick * rng.standard_normal()
-            ux = vel[kp, 0] - px * inv_n
-            uy = vel[kp, 1] - py * inv_n
-            injected += ux * dx + uy * dy + half_com * (dx * dx + dy * dy)
-            wx = vel[kp, 0] + dx
-            wy = vel[kp, 1] + dy
-            vel[kp, 0] = wx
-            vel[kp, 1] = wy
+            kp, _ = _index(x if reuse_h else rng.random(), scale_h, n)
+            de, dx, dy, wx, wy = heating_event(vel, kp, kick, px, py, inv_n, half_com, rng)
+            injected += de
             px += dx
             py += dy
             heatings += 1
             if hard:
-                ex = wx - cx
-                ey = wy - cy
-                e2 = ex * ex + ey * ey
-                if e2 > s2:
-                    s2 = e2
-                    bsq = 4.0 * s2 * _BOUND_PAD
+                s2 = _within_bound(wx, wy, cx, cy, s2)
+                bsq = 4.0 * s2 * _BOUND_PAD
             continue
 
-        # --- a pair collision. Frames are taken just before it (see module docstring).
+        # A pair collision. Frames are taken just before it (see module docstring).
         if collisions == next_sample:
-            frame = istate[I_FRAMES]
-            if frame >= series.shape[0]:
-                raise IndexError("meanfield: series capacity exceeded")
-            sum_v2, sum_v4 = _s.accumulate_all(vel, hist, lo, inv_width, moments)
-            series[frame, S_COLLISIONS] = collisions
-            series[frame, S_HEATINGS] = heatings
-            series[frame, S_KINETIC_ENERGY] = 0.5 * sum_v2
-            series[frame, S_SUM_V4] = sum_v4
-            istate[I_FRAMES] = frame + 1
+            sampling_frame(vel, collisions, heatings, istate, hist, lo, inv_width, moments,
+                           series)
             next_sample += sample_every
-
         # i and, for the hard-disk acceptance test, the leftover fraction fi of its uniform
-        yi = ((x - p_heat) if reuse_c else rng.random()) * scale_c
-        i = int(yi)
-        fi = yi - i
-        if i >= n:
-            i = n - 1
-            fi = 0.0
+        i, fi = _index((x - p_heat) if reuse_c else rng.random(), scale_c, n)
         if hard:
             if collisions >= next_bound:
                 _reset_bound(vel, fstate)
-                cx = fstate[F_CX]
-                cy = fstate[F_CY]
-                s2 = fstate[F_S2]
+                cx = fstate[FST_CX]
+                cy = fstate[FST_CY]
+                s2 = fstate[FST_S2]
                 bsq = 4.0 * s2 * _BOUND_PAD
                 next_bound += bound_every
-            # Candidate pairs accepted with probability |g| / B (B^2 = bsq); the first
-            # candidate's i comes from the event uniform, later ones from fresh uniforms. All
-            # candidates of this selection see the same B: nothing changes until one is accepted.
-            while True:
-                y = rng.random() * nm1
-                j = int(y)
-                frac = y - j
-                if j > n - 2:  # cannot happen (see module docstring); keeps j valid anyway
-                    j = n - 2
-                    frac = 0.0
-                if j >= i:
-                    j += 1
-                gx = vel[i, 0] - vel[j, 0]
-                gy = vel[i, 1] - vel[j, 1]
-                g2 = gx * gx + gy * gy
-                candidates += 1
-                # Accept if fi <= |g| / B, without a square root; fi is uniform and independent
-                # of i, j and of the fraction that gives s. ``<=`` also ends the loop in the
-                # degenerate state where every velocity is equal (B = 0).
-                if fi * fi * bsq <= g2:
-                    break
-                yi = rng.random() * nf
-                i = int(yi)
-                fi = yi - i
-                if i >= n:
-                    i = n - 1
-                    fi = 0.0
+            i, j, frac, gx, gy, g2, examined = hard_disk_pair(i, fi, n, nf, nm1, bsq, vel, rng)
         else:
-            y = rng.random() * nm1
-            j = int(y)
-            frac = y - j
-            if j > n - 2:
-                j = n - 2
-                frac = 0.0
-            if j >= i:
-                j += 1
-            gx = vel[i, 0] - vel[j, 0]
-            gy = vel[i, 1] - vel[j, 1]
-            g2 = gx * gx + gy * gy
-            candidates += 1
-
-        # sin(theta) = b / 2r, uniform in (-1, 1), from the fractional part of the uniform that
-        # chose j: it is independent of j and has at least 53 - log2(N) bits (module docstring).
-        s = 2.0 * frac - 1.0
-        c2 = 1.0 - s * s
-        cs = s * np.sqrt(c2)
-        ddx = k_coll * (c2 * gx + cs * gy)
-        ddy = k_coll * (c2 * gy - cs * gx)
-        ax = vel[i, 0] - ddx
-        ay = vel[i, 1] - ddy
-        bx = vel[j, 0] + ddx
-        by = vel[j, 1] + ddy
-        vel[i, 0] = ax
-        vel[i, 1] = ay
-        vel[j, 0] = bx
-        vel[j, 1] = by
+            i, j, frac, gx, gy, g2, examined = maxwell_pair(i, n, nm1, vel, rng)
+        candidates += examined
+        ax, ay, bx, by, c2 = pair_collision(vel, i, j, gx, gy, frac, k_coll)
         dissipated += loss * g2 * c2
         collisions += 1
         if hard:
-            ex = ax - cx
-            ey = ay - cy
-            e2 = ex * ex + ey * ey
-            if e2 > s2:
-                s2 = e2
-            ex = bx - cx
-            ey = by - cy
-            e2 = ex * ex + ey * ey
-            if e2 > s2:
-                s2 = e2
+            s2 = _within_bound(ax, ay, cx, cy, s2)
+            s2 = _within_bound(bx, by, cx, cy, s2)
             bsq = 4.0 * s2 * _BOUND_PAD
 
-    fstate[F_PX] = px
-    fstate[F_PY] = py
-    fstate[F_CX] = cx
-    fstate[F_CY] = cy
-    fstate[F_S2] = s2
-    fstate[F_INJECTED] = injected
-    fstate[F_DISSIPATED] = dissipated
-    istate[I_COLLISIONS] = collisions
-    istate[I_HEATINGS] = heatings
-    istate[I_CANDIDATES] = candidates
-    istate[I_NEXT_SAMPLE] = next_sample
-    istate[I_NEXT_BOUND] = next_bound
+    fstate[FST_PX] = px
+    fstate[FST_PY] = py
+    fstate[FST_CX] = cx
+    fstate[FST_CY] = cy
+    fstate[FST_S2] = s2
+    fstate[FST_INJECTED] = injected
+    fstate[FST_DISSIPATED] = dissipated
+    istate[IST_COLLISIONS] = collisions
+    istate[IST_HEATINGS] = heatings
+    istate[IST_CANDIDATES] = candidates
+    istate[IST_NEXT_SAMPLE] = next_sample
+    istate[IST_NEXT_BOUND] = next_bound

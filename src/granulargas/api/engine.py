@@ -16,7 +16,7 @@ from granulargas._core import engine as _eng
 from granulargas._core import layout as L
 from granulargas._core.placement import min_gap, random_sequential
 from granulargas.api.params import SimulationParams
-from granulargas.errors import StallError
+from granulargas.errors import ParameterError, StallError
 
 
 def enskog_collision_rate(n_density: float, radius: float, phi: float, temperature: float):
@@ -401,6 +401,33 @@ class Engine:
     def max_radius(self) -> float:
         """Largest distance of a disk centre from the origin (circle)."""
         return float(np.max(np.hypot(*self.positions().T)))
+
+    # -- event trace -------------------------------------------------------------------------
+    def enable_trace(self, capacity: int) -> None:
+        """Record the next ``capacity`` pair collisions and wall hits in :attr:`trace`.
+
+        Each row of ``trace`` (a new ``(capacity, 4)`` array) is ``(time, kind, i, j)``, with
+        kind ``layout.KIND_PAIR`` (``i < j``) or ``layout.KIND_WALL`` (``j = -1``); stale events
+        and cell crossings are not recorded. When the buffer is full the kernel stops and
+        :meth:`advance` returns ``layout.S_TRACE_FULL``; the count so far is
+        ``counter(layout.C_TRACE)``. Used to compare the engine event by event with a reference.
+
+        Parameters
+        ----------
+        capacity : int
+            Number of events to record, >= 1.
+
+        Raises
+        ------
+        ParameterError
+            If ``capacity`` is not an integer >= 1.
+        """
+        if isinstance(capacity, bool) or not isinstance(capacity, (int, np.integer)) \
+                or capacity < 1:
+            raise ParameterError(f"capacity must be an integer >= 1, got {capacity!r}")
+        self.trace = np.zeros((int(capacity), 4))
+        self.cnt[L.C_TRACE] = 0
+        self.ipar[L.I_TRACE] = 1
 
     # -- sampling ----------------------------------------------------------------------------
     def start_sampling(self, vmax: float, nbins: int, sample_dt: float,

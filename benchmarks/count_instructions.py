@@ -1,0 +1,80 @@
+"""Fixed workloads for counting the kernels' instructions with callgrind (repeatable under load).
+
+Timings on a shared machine scatter by +-20 %; instruction counts do not. Each case runs a
+fixed-seed system for a fixed number of events, so two trees can be compared exactly::
+
+    valgrind --tool=callgrind --callgrind-out-file=/tmp/cg.%p \\
+        --toggle-collect='*call_cfunc*' python benchmarks/count_instructions.py CASE
+
+``--toggle-collect='*call_cfunc*'`` counts only what runs inside Numba's dispatcher call of a
+compiled function, i.e. the kernels themselves: the interpreter, the imports and the loading of
+cached kernels stay out (``warm_up_compiler`` is called first so that no compilation happens
+inside a counted call). ``callgrind_annotate`` or the ``summary:`` line of the output file gives
+the total. Without valgrind the script prints the wall time of the same work.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import numpy as np
+
+
+def _engine(n, phi, eta, collisions, **kw):
+    from granulargas.api.engine import Engine
+    from granulargas.api.params import SimulationParams
+
+    p = SimulationParams(n=n, phi=phi, eta=eta, **kw)
+    e = Engine.create(p, np.random.default_rng(1))
+    if kw.get("heating", "none") != "none":
+        e.start_sampling(5.0, 100, 0.05)
+    e.run_until(collision_target=collisions)
+    return e.cnt.copy()
+
+
+def _meanfield(kernel, n, collisions):
+    from granulargas._core import meanfield as k
+    from granulargas._core import sampling as s
+    from granulargas.api.meanfield import KERNELS, MeanFieldParams
+
+    p = MeanFieldParams(n=n, eta=0.8, q=2.0, kernel=kernel)
+    rng = np.random.Generator(np.random.PCG64(1))
+    vel = rng.standard_normal((n, 2)) * np.sqrt(p.temperature_theory)
+    istate, fstate = k.new_state()
+    every = n // 2
+    series = np.zeros((collisions // every + 1, k.N_SERIES))
+    k.init_state(vel, istate, fstate, 0, p.bound_every)
+    k.run_events(vel, rng, collisions, p.p_heat, p.kick, p.eta, KERNELS[kernel],
+                 p.bound_every, every, istate, fstate, np.zeros(p.nbins, dtype=np.int64),
+                 -5.0, p.nbins / 10.0, s.new_moments(), series)
+    return istate.copy()
+
+
+CASES = {
+    "dense": lambda: _engine(1000, 0.4, 0.8, 100_000),
+    "dilute": lambda: _engine(1000, 0.1, 1.0, 100_000),
+    "boundary": lambda: _engine(350, 0.05, 0.8, 50_000, geometry="circle",
+                                heating="boundary"),
+    "uniform": lambda: _engine(350, 0.05, 0.8, 50_000, heating="uniform", dt=0.05, kick=0.1),
+    "subset": lambda: _engine(350, 0.05, 0.8, 50_000, heating="uniform", dt=0.05, kick=0.1,
+                              fraction=0.2),
+    "mf-maxwell": lambda: _meanfield("maxwell", 10_000, 1_000_000),
+    "mf-hard": lambda: _meanfield("hard-disk", 10_000, 1_000_000),
+}
+
+
+def main(argv):
+    from granulargas.api.engine import warm_up_compiler
+
+    warm_up_compiler()
+    _meanfield("maxwell", 10, 10)  # compile or load it too, so no counted call compiles
+    _meanfield("hard-disk", 10, 10)
+    for name in argv or list(CASES):
+        t = time.perf_counter()
+        out = CASES[name]()
+        print(f"{name:<12} {time.perf_counter() - t:8.3f} s  {out.tolist()}", flush=True)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])

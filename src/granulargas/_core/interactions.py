@@ -1,0 +1,77 @@
+"""Interactions: the pair rule, its predictor and its executor (DynamO's "interactions").
+
+Today's rule: smooth monodisperse hard disks with a constant normal restitution ``eta``, made
+elastic by the TC model inside ``tc`` of either disk's previous collision. The event loop does
+not know the rule; it calls :func:`pair_predict` for every candidate pair and
+:func:`pair_collide` for a valid contact, so a new pair model replaces these two (and
+:func:`restitution`) and nothing else:
+
+- velocity-dependent restitution: :func:`restitution` gets the normal speed ``gn``;
+- mixtures: :func:`pair_predict` takes the contact distance of the pair from per-disk radius
+  columns, :func:`pair_collide` weighs the impulse by the masses;
+- rough disks: :func:`pair_collide` also changes per-disk angular velocity columns
+  (tangential restitution ``beta``); the contact time is that of smooth disks.
+"""
+
+import math
+
+import numba as nb
+
+from granulargas._core import layout as L
+from granulargas._core.collision import contact_normal, pair_contact_time
+from granulargas._core.state import integrate_energy
+
+
+@nb.njit(cache=True, inline="always")
+def pair_predict(dx, dy, dvx, dvy, diam2):
+    """Time from now until two disks touch, or inf.
+
+    ``(dx, dy)`` is r_i - r_j, ``(dvx, dvy)`` is v_i - v_j, ``diam2`` the squared contact
+    distance (a mixture would take it from the two radii).
+    """
+    return pair_contact_time(dx, dy, dvx, dvy, diam2)
+
+
+@nb.njit(cache=True, inline="always")
+def restitution(i, j, t, gn, tlast, fpar, cnt):
+    """Normal restitution of the collision of i and j at time t (normal speed ``gn``).
+
+    ``eta``, or 1 (counted in ``C_TC``) when either disk collided less than ``tc`` ago.
+    """
+    tc = fpar[L.F_TC]
+    if tc > 0.0 and (t - tlast[i] < tc or t - tlast[j] < tc):
+        cnt[L.C_TC] += 1
+        return 1.0
+    return fpar[L.F_ETA]
+
+
+@nb.njit(cache=True, inline="always")
+def pair_collide(i, j, t, pf, tlast, fpar, ipar, acc, cnt):
+    """Execute the collision of disks i and j, both already advanced to time t.
+
+    Changes the two velocities (eq. (1) of the paper) and the energy, dissipation and virial
+    sums. A pair found receding (round-off at grazing contact) keeps its velocities.
+    """
+    dx = pf[i, L.PF_X] - pf[j, L.PF_X]
+    dy = pf[i, L.PF_Y] - pf[j, L.PF_Y]
+    if ipar[L.I_GEOM] == L.GEOM_PERIODIC:
+        box = fpar[L.F_BOX]
+        dx -= box * round(dx / box)
+        dy -= box * round(dy / box)
+    dvx = pf[i, L.PF_VX] - pf[j, L.PF_VX]
+    dvy = pf[i, L.PF_VY] - pf[j, L.PF_VY]
+    nx, ny, gn = contact_normal(dx, dy, dvx, dvy)
+    e = restitution(i, j, t, gn, tlast, fpar, cnt)
+    s = 0.5 * (1.0 + e) * gn  # eq. (1): v_i' = v_i - s n, v_j' = v_j + s n
+    if gn < 0.0:
+        integrate_energy(acc, t, pf.shape[0])
+        pf[i, L.PF_VX] -= s * nx
+        pf[i, L.PF_VY] -= s * ny
+        pf[j, L.PF_VX] += s * nx
+        pf[j, L.PF_VY] += s * ny
+        loss = 0.25 * (1.0 - e * e) * gn * gn
+        acc[L.A_DISSIPATED] += loss
+        acc[L.A_KE] -= loss
+        acc[L.A_VIRIAL] -= s * math.sqrt(dx * dx + dy * dy)
+    tlast[i] = t
+    tlast[j] = t

@@ -1,0 +1,143 @@
+"""System events: uniform-heating steps and sampling instants (DynamO's "system events").
+
+They happen at fixed times for the whole system, not for one disk, so they are kept out of the
+particle heap as clocks in ``acc`` (``A_HEAT_NEXT``, ``A_SAMPLE_NEXT``); :func:`next_heating`
+and :func:`next_sampling` read the clocks, :func:`heating_step` and :func:`sampling_instant`
+execute the events and set the clocks on. A new system event (a vibrating wall's phase, a
+thermostat rescaling) is a clock and an executor here plus one branch of the loop's dispatch.
+This module also holds the loop's bookkeeping events that are not physics: the stall check
+and the event trace.
+"""
+
+import math
+
+import numba as nb
+
+from granulargas._core import layout as L
+from granulargas._core.collision import INF
+from granulargas._core.events import predict, predict_all_before
+from granulargas._core.heap import heap_build, heap_update
+from granulargas._core.heating import choose_subset, uniform_kicks
+from granulargas._core.sampling import accumulate_rows
+from granulargas._core.state import integrate_energy
+
+
+@nb.njit(cache=True, inline="always")
+def next_heating(ipar, acc):
+    """Time of the next uniform-heating step, inf without uniform heating."""
+    return acc[L.A_HEAT_NEXT] if ipar[L.I_HEAT] > 0 else INF
+
+
+@nb.njit(cache=True, inline="always")
+def next_sampling(ipar, acc):
+    """Time of the next sampling instant, inf while sampling is off."""
+    return acc[L.A_SAMPLE_NEXT] if ipar[L.I_SAMPLING] == 1 else INF
+
+
+@nb.njit(cache=True, inline="always")
+def heating_step(t, pf, pi, head, ev_t, heap, hkey, slot, perm, kick_buf, fpar, ipar, acc,
+                 cnt, rng):
+    """Uniform heating at time t: kick every disk (``I_HEAT`` 1) or a random subset of
+    ``I_HEAT_K`` disks (``I_HEAT`` 2), then repredict the kicked disks."""
+    n = pf.shape[0]
+    heat_dt = fpar[L.F_HEAT_DT]
+    integrate_energy(acc, t, n)
+    if ipar[L.I_HEAT] == 1:
+        uniform_kicks(perm, n, t, pf, pi, kick_buf, fpar[L.F_KICK], acc, rng)
+        cnt[L.C_KICKS] += n
+        # every prediction is now stale: redo all up to the next step, heapify
+        predict_all_before(t + heat_dt, pf, pi, head, ev_t, fpar, ipar)
+        heap_build(heap, hkey, slot, ev_t)
+    else:
+        k_heat = ipar[L.I_HEAT_K]
+        choose_subset(perm, k_heat, rng)
+        uniform_kicks(perm, k_heat, t, pf, pi, kick_buf, fpar[L.F_KICK], acc, rng)
+        cnt[L.C_KICKS] += k_heat
+        for a in range(k_heat):
+            k = perm[a]
+            predict(k, pf, pi, head, ev_t, fpar, ipar)
+            heap_update(heap, hkey, slot, ev_t, k)
+    cnt[L.C_HEAT_STEPS] += 1
+    acc[L.A_HEAT_NEXT] = t + heat_dt
+
+
+@nb.njit(cache=True)
+def sample(t, pf, buf, hist, moments, prof, fpar, ipar):
+    """Gather the sampled disks' c.o.m.-frame velocities at time t, then bin them.
+
+    ``buf`` (N, 2) is scratch space; with ``I_RING`` only the disks in the sampling ring count;
+    ``prof`` (bins, 2) collects the radial profile (count, sum |v|^2) when it has rows.
+    """
+    n = pf.shape[0]
+    cx = 0.0
+    cy = 0.0
+    for i in range(n):
+        cx += pf[i, L.PF_VX]
+        cy += pf[i, L.PF_VY]
+    cx /= n
+    cy /= n
+    ring = ipar[L.I_RING] == 1
+    r_in2 = fpar[L.F_RING_IN2]
+    r_out2 = fpar[L.F_RING_OUT2]
+    nprof = prof.shape[0]
+    need_r = ring or nprof > 0
+    inv_dr = 1.0 / fpar[L.F_PROF_DR] if nprof > 0 else 0.0
+    count = 0
+    for i in range(n):
+        vx = pf[i, L.PF_VX] - cx
+        vy = pf[i, L.PF_VY] - cy
+        if need_r:
+            dt = t - pf[i, L.PF_TLOC]
+            x = pf[i, L.PF_X] + pf[i, L.PF_VX] * dt
+            y = pf[i, L.PF_Y] + pf[i, L.PF_VY] * dt
+            r2 = x * x + y * y
+            if nprof > 0:
+                k = int(math.sqrt(r2) * inv_dr)
+                if k < nprof:
+                    prof[k, 0] += 1.0
+                    prof[k, 1] += vx * vx + vy * vy
+            if ring and not (r_in2 < r2 <= r_out2):
+                continue
+        buf[count, 0] = vx
+        buf[count, 1] = vy
+        count += 1
+    accumulate_rows(buf, count, 0.0, 0.0, hist, fpar[L.F_HIST_LO], fpar[L.F_HIST_INVW], moments)
+
+
+@nb.njit(cache=True, inline="always")
+def sampling_instant(t, pf, buf, hist, moments, prof, fpar, ipar, acc, cnt):
+    """A sampling instant at time t: sample, count it, set the clock on."""
+    sample(t, pf, buf, hist, moments, prof, fpar, ipar)
+    cnt[L.C_SAMPLES] += 1
+    acc[L.A_SAMPLE_NEXT] = t + fpar[L.F_SAMPLE_DT]
+
+
+@nb.njit(cache=True, inline="always")
+def stalled(t, fpar, ipar, acc, cnt):
+    """Count one particle event at time t; True if the last block of events shows a stall.
+
+    Inelastic collapse shows as a block of ``I_STALL_BLOCK`` events taking ever less simulated
+    time: a block shorter than ``F_STALL_RATIO`` times the moving average of blocks is a stall.
+    """
+    cnt[L.C_BLOCK_EVENTS] += 1
+    if cnt[L.C_BLOCK_EVENTS] >= ipar[L.I_STALL_BLOCK]:
+        span = t - acc[L.A_BLOCK_T0]
+        ema = acc[L.A_BLOCK_EMA]
+        if span <= 0.0 or (ema > 0.0 and span < fpar[L.F_STALL_RATIO] * ema):
+            return True
+        acc[L.A_BLOCK_EMA] = span if ema == 0.0 else 0.8 * ema + 0.2 * span
+        acc[L.A_BLOCK_T0] = t
+        cnt[L.C_BLOCK_EVENTS] = 0
+    return False
+
+
+@nb.njit(cache=True, inline="always")
+def trace_full(trace, cnt, t, kind, a, b):
+    """Append the event (t, kind, a, b) to the trace; True once the buffer is full."""
+    w = cnt[L.C_TRACE]
+    trace[w, 0] = t
+    trace[w, 1] = kind
+    trace[w, 2] = a
+    trace[w, 3] = b
+    cnt[L.C_TRACE] = w + 1
+    return w + 1 >= trace.shape[0]

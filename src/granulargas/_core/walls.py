@@ -1,0 +1,70 @@
+"""Locals: the container's wall, its predictor and its executor (DynamO's "locals").
+
+Today's wall: the circle of radius R (disk centres stay within R - r), specular, with an
+optional inward kick (``I_WALL_KICK``: 0 elastic, 1 half-normal, 2 fixed). The event loop
+calls :func:`wall_predict` in every prediction and :func:`wall_hit` for a wall event, and knows
+nothing else about walls. A box whose sides are walls of their own kind (elastic, inelastic,
+thermal, kicking, vibrating) fits here: :func:`wall_predict` takes the earliest side and stores
+which one it is in a per-disk column; :func:`wall_hit` takes the side's normal and hands the
+velocity to that side's rule, of which :func:`wall_rule` is today's only one.
+"""
+
+import math
+
+import numba as nb
+
+from granulargas._core import layout as L
+from granulargas._core.collision import INF, wall_contact_time
+from granulargas._core.heating import wall_kick_speed
+from granulargas._core.state import integrate_energy
+
+
+@nb.njit(cache=True, inline="always")
+def wall_predict(t, x, y, vx, vy, fpar, ipar):
+    """Time of the next wall hit of a disk at (x, y) with velocity (vx, vy) at time t; inf if
+    the geometry has no wall."""
+    if ipar[L.I_GEOM] == L.GEOM_CIRCLE:
+        rw = fpar[L.F_BOX] - fpar[L.F_RADIUS]
+        return t + wall_contact_time(x, y, vx, vy, rw * rw)
+    return INF
+
+
+@nb.njit(cache=True, inline="always")
+def wall_rule(vx, vy, nx, ny, vn, kind, scale, rng):
+    """Velocity after a hit on a wall of outward normal (nx, ny): specular, plus an inward
+    kick of the kind ``kind`` and scale ``scale``. Returns (vx', vy', normal velocity change)."""
+    kick = wall_kick_speed(kind, scale, rng)
+    dvn = -2.0 * vn - kick
+    return vx + dvn * nx, vy + dvn * ny, dvn
+
+
+@nb.njit(cache=True, inline="always")
+def wall_hit(i, t, pf, pi, fpar, ipar, acc, cnt, rng):
+    """Execute disk i's wall hit at time t (i already advanced to t).
+
+    A disk found moving inward (round-off at a grazing hit) is left as it is.
+    """
+    x = pf[i, L.PF_X]
+    y = pf[i, L.PF_Y]
+    inv = 1.0 / math.sqrt(x * x + y * y)
+    nx = x * inv
+    ny = y * inv
+    vx = pf[i, L.PF_VX]
+    vy = pf[i, L.PF_VY]
+    vn = vx * nx + vy * ny
+    if vn > 0.0:
+        integrate_energy(acc, t, pf.shape[0])
+        kind = ipar[L.I_WALL_KICK]
+        nvx, nvy, dvn = wall_rule(vx, vy, nx, ny, vn, kind, fpar[L.F_WALL_KICK], rng)
+        de = 0.5 * (nvx * nvx + nvy * nvy - vx * vx - vy * vy)
+        acc[L.A_KE] += de
+        acc[L.A_INJECTED] += de
+        acc[L.A_PX] += nvx - vx
+        acc[L.A_PY] += nvy - vy
+        acc[L.A_WALL_IMPULSE] -= dvn
+        pf[i, L.PF_VX] = nvx
+        pf[i, L.PF_VY] = nvy
+        pi[i, L.PI_COUNT] += 1
+        cnt[L.C_WALL] += 1
+        if kind > 0:
+            cnt[L.C_KICKS] += 1
