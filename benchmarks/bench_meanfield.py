@@ -72,8 +72,8 @@ def time_kernel(kernel: str, n: int, q: float, frames: bool, collisions: int, re
         t0 = time.perf_counter()
         k.run_events(vel, rng, collisions, *args)
         dt = time.perf_counter() - t0
-        events = istate[k.I_COLLISIONS] + istate[k.I_HEATINGS]
-        row = (dt / collisions * 1e9, dt / events * 1e9, istate[k.I_CANDIDATES] / collisions)
+        events = istate[k.IST_COLLISIONS] + istate[k.IST_HEATINGS]
+        row = (dt / collisions * 1e9, dt / events * 1e9, istate[k.IST_CANDIDATES] / collisions)
         best = row if best is None or row[0] < best[0] else best
     return best
 

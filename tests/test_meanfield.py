@@ -89,7 +89,7 @@ def test_kernel_matches_reference_bit_for_bit(kernel, q_pair, collisions):
         out.append((vel, istate, fstate, hist, moments, series, rng.random()))
     for fast, slow in zip(*out, strict=True):
         assert np.array_equal(fast, slow), (fast, slow)
-    assert out[0][1][k.I_FRAMES] == collisions // every
+    assert out[0][1][k.IST_FRAMES] == collisions // every
 
 
 def test_shared_accumulator_against_numpy():
@@ -119,7 +119,7 @@ def test_each_collision_is_eq1_with_random_impact_parameter():
     for kernel in (k.KERNEL_MAXWELL, k.KERNEL_HARD_DISK):
         for _ in range(200):
             before = vel.copy()
-            diss0 = fstate[k.F_DISSIPATED]
+            diss0 = fstate[k.FST_DISSIPATED]
             log = []
             ref.run_reference(
                 vel,
@@ -157,7 +157,7 @@ def test_each_collision_is_eq1_with_random_impact_parameter():
             de = 0.5 * (np.sum(vel**2) - np.sum(before**2))
             loss = (1 - eta**2) / 4 * np.dot(g, r_hat) ** 2
             assert de == pytest.approx(-loss, rel=1e-11, abs=1e-15)
-            assert fstate[k.F_DISSIPATED] - diss0 == pytest.approx(loss, rel=1e-12, abs=1e-15)
+            assert fstate[k.FST_DISSIPATED] - diss0 == pytest.approx(loss, rel=1e-12, abs=1e-15)
 
 
 def test_impact_parameter_is_uniform_and_pairs_are_distinct():
@@ -236,8 +236,8 @@ def test_hard_disk_pairs_are_chosen_in_proportion_to_relative_speed():
     chi2 = np.sum((counts[iu] - expected) ** 2 / expected)
     assert chi2 < 35  # 9 degrees of freedom: p ~ 5e-5
     # candidates per collision: geometric with mean B / <|g|> over pairs
-    bound = 2 * math.sqrt(fstate[k.F_S2])
-    mean_cand = istate[k.I_CANDIDATES] / istate[k.I_COLLISIONS]
+    bound = 2 * math.sqrt(fstate[k.FST_S2])
+    mean_cand = istate[k.IST_CANDIDATES] / istate[k.IST_COLLISIONS]
     p_acc = g.mean() / bound
     sd = math.sqrt((1 - p_acc) / p_acc**2 / len(log))
     assert abs(mean_cand - 1 / p_acc) < 5 * sd
@@ -268,10 +268,10 @@ def test_fast_kernel_selection_and_bound_bookkeeping():
             moments,
             series,
         )
-        c = np.array([fstate[k.F_CX], fstate[k.F_CY]])
-        assert np.max(np.sum((vel - c) ** 2, axis=1)) <= fstate[k.F_S2]
-    assert istate[k.I_CANDIDATES] > istate[k.I_COLLISIONS] == 5 * 777
-    np.testing.assert_allclose([fstate[k.F_PX], fstate[k.F_PY]], vel.sum(0), atol=1e-10)
+        c = np.array([fstate[k.FST_CX], fstate[k.FST_CY]])
+        assert np.max(np.sum((vel - c) ** 2, axis=1)) <= fstate[k.FST_S2]
+    assert istate[k.IST_CANDIDATES] > istate[k.IST_COLLISIONS] == 5 * 777
+    np.testing.assert_allclose([fstate[k.FST_PX], fstate[k.FST_PY]], vel.sum(0), atol=1e-10)
 
 
 # -- API: parameters ------------------------------------------------------------------------
@@ -382,12 +382,12 @@ def test_api_run_is_the_reference_run():
         series,
     )
     ref.run_reference(vel, rng, 400, *args)
-    istate[k.I_NEXT_SAMPLE] = istate[k.I_COLLISIONS]
+    istate[k.IST_NEXT_SAMPLE] = istate[k.IST_COLLISIONS]
     ref.run_reference(vel, rng, 900, *args)
     assert np.array_equal(res.state["velocities"], vel)
     assert np.array_equal(res.histogram.counts, hist.counts)
     assert np.array_equal(res.histogram.moments, hist.moments)
-    assert np.array_equal(res.series["kinetic_energy"], series[:, k.S_KINETIC_ENERGY])
+    assert np.array_equal(res.series["kinetic_energy"], series[:, k.SER_KINETIC_ENERGY])
 
 
 def test_result_layout_and_file_round_trip(tmp_path):
@@ -485,8 +485,8 @@ def test_maxwell_kernel_moments_follow_their_closed_equations(eta):
         moments,
         series,
     )
-    m2 = 2 * series[:, k.S_KINETIC_ENERGY] / n
-    m4 = series[:, k.S_SUM_V4] / n
+    m2 = 2 * series[:, k.SER_KINETIC_ENERGY] / n
+    m4 = series[:, k.SER_SUM_V4] / n
     c = np.arange(13.0)
     x = 1 + eta
     a = 2 / 15 * x * (eta**3 - eta**2 + 8 * eta - 10)

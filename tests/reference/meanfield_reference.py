@@ -36,9 +36,9 @@ def reset_bound(vel, fstate):
         dx = float(vel[i, 0]) - cx
         dy = float(vel[i, 1]) - cy
         s2 = max(s2, dx * dx + dy * dy)
-    fstate[k.F_CX] = cx
-    fstate[k.F_CY] = cy
-    fstate[k.F_S2] = s2
+    fstate[k.FST_CX] = cx
+    fstate[k.FST_CY] = cy
+    fstate[k.FST_S2] = s2
 
 
 def init_state(vel, istate, fstate, next_sample, bound_every):
@@ -48,11 +48,11 @@ def init_state(vel, istate, fstate, next_sample, bound_every):
     for i in range(vel.shape[0]):
         px += float(vel[i, 0])
         py += float(vel[i, 1])
-    fstate[k.F_PX] = px
-    fstate[k.F_PY] = py
-    istate[k.I_NEXT_SAMPLE] = next_sample
+    fstate[k.FST_PX] = px
+    fstate[k.FST_PY] = py
+    istate[k.IST_NEXT_SAMPLE] = next_sample
     reset_bound(vel, fstate)
-    istate[k.I_NEXT_BOUND] = istate[k.I_COLLISIONS] + bound_every
+    istate[k.IST_NEXT_BOUND] = istate[k.IST_COLLISIONS] + bound_every
 
 
 def sample_frame(vel, hist, lo, inv_width, moments):
@@ -157,33 +157,33 @@ def run_reference(
             dx = kick * rng.standard_normal()
             dy = kick * rng.standard_normal()
             # Energy change in the centre-of-mass frame (see docs/meanfield.md).
-            ux = float(vel[kp, 0]) - fstate[k.F_PX] * inv_n
-            uy = float(vel[kp, 1]) - fstate[k.F_PY] * inv_n
-            fstate[k.F_INJECTED] += ux * dx + uy * dy + 0.5 * (1.0 - inv_n) * (dx * dx + dy * dy)
+            ux = float(vel[kp, 0]) - fstate[k.FST_PX] * inv_n
+            uy = float(vel[kp, 1]) - fstate[k.FST_PY] * inv_n
+            fstate[k.FST_INJECTED] += ux * dx + uy * dy + 0.5 * (1.0 - inv_n) * (dx * dx + dy * dy)
             vel[kp, 0] += dx
             vel[kp, 1] += dy
-            fstate[k.F_PX] += dx
-            fstate[k.F_PY] += dy
-            istate[k.I_HEATINGS] += 1
+            fstate[k.FST_PX] += dx
+            fstate[k.FST_PY] += dy
+            istate[k.IST_HEATINGS] += 1
             if hard:
-                ex = float(vel[kp, 0]) - fstate[k.F_CX]
-                ey = float(vel[kp, 1]) - fstate[k.F_CY]
-                fstate[k.F_S2] = max(fstate[k.F_S2], ex * ex + ey * ey)
+                ex = float(vel[kp, 0]) - fstate[k.FST_CX]
+                ey = float(vel[kp, 1]) - fstate[k.FST_CY]
+                fstate[k.FST_S2] = max(fstate[k.FST_S2], ex * ex + ey * ey)
             if log is not None:
                 log.append(("heat", kp, dx, dy))
             continue
 
-        if istate[k.I_COLLISIONS] == istate[k.I_NEXT_SAMPLE]:
-            frame = istate[k.I_FRAMES]
+        if istate[k.IST_COLLISIONS] == istate[k.IST_NEXT_SAMPLE]:
+            frame = istate[k.IST_FRAMES]
             if frame >= series.shape[0]:
                 raise IndexError("meanfield: series capacity exceeded")
             f_v2, f_v4 = sample_frame(vel, hist, lo, inv_width, moments)
-            series[frame, k.S_COLLISIONS] = istate[k.I_COLLISIONS]
-            series[frame, k.S_HEATINGS] = istate[k.I_HEATINGS]
-            series[frame, k.S_KINETIC_ENERGY] = 0.5 * f_v2
-            series[frame, k.S_SUM_V4] = f_v4
-            istate[k.I_FRAMES] += 1
-            istate[k.I_NEXT_SAMPLE] += sample_every
+            series[frame, k.SER_COLLISIONS] = istate[k.IST_COLLISIONS]
+            series[frame, k.SER_HEATINGS] = istate[k.IST_HEATINGS]
+            series[frame, k.SER_KINETIC_ENERGY] = 0.5 * f_v2
+            series[frame, k.SER_SUM_V4] = f_v4
+            istate[k.IST_FRAMES] += 1
+            istate[k.IST_NEXT_SAMPLE] += sample_every
 
         if 1.0 - p_heat >= k.REUSE_MIN:
             i, fi = _index_and_fraction(x - p_heat, n / (1.0 - p_heat), n)
@@ -191,10 +191,10 @@ def run_reference(
             i, fi = _index_and_fraction(rng.random(), float(n), n)
         examined = 0
         if hard:
-            if istate[k.I_COLLISIONS] >= istate[k.I_NEXT_BOUND]:
+            if istate[k.IST_COLLISIONS] >= istate[k.IST_NEXT_BOUND]:
                 reset_bound(vel, fstate)
-                istate[k.I_NEXT_BOUND] += bound_every
-            bound_sq = 4.0 * fstate[k.F_S2] * BOUND_PAD  # B^2, B = 2 max |v - c|
+                istate[k.IST_NEXT_BOUND] += bound_every
+            bound_sq = 4.0 * fstate[k.FST_S2] * BOUND_PAD  # B^2, B = 2 max |v - c|
             while True:
                 j, frac = _partner(rng, i, n)
                 gx = float(vel[i, 0]) - float(vel[j, 0])
@@ -210,7 +210,7 @@ def run_reference(
             gy = float(vel[i, 1]) - float(vel[j, 1])
             g2 = gx * gx + gy * gy
             examined = 1
-        istate[k.I_CANDIDATES] += examined
+        istate[k.IST_CANDIDATES] += examined
 
         sin_t = 2.0 * frac - 1.0
         cos2 = 1.0 - sin_t * sin_t
@@ -222,13 +222,13 @@ def run_reference(
         vel[i, 1] -= ddy
         vel[j, 0] += ddx
         vel[j, 1] += ddy
-        fstate[k.F_DISSIPATED] += 0.25 * (1.0 - eta * eta) * g2 * cos2
-        istate[k.I_COLLISIONS] += 1
+        fstate[k.FST_DISSIPATED] += 0.25 * (1.0 - eta * eta) * g2 * cos2
+        istate[k.IST_COLLISIONS] += 1
         if hard:
             for p in (i, j):
-                ex = float(vel[p, 0]) - fstate[k.F_CX]
-                ey = float(vel[p, 1]) - fstate[k.F_CY]
-                fstate[k.F_S2] = max(fstate[k.F_S2], ex * ex + ey * ey)
+                ex = float(vel[p, 0]) - fstate[k.FST_CX]
+                ey = float(vel[p, 1]) - fstate[k.FST_CY]
+                fstate[k.FST_S2] = max(fstate[k.FST_S2], ex * ex + ey * ey)
         if log is not None:
             log.append(("collide", i, j, sin_t, examined))
         done += 1

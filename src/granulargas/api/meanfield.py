@@ -374,8 +374,8 @@ def _statistics(series: np.ndarray, n: int) -> dict:
     out = {"temperature_stderr": float("nan"), "a2_stderr": float("nan")}
     if series.shape[0] < 2 * N_BATCHES:
         return out
-    ke = series[:, _k.S_KINETIC_ENERGY]
-    v4 = series[:, _k.S_SUM_V4]
+    ke = series[:, _k.SER_KINETIC_ENERGY]
+    v4 = series[:, _k.SER_SUM_V4]
     b_ke = _batch_means(ke)
     b_v4 = _batch_means(v4)
     t_b = b_ke / n
@@ -488,21 +488,21 @@ def meanfield(
         bar = tqdm(total=warmup + collisions, unit="coll", unit_scale=True, file=sys.stderr)
     try:
         kernel_time = run(warmup, bar)
-        warmup_heatings = int(istate[_k.I_HEATINGS])
-        istate[_k.I_NEXT_SAMPLE] = istate[_k.I_COLLISIONS] if collisions > 0 else -1
+        warmup_heatings = int(istate[_k.IST_HEATINGS])
+        istate[_k.IST_NEXT_SAMPLE] = istate[_k.IST_COLLISIONS] if collisions > 0 else -1
         kernel_time += run(collisions, bar)
     finally:
         if bar is not None:
             bar.close()
-    if istate[_k.I_FRAMES] != frames:  # the kernel raises on overflow; this catches underflow
-        raise RuntimeError(f"meanfield: {istate[_k.I_FRAMES]} frames taken, {frames} expected")
+    if istate[_k.IST_FRAMES] != frames:  # the kernel raises on overflow; this catches underflow
+        raise RuntimeError(f"meanfield: {istate[_k.IST_FRAMES]} frames taken, {frames} expected")
     hist.frames = frames
 
-    total_collisions = int(istate[_k.I_COLLISIONS])
-    heatings = int(istate[_k.I_HEATINGS]) - warmup_heatings
+    total_collisions = int(istate[_k.IST_COLLISIONS])
+    heatings = int(istate[_k.IST_HEATINGS]) - warmup_heatings
     q_pair = heatings / collisions if collisions > 0 else float("nan")
     temperature = hist.temperature if hist.samples > 0 else float("nan")
-    candidates = int(istate[_k.I_CANDIDATES])
+    candidates = int(istate[_k.IST_CANDIDATES])
     if params.q == 0.0:
         a2_theory = 0.0  # the undriven elastic gas relaxes to a Maxwellian
     elif params.kernel == "maxwell":
@@ -527,8 +527,8 @@ def meanfield(
         "a2_theory": a2_theory,
         "kinetic_energy_initial": ke_initial,
         "kinetic_energy_final": float(_s.kinetic_energy_com(vel)),
-        "energy_injected": float(fstate[_k.F_INJECTED]),
-        "energy_dissipated": float(fstate[_k.F_DISSIPATED]),
+        "energy_injected": float(fstate[_k.FST_INJECTED]),
+        "energy_dissipated": float(fstate[_k.FST_DISSIPATED]),
         "candidates": candidates,
         "acceptance": total_collisions / candidates if candidates > 0 else float("nan"),
         "collisions_per_s": total_collisions / kernel_time if kernel_time > 0 else float("nan"),
@@ -542,10 +542,10 @@ def meanfield(
         scalars=scalars,
         histogram=hist,
         series={
-            "collisions": series[:, _k.S_COLLISIONS].astype(np.int64),
-            "heatings": series[:, _k.S_HEATINGS].astype(np.int64),
-            "kinetic_energy": series[:, _k.S_KINETIC_ENERGY].copy(),
-            "sum_v4": series[:, _k.S_SUM_V4].copy(),
+            "collisions": series[:, _k.SER_COLLISIONS].astype(np.int64),
+            "heatings": series[:, _k.SER_HEATINGS].astype(np.int64),
+            "kinetic_energy": series[:, _k.SER_KINETIC_ENERGY].copy(),
+            "sum_v4": series[:, _k.SER_SUM_V4].copy(),
         },
         state={"velocities": vel},
         meta={
