@@ -7,6 +7,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 
 import bench_driven
 import bench_engine
+import bench_meanfield
 
 if __name__ == "__main__":
     quick = "--quick" in sys.argv[1:]
@@ -14,10 +15,5 @@ if __name__ == "__main__":
     bench_engine.main(["--quick"] if quick else [])
     print("\n## driven runs")
     bench_driven.main()
-    try:
-        import bench_meanfield
-    except ImportError:
-        bench_meanfield = None
-    if bench_meanfield is not None:
-        print("\n## mean-field model")
-        bench_meanfield.main([])
+    print("\n## mean-field model")
+    bench_meanfield.main(["--quick"] if quick else [])
