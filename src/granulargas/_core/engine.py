@@ -136,7 +136,10 @@ def system_event(t, t_heat, t_samp, pf, pi, head, ev_t, heap, hkey, slot, perm, 
                      cnt, rng)
 
 
-@nb.njit(cache=True)
+# No reference counting (_nrt=False, inherited by the helpers it calls): the loop allocates
+# nothing, and Numba's refcount pruning leaves in place many of the increments that inlining the
+# event handlers (which take arrays) creates: measured +13 % instructions per event with them.
+@nb.njit(cache=True, _nrt=False)
 def run_events(
     pf,
     tlast,

@@ -288,7 +288,10 @@ def pair_collision(vel, i, j, gx, gy, frac, k_coll):
     return ax, ay, bx, by, c2
 
 
-@nb.njit(cache=True)
+# No reference counting (_nrt=False, inherited by the helpers it calls): the kernel allocates
+# nothing, and the increments that Numba emits when it inlines helpers taking arrays are not
+# all pruned (measured: more instructions per event than the one-function loop it replaces).
+@nb.njit(cache=True, _nrt=False)
 def run_events(
     vel,
     rng,
