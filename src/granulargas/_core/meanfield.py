@@ -193,12 +193,11 @@ def _relative(vel, i, j):
 
 
 @nb.njit(cache=True, inline="always")
-def _within_bound(x, y, cx, cy, s2):
-    """The speed bound S^2 raised, if needed, to cover a velocity (x, y) around (cx, cy)."""
+def _distance2(x, y, cx, cy):
+    """|(x, y) - (cx, cy)|^2: a velocity's squared distance from the bound's reference."""
     ex = x - cx
     ey = y - cy
-    e2 = ex * ex + ey * ey
-    return e2 if e2 > s2 else s2
+    return ex * ex + ey * ey
 
 
 @nb.njit(cache=True, inline="always")
@@ -259,8 +258,9 @@ def hard_disk_pair(i, fi, n, nf, nm1, bsq, vel, rng):
         # of i, j and of the fraction that gives s. ``<=`` also ends the loop in the
         # degenerate state where every velocity is equal (B = 0).
         if fi * fi * bsq <= g2:
-            return i, j, frac, gx, gy, g2, examined
+            break
         i, fi = _index(rng.random(), nf, n)
+    return i, j, frac, gx, gy, g2, examined
 
 
 @nb.njit(cache=True, inline="always")
@@ -392,8 +392,10 @@ def run_events(
             py += dy
             heatings += 1
             if hard:
-                s2 = _within_bound(wx, wy, cx, cy, s2)
-                bsq = 4.0 * s2 * _BOUND_PAD
+                e2 = _distance2(wx, wy, cx, cy)
+                if e2 > s2:
+                    s2 = e2
+                    bsq = 4.0 * s2 * _BOUND_PAD
             continue
 
         # A pair collision. Frames are taken just before it (see module docstring).
@@ -419,8 +421,12 @@ def run_events(
         dissipated += loss * g2 * c2
         collisions += 1
         if hard:
-            s2 = _within_bound(ax, ay, cx, cy, s2)
-            s2 = _within_bound(bx, by, cx, cy, s2)
+            e2 = _distance2(ax, ay, cx, cy)
+            if e2 > s2:
+                s2 = e2
+            e2 = _distance2(bx, by, cx, cy)
+            if e2 > s2:
+                s2 = e2
             bsq = 4.0 * s2 * _BOUND_PAD
 
     fstate[FST_PX] = px
