@@ -20,13 +20,6 @@ def advance(i, t, pf):
 
 
 @nb.njit(cache=True, inline="always")
-def position_at(i, t, pf):
-    """Position of disk i at time t, without moving it."""
-    dt = t - pf[i, L.PF_TLOC]
-    return pf[i, L.PF_X] + pf[i, L.PF_VX] * dt, pf[i, L.PF_Y] + pf[i, L.PF_VY] * dt
-
-
-@nb.njit(cache=True, inline="always")
 def integrate_energy(acc, t, n):
     """Add the c.o.m.-frame kinetic energy held since the last velocity change to its integral.
 
