@@ -3,8 +3,15 @@
 Timings on a shared machine scatter by +-20 %; instruction counts do not. Each case runs a
 fixed-seed system for a fixed number of events, so two trees can be compared exactly::
 
-    valgrind --tool=callgrind --callgrind-out-file=/tmp/cg.%p \\
+    export NUMBA_CACHE_DIR=/tmp/cg-cache NUMBA_CPU_NAME=haswell PYTHONHASHSEED=0
+    export NUMBA_CPU_FEATURES=+64bit,+avx,+avx2,+bmi,+bmi2,+cmov,+cx16,+f16c,+fma,+fxsr,\\
+    +lzcnt,+mmx,+movbe,+pclmul,+popcnt,+sse,+sse2,+sse3,+sse4.1,+sse4.2,+ssse3,+xsave
+    python benchmarks/count_instructions.py            # fills that cache, natively (fast)
+    valgrind --tool=callgrind --callgrind-out-file=/tmp/cg.CASE \\
         --toggle-collect='*call_cfunc*' python benchmarks/count_instructions.py CASE
+
+A fixed CPU target (one valgrind can execute: no AVX-512) in its own cache directory keeps
+Numba from recompiling everything under valgrind, where the host's CPU looks different.
 
 ``--toggle-collect='*call_cfunc*'`` counts only what runs inside Numba's dispatcher call of a
 compiled function, i.e. the kernels themselves: the interpreter, the imports and the loading of
