@@ -4,8 +4,8 @@ Timings on a shared machine scatter by +-20 %; instruction counts do not. Each c
 fixed-seed system for a fixed number of events, so two trees can be compared exactly::
 
     export NUMBA_CACHE_DIR=/tmp/cg-cache NUMBA_CPU_NAME=haswell PYTHONHASHSEED=0
-    export NUMBA_CPU_FEATURES=+64bit,+avx,+avx2,+bmi,+bmi2,+cmov,+cx16,+f16c,+fma,+fxsr,\\
-    +lzcnt,+mmx,+movbe,+pclmul,+popcnt,+sse,+sse2,+sse3,+sse4.1,+sse4.2,+ssse3,+xsave
+    f=+64bit,+avx,+avx2,+bmi,+bmi2,+cmov,+cx16,+f16c,+fma,+fxsr,+lzcnt,+mmx,+movbe,+pclmul
+    export NUMBA_CPU_FEATURES=$f,+popcnt,+sse,+sse2,+sse3,+sse4.1,+sse4.2,+ssse3,+xsave
     python benchmarks/count_instructions.py            # fills that cache, natively (fast)
     valgrind --tool=callgrind --callgrind-out-file=/tmp/cg.CASE \\
         --toggle-collect='*call_cfunc*' python benchmarks/count_instructions.py CASE
