@@ -16,7 +16,7 @@ from granulargas._core import engine as _eng
 from granulargas._core import layout as L
 from granulargas._core.placement import min_gap, random_sequential
 from granulargas.api.params import SimulationParams
-from granulargas.errors import ParameterError, StallError
+from granulargas.errors import InfeasibleRunError, ParameterError, StallError
 
 
 def enskog_collision_rate(n_density: float, radius: float, phi: float, temperature: float):
@@ -41,7 +41,7 @@ def _grid(params: SimulationParams) -> tuple[int, float, float]:
     # number of cells near 2 N (the benchmark's optimum), which keeps scans short as well.
     m = max(1, min(m, int(math.sqrt(2.0 * params.n)) + 1))
     if params.geometry == "periodic" and m < 3:
-        raise ValueError(
+        raise ParameterError(
             f"periodic box too small for its cell list: L = {params.box:.3g} r, need L >= 6 r; "
             f"increase n (now {params.n}) or decrease phi (now {params.phi})"
         )
@@ -67,7 +67,7 @@ def place_disks(params: SimulationParams, rng: np.random.Generator) -> np.ndarra
         return pos
     lattice = _lattice(params, rng)
     if lattice is None:
-        raise ValueError(
+        raise InfeasibleRunError(
             f"phi={params.phi} cannot be placed for n={params.n} in the {params.geometry} "
             "geometry (random placement and the lattice fallback both failed); use a smaller phi"
         )
@@ -224,14 +224,14 @@ class Engine:
         else:
             positions = np.array(positions, dtype=np.float64)
             if positions.shape != (n, 2):
-                raise ValueError(f"positions must have shape ({n}, 2), got {positions.shape}")
+                raise ParameterError(f"positions must have shape ({n}, 2), got {positions.shape}")
             _check_inside(params, positions)
         if velocities is None:
             velocities = maxwellian(n, params.temperature, rng)
         else:
             velocities = np.array(velocities, dtype=np.float64)
             if velocities.shape != (n, 2):
-                raise ValueError(f"velocities must have shape ({n}, 2), got {velocities.shape}")
+                raise ParameterError(f"velocities must have shape ({n}, 2), got {velocities.shape}")
         pf, tlast, pi, head = _eng.new_tables(n, m)
         pf[:, L.PF_X:L.PF_Y + 1] = positions
         pf[:, L.PF_VX:L.PF_VY + 1] = velocities
@@ -470,12 +470,12 @@ def _check_inside(params: SimulationParams, positions: np.ndarray) -> None:
     if params.geometry == "circle":
         rmax = float(np.max(np.hypot(positions[:, 0], positions[:, 1])))
         if rmax > params.box - params.radius:
-            raise ValueError(f"positions: a disk centre lies at r = {rmax:.6g} > R - r")
+            raise ParameterError(f"positions: a disk centre lies at r = {rmax:.6g} > R - r")
     elif np.any(positions < 0) or np.any(positions >= params.box):
-        raise ValueError(f"positions must lie in [0, L) with L = {params.box:.6g}")
+        raise ParameterError(f"positions must lie in [0, L) with L = {params.box:.6g}")
     gap = min_gap(positions, params.radius, params.geometry == "periodic", params.box)
     if gap < -1e-9 * params.radius:  # contacts to round-off are fine, overlaps are not
-        raise ValueError(f"positions: disks overlap (smallest gap {gap:.3g})")
+        raise ParameterError(f"positions: disks overlap (smallest gap {gap:.3g})")
 
 
 def warm_up_compiler() -> float:

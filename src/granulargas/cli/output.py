@@ -48,8 +48,6 @@ def cli_errors(func):
             return func(*args, **kwargs)
         except GranularGasError as exc:
             _user_error(exc)
-        except ValueError as exc:  # until params raise ParameterError
-            _user_error(exc)
 
     return wrapper
 
