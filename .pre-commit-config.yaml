@@ -8,12 +8,12 @@ repos:
       - id: ruff-format
   - repo: local
     hooks:
-      # mypy checks the layers listed in [tool.mypy] of pyproject.toml (files =), whatever the
-      # commit touched; numpy is needed for its types, numba and h5py are ignored there.
+      # mypy of the project's own venv (the README's test command creates .venv): it checks the
+      # layers listed in [tool.mypy] of pyproject.toml (files =), whatever the commit touched,
+      # against the installed dependencies and their types.
       - id: mypy
         name: mypy
-        entry: mypy
-        language: python
-        additional_dependencies: ["mypy==2.4.1", "numpy>=1.26"]
+        entry: .venv/bin/mypy
+        language: system
         types: [python]
         pass_filenames: false
