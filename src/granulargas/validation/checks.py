@@ -136,7 +136,7 @@ def check_hard_disk_equilibrium(settings: Settings) -> Outcome:
             s = r.scalars
             z.append(s["compressibility"])
             rate.append(s["collision_rate"] / math.sqrt(s["temperature"]))
-            a2.append(_sonine_a2(r.state["velocities"]))
+            a2.append(r.summary()["a2"])  # every sampled velocity, c.o.m. frame
         zref = theory.henderson_compressibility(phi)
         rows.append(
             _compare(
