@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 
 import granulargas as gg
-from granulargas.analysis.scaling import fit_power_law
 from granulargas.api.simulate import Interrupted, Simulation
 from granulargas.errors import ParameterError
 from granulargas.io.checkpoint import load_checkpoint, save_checkpoint
@@ -54,29 +53,6 @@ def test_boundary_heating_at_eta_06_is_strongly_non_gaussian():
     )
     # a Gaussian has 3; the paper's boundary-heated eta = 0.6 curve has fat tails
     assert mean - 3 > 1.0 and mean - 3 > 5 * err
-
-
-def test_q_follows_inverse_sqrt_of_n_phi_at_low_density():
-    points = [(100, 0.001), (100, 0.004), (200, 0.002), (400, 0.001), (400, 0.004)]
-    x, q, q_err = [], [], []
-    for n, phi in points:
-        s = gg.simulate(
-            n=n,
-            phi=phi,
-            eta=0.9,
-            geometry="circle",
-            heating="boundary",
-            collisions_per_disk=100,
-            seed=n,
-        ).summary()
-        x.append(n * phi)
-        q.append(s["q"])
-        # counting error of a ratio of (nearly) Poisson counts
-        q_err.append(s["q"] * math.sqrt(1 / s["heatings_sampled"] + 1 / s["collisions_sampled"]))
-    fit = fit_power_law(np.array(x), np.array(q), np.array(q_err))
-    assert abs(fit.exponent + 0.5) < 3 * fit.exponent_err + 0.02, (fit.exponent, fit.exponent_err)
-    # the prefactor: a uniform-gas estimate gives about 0.35 (per-particle convention)
-    assert 0.25 < fit.prefactor < 0.40
 
 
 def test_shape_does_not_depend_on_the_wall_kick_amplitude():

@@ -1,5 +1,7 @@
-"""GSD trajectories as other tools read them: the gsd package, and freud's g(r) of an elastic
-gas against Henderson's contact value."""
+"""GSD trajectories as other tools read them: the gsd package, freud and OVITO.
+
+freud's g(r) of our files against Henderson's contact value is a check of
+``granulargas validate`` (``validation/checks.py``), run by ``tests/validation``."""
 
 import math
 
@@ -110,28 +112,6 @@ def gas_gsd(tmp_path_factory):
 def _contact(values) -> tuple[float, float]:
     values = np.asarray(values)
     return values.mean(), values.std(ddof=1) / math.sqrt(values.size)
-
-
-def test_freud_contact_value_of_an_elastic_gas_matches_henderson(gas_gsd):
-    """g(sigma+) of elastic disks at phi = 0.3 from our GSD file through freud's RDF.
-
-    Henderson's chi(phi) = (1 - 7 phi / 16) / (1 - phi)^2 is within ~0.5 % of simulations of
-    hard disks at phi = 0.3. The contact value is the intercept of a quadratic fitted to g(r)
-    over sigma < r < 1.4 sigma; its error is the scatter of 10 blocks of 20 frames each.
-    Tolerance: 3 standard errors plus that 0.5 %.
-    """
-    frames = read_gsd(gas_gsd)
-    sigma = frames[0]["diameters"][0]
-    box = freud.box.Box.from_box(frames[0]["box"])
-    contact = []
-    for block in np.array_split(np.arange(len(frames)), 10):
-        rdf = freud.density.RDF(bins=40, r_max=1.4 * sigma, r_min=sigma)
-        for i in block:
-            rdf.compute(system=(box, frames[i]["positions"]), reset=False)
-        contact.append(np.polyfit(rdf.bin_centers - sigma, rdf.rdf, 2)[-1])
-    mean, err = _contact(contact)
-    chi = (1 - 7 * PHI_GAS / 16) / (1 - PHI_GAS) ** 2
-    assert abs(mean - chi) < 3 * err + 0.005 * chi, (mean, err, chi)
 
 
 def test_ovito_reads_our_gsd_as_a_2d_system(gas_gsd):
