@@ -1,5 +1,7 @@
-"""GSD trajectories as other tools read them: the gsd package, and freud's g(r) of an elastic
-gas against Henderson's contact value."""
+"""GSD trajectories as other tools read them: the gsd package, freud and OVITO.
+
+freud's g(r) of our files against Henderson's contact value is a check of
+``granulargas validate`` (``validation/checks.py``), run by ``tests/validation``."""
 
 import math
 
@@ -29,8 +31,9 @@ def test_gsd_frames_are_2d_and_hold_the_snapshots(tmp_path):
         d = np.abs(back - r.snapshots["positions"][k])
         assert np.all(np.minimum(d, side - d) < 1e-5 * side)
         np.testing.assert_array_equal(f["positions"][:, 2], 0)
-        np.testing.assert_allclose(f["velocities"][:, :2], r.snapshots["velocities"][k],
-                                   rtol=1e-6, atol=1e-6)
+        np.testing.assert_allclose(
+            f["velocities"][:, :2], r.snapshots["velocities"][k], rtol=1e-6, atol=1e-6
+        )
         assert f["time"] == pytest.approx(r.snapshots["time"][k], rel=1e-15)
         half = np.float32(f["box"][0]) / 2
         assert np.all((f["positions"][:, :2] >= -half) & (f["positions"][:, :2] < half))
@@ -56,8 +59,23 @@ def test_unknown_extension_is_refused(tmp_path):
 
 def test_the_command_line_writes_gsd_by_extension_and_refuses_others_before_running(tmp_path):
     out, traj = tmp_path / "run.gsd", tmp_path / "run.xyz"
-    args = ["run", "--n", "80", "--phi", "0.2", "--collisions-per-disk", "5", "--snapshots", "3",
-            "--seed", "2", "-o", str(out), "--trajectory", str(traj)]
+    args = [
+        "run",
+        "--n",
+        "80",
+        "--phi",
+        "0.2",
+        "--collisions-per-disk",
+        "5",
+        "--snapshots",
+        "3",
+        "--seed",
+        "2",
+        "-o",
+        str(out),
+        "--trajectory",
+        str(traj),
+    ]
     res = CliRunner().invoke(cli, args)
     assert res.exit_code == 0, res.output
     assert len(read_gsd(out)) == 3 and traj.read_text().count("Lattice=") == 3
@@ -68,42 +86,32 @@ def test_the_command_line_writes_gsd_by_extension_and_refuses_others_before_runn
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run.gsd", "run.xyz"]
 
 
+def test_export_converts_a_result_file_to_gsd(tmp_path):
+    r = gg.simulate(n=60, phi=0.1, collisions_per_disk=4, snapshots=2, seed=5)
+    h5 = gg.save(r, tmp_path / "run.h5")
+    res = CliRunner().invoke(cli, ["export", str(h5), "-o", str(tmp_path / "run.gsd")])
+    assert res.exit_code == 0, res.output
+    frames = read_gsd(tmp_path / "run.gsd")
+    assert len(frames) == 2 and frames[0]["dimensions"] == 2
+    res = CliRunner().invoke(cli, ["export", str(h5), "-o", str(tmp_path / "run.h5x")])
+    assert res.exit_code == 2 and "extension chooses the format" in res.output
+
+
 PHI_GAS = 0.3
 
 
 @pytest.fixture(scope="module")
 def gas_gsd(tmp_path_factory):
     """200 frames of 2000 elastic disks at phi = 0.3, 2 collisions per disk apart, as GSD."""
-    r = gg.simulate(n=2000, phi=PHI_GAS, collisions_per_disk=400, snapshots=200, warmup=20.0,
-                    seed=11)
+    r = gg.simulate(
+        n=2000, phi=PHI_GAS, collisions_per_disk=400, snapshots=200, warmup=20.0, seed=11
+    )
     return gg.save(r, tmp_path_factory.mktemp("gas") / "gas.gsd")
 
 
 def _contact(values) -> tuple[float, float]:
     values = np.asarray(values)
     return values.mean(), values.std(ddof=1) / math.sqrt(values.size)
-
-
-def test_freud_contact_value_of_an_elastic_gas_matches_henderson(gas_gsd):
-    """g(sigma+) of elastic disks at phi = 0.3 from our GSD file through freud's RDF.
-
-    Henderson's chi(phi) = (1 - 7 phi / 16) / (1 - phi)^2 is within ~0.5 % of simulations of
-    hard disks at phi = 0.3. The contact value is the intercept of a quadratic fitted to g(r)
-    over sigma < r < 1.4 sigma; its error is the scatter of 10 blocks of 20 frames each.
-    Tolerance: 3 standard errors plus that 0.5 %.
-    """
-    frames = read_gsd(gas_gsd)
-    sigma = frames[0]["diameters"][0]
-    box = freud.box.Box.from_box(frames[0]["box"])
-    contact = []
-    for block in np.array_split(np.arange(len(frames)), 10):
-        rdf = freud.density.RDF(bins=40, r_max=1.4 * sigma, r_min=sigma)
-        for i in block:
-            rdf.compute(system=(box, frames[i]["positions"]), reset=False)
-        contact.append(np.polyfit(rdf.bin_centers - sigma, rdf.rdf, 2)[-1])
-    mean, err = _contact(contact)
-    chi = (1 - 7 * PHI_GAS / 16) / (1 - PHI_GAS) ** 2
-    assert abs(mean - chi) < 3 * err + 0.005 * chi, (mean, err, chi)
 
 
 def test_ovito_reads_our_gsd_as_a_2d_system(gas_gsd):

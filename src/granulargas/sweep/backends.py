@@ -153,8 +153,7 @@ class DaskBackend:
             preload=[__name__],  # dask_setup: the workers die with this process
         )
         client = Client(cluster)
-        return cls(client, [client, cluster], name=f"local ({workers} workers)",
-                   cluster=cluster)
+        return cls(client, [client, cluster], name=f"local ({workers} workers)", cluster=cluster)
 
     @classmethod
     def connect(cls, scheduler) -> DaskBackend:
@@ -170,6 +169,11 @@ class DaskBackend:
         from distributed import Client
 
         if isinstance(scheduler, Client):
+            if scheduler.scheduler is None:  # a closed Client, or an asynchronous one not awaited
+                raise ParameterError(
+                    f"scheduler: the Dask Client {scheduler.id} is not connected to a scheduler "
+                    f"(status {scheduler.status!r})"
+                )
             return cls(scheduler, [], name=str(scheduler.scheduler.address))
         if isinstance(scheduler, str | os.PathLike):
             text = os.fspath(scheduler)
@@ -187,6 +191,7 @@ class DaskBackend:
                     raise ParameterError(
                         f"cannot connect to the Dask scheduler at {text} ({exc})"
                     ) from exc
+            assert client.scheduler is not None  # Client() returned: it is connected
             return cls(client, [client], name=str(client.scheduler.address))
         if hasattr(scheduler, "scheduler_address"):  # a cluster object
             client = Client(scheduler)

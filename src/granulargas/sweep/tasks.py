@@ -133,6 +133,8 @@ class Task:
     label : str
         Readable prefix of the file name (letters, digits, ``_.=-``); not hashed.
 
+    Notes
+    -----
     Use :meth:`make` to build a task from a parameter object: it computes the key.
     """
 
@@ -146,8 +148,17 @@ class Task:
     label: str = ""
 
     @classmethod
-    def make(cls, model: str, params, seed: int, *, batches: int | None = None,
-             label: str = "", seed_index: int = 0, point: dict | None = None) -> Task:
+    def make(
+        cls,
+        model: str,
+        params,
+        seed: int,
+        *,
+        batches: int | None = None,
+        label: str = "",
+        seed_index: int = 0,
+        point: dict | None = None,
+    ) -> Task:
         """A task with its key, from a parameter object (or a dict of its fields).
 
         Parameters
@@ -173,8 +184,10 @@ class Task:
 
         cls_ = params_class(model)  # refuses an unknown model
         if not isinstance(params, dict | cls_):
-            raise ParameterError(f"params of a {model} task must be a {cls_.__name__} or a "
-                                 f"dict, got {type(params).__name__}")
+            raise ParameterError(
+                f"params of a {model} task must be a {cls_.__name__} or a "
+                f"dict, got {type(params).__name__}"
+            )
         if batches is not None:
             if isinstance(batches, bool) or int(batches) != batches or batches < 1:
                 raise ParameterError(f"batches must be an integer >= 1, got {batches!r}")
@@ -182,8 +195,16 @@ class Task:
         if isinstance(params, dict):
             params = make_params(model, params)
         canon = canonical_params(params)
-        return cls(task_key(model, canon, seed, batches), model, canon, int(seed),
-                   int(seed_index), dict(point or {}), batches, _slug(label))
+        return cls(
+            task_key(model, canon, seed, batches),
+            model,
+            canon,
+            int(seed),
+            int(seed_index),
+            dict(point or {}),
+            batches,
+            _slug(label),
+        )
 
     @property
     def file(self) -> str:
@@ -309,8 +330,14 @@ def execute(task: Task):
 
 
 #: Keys of the per-batch arrays in ``result.series`` (``batch_time``: EDMD only).
-BATCH_SERIES = ("batch_counts", "batch_moments", "batch_frames", "batch_collisions",
-                "batch_heatings", "batch_time")
+BATCH_SERIES = (
+    "batch_counts",
+    "batch_moments",
+    "batch_frames",
+    "batch_collisions",
+    "batch_heatings",
+    "batch_time",
+)
 
 
 def _batched_edmd(params, seed: int, nb: int):
@@ -324,8 +351,16 @@ def _batched_edmd(params, seed: int, nb: int):
 
     def mark(r):
         h, s = r.histogram, r.scalars
-        marks.append((h.counts.copy(), h.moments.copy(), h.frames, s["collisions_sampled"],
-                      s.get("heatings_sampled", 0), s["time_sampled"]))
+        marks.append(
+            (
+                h.counts.copy(),
+                h.moments.copy(),
+                h.frames,
+                s["collisions_sampled"],
+                s.get("heatings_sampled", 0),
+                s["time_sampled"],
+            )
+        )
 
     next_b = 1
     while sim.step():
@@ -353,35 +388,52 @@ def _replicated_meanfield(params, seed: int, nb: int):
     from granulargas.api.result import Result
 
     wall0 = time.perf_counter()
-    seeds = [int(s.generate_state(1, dtype=np.uint64)[0] >> np.uint64(1))
-             for s in np.random.SeedSequence(seed).spawn(nb)]
+    seeds = [
+        int(s.generate_state(1, dtype=np.uint64)[0] >> np.uint64(1))
+        for s in np.random.SeedSequence(seed).spawn(nb)
+    ]
     runs = [meanfield(params, seed=s) for s in seeds]
-    hist = runs[0].histogram
-    for r in runs[1:]:
-        hist = hist.merge(r.histogram)
+    hists = []
+    for r in runs:
+        assert r.histogram is not None  # meanfield() always returns its histogram
+        hists.append(r.histogram)
+    hist = hists[0]
+    for h in hists[1:]:
+        hist = hist.merge(h)
     collisions = sum(int(r.scalars["collisions"]) for r in runs)
     heatings = sum(int(r.scalars["heatings"]) for r in runs)
     q_pair = heatings / collisions if collisions > 0 else math.nan
     first = runs[0].scalars
     scalars = {
-        "q": 0.5 * q_pair, "q_pair": q_pair, "collisions": collisions, "heatings": heatings,
+        "q": 0.5 * q_pair,
+        "q_pair": q_pair,
+        "collisions": collisions,
+        "heatings": heatings,
         "temperature": hist.temperature,
-        "temperature_theory": first["temperature_theory"], "a2_theory": first["a2_theory"],
-        "replicas": nb, "replica_seeds": seeds,
+        "temperature_theory": first["temperature_theory"],
+        "a2_theory": first["a2_theory"],
+        "replicas": nb,
+        "replica_seeds": seeds,
         "wall_time_s": time.perf_counter() - wall0,
     }
     series = {
-        "batch_counts": np.array([r.histogram.counts for r in runs]),
-        "batch_moments": np.array([r.histogram.moments for r in runs]),
-        "batch_frames": np.array([r.histogram.frames for r in runs]),
+        "batch_counts": np.array([h.counts for h in hists]),
+        "batch_moments": np.array([h.moments for h in hists]),
+        "batch_frames": np.array([h.frames for h in hists]),
         "batch_collisions": np.array([r.scalars["collisions"] for r in runs]),
         "batch_heatings": np.array([r.scalars["heatings"] for r in runs]),
     }
     out_params = {**params.to_dict(), "seed": seed, "replicas": nb}
     meta = dict(runs[0].meta)
     meta.update(wall_time_s=scalars["wall_time_s"], batches=nb)
-    return Result(kind="meanfield", params=out_params, scalars=scalars, histogram=hist,
-                  series=series, meta=meta)
+    return Result(
+        kind="meanfield",
+        params=out_params,
+        scalars=scalars,
+        histogram=hist,
+        series=series,
+        meta=meta,
+    )
 
 
 def summary_of(result) -> dict:
