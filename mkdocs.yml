@@ -58,5 +58,6 @@ nav:
   - Reproduction:
       - The figures: paper-figures.md
       - The report: reproduction/REPRODUCTION.md
+      - "Sensitivity: which modelling choices move each disagreement": reproduction/SENSITIVITY.md
       - The validation report: validation/VALIDATION.md
       # (a page missing from nav, like a missing page in nav, fails the strict build)
