@@ -41,8 +41,9 @@ def _variation(group, name_part, settings):
     return next(v for v in variations(settings) if v.group == group and name_part in v.name)
 
 
-def test_outputs_and_fields(study):
+def test_outputs_and_fields(study, settings):
     outdir, _ = study
+    n_wall = sum(v.group == WALL for v in variations(settings))
     doc = json.loads((outdir / "sensitivity.json").read_text())
     entries = doc["entries"]
     assert {e["id"] for e in entries} == set(STATEMENTS)
@@ -50,12 +51,12 @@ def test_outputs_and_fields(study):
         assert {"statement", "variation", "ours", "error", "agrees"} <= set(e)
         assert e["statement"] and isinstance(e["agrees"], bool)
         assert math.isfinite(e["ours"]) and e["error"] > 0
-    # per statement: the default, the fixed wall kick and four alpha1 windows
+    # per statement: the default, the wall kicks and four alpha1 windows
     for sid in STATEMENTS:
         mine = [e for e in entries if e["id"] == sid]
         assert [e["default"] for e in mine].count(True) == 1
         assert {e["group"] for e in mine} == {"default", WALL, FIT}
-        assert len(mine) == 6
+        assert len(mine) == 1 + n_wall + 4
         assert (outdir / "sensitivity" / f"{sid.replace(':', '-')}.png").stat().st_size > 1000
     md = (outdir / "SENSITIVITY.md").read_text()
     assert "| # | Statement | Covered because | Verdict |" in md
@@ -135,6 +136,12 @@ def test_variation_tasks(settings):
     assert length.map(uniform) is uniform  # pilots calibrate dt; not a run length
     labels = {v.label for v in variations(settings)}
     assert len(labels) == len(variations(settings))  # every variation distinguishable
+    thermal = VariedRunner(None, _variation(WALL, "thermal", settings)).map(curve)
+    assert thermal.params["wall_kick"] == "thermal"
+    assert thermal.params["wall_temperature"] == curve.params["kick"] ** 2
+    thr = VariedRunner(None, _variation(TC, "below a normal speed of 0.01", settings)).map(curve)
+    assert (thr.params["restitution"], thr.params["tc"]) == ("threshold", 0.0)
+    assert thr.params["threshold_speed"] == pytest.approx(0.01 * curve.params["kick"])
     # a statement that depends on some runs only: the others stay at their default
     only = sensitivity._only([sensitivity.BY_ID["fig4:8"]], "fig4", ring.variation)
     panel_c = fig2.boundary_spec(100, 0.4, 0.8, settings)

@@ -62,9 +62,12 @@ def uniform_kicks(idx, k, t, pf, pi, kick_buf, kick_std, acc, rng):
 
 @nb.njit(cache=True, inline="always")
 def wall_kick_speed(mode, scale, rng):
-    """Inward normal speed added at a wall hit: half-normal(scale) (mode 1) or fixed (mode 2)."""
+    """Inward normal speed added at a wall hit: half-normal(scale) (mode 1), fixed (mode 2) or
+    exponential of mean scale (mode 3)."""
     if mode == 1:
         return scale * math.fabs(rng.standard_normal())
     if mode == 2:
         return scale
+    if mode == 3:
+        return scale * rng.standard_exponential()
     return 0.0

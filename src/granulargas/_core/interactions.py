@@ -36,11 +36,15 @@ def pair_predict(dx, dy, dvx, dvy, diam2):
 def restitution(i, j, t, gn, tlast, fpar, cnt):
     """Normal restitution of the collision of i and j at time t (normal speed ``gn``).
 
-    ``eta``, or 1 (counted in ``C_TC``) when either disk collided less than ``tc`` ago.
+    ``eta``, or 1 (counted in ``C_TC``) when either disk collided less than ``tc`` ago, or 1
+    when the approach is slower than ``F_THRESHOLD`` (``restitution="threshold"``; 0 with
+    ``"constant"``, which no approaching pair, ``gn < 0``, is below).
     """
     tc = fpar[L.F_TC]
     if tc > 0.0 and (t - tlast[i] < tc or t - tlast[j] < tc):
         cnt[L.C_TC] += 1
+        return 1.0
+    if -gn < fpar[L.F_THRESHOLD]:
         return 1.0
     return fpar[L.F_ETA]
 

@@ -45,14 +45,15 @@ F_HIST_LO = 12
 F_HIST_INVW = 13
 F_PROF_DR = 14  # radial-profile bin width
 F_STALL_RATIO = 15
-F_COLS = 16
+F_THRESHOLD = 16  # restitution 'threshold': slower normal approaches are elastic; 0 off
+F_COLS = 17
 
 # ipar: integer parameters
 I_GEOM = 0  # 0 periodic, 1 circle
 I_M = 1  # cells per side
 I_HEAT = 2  # 0 none, 1 uniform (all disks), 2 uniform (random subset of I_HEAT_K disks)
 I_HEAT_K = 3
-I_WALL_KICK = 4  # 0 elastic wall, 1 half-normal inward kick, 2 fixed inward kick
+I_WALL_KICK = 4  # 0 elastic wall; inward kick 1 half-normal, 2 fixed, 3 exponential; 4 thermal
 I_SAMPLING = 5  # 1 while velocity sampling is on
 I_RING = 6  # 1: sample only the ring; 0: every disk
 I_STALL_BLOCK = 7  # events per stall-detection block

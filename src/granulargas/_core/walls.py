@@ -1,12 +1,14 @@
 """Locals: the container's wall, its predictor and its executor (DynamO's "locals").
 
 Today's wall: the circle of radius R (disk centres stay within R - r), specular, with an
-optional inward kick (``I_WALL_KICK``: 0 elastic, 1 half-normal, 2 fixed). The event loop
-calls :func:`wall_predict` in every prediction and :func:`wall_hit` for a wall event, and knows
-nothing else about walls. A box whose sides are walls of their own kind (elastic, inelastic,
-thermal, kicking, vibrating) fits here: :func:`wall_predict` takes the earliest side and stores
-which one it is in a per-disk column; :func:`wall_hit` takes the side's normal and hands the
-velocity to that side's rule, of which :func:`wall_rule` is today's only one.
+optional inward kick (``I_WALL_KICK``: 0 elastic, 1 half-normal, 2 fixed, 3 exponential), or a
+thermal wall (4) that draws the outgoing velocity afresh at the temperature ``scale**2``. The
+event loop calls :func:`wall_predict` in every prediction and :func:`wall_hit` for a wall
+event, and knows nothing else about walls. A box whose sides are walls of their own kind
+(elastic, inelastic, thermal, kicking, vibrating) fits here: :func:`wall_predict` takes the
+earliest side and stores which one it is in a per-disk column; :func:`wall_hit` takes the
+side's normal and hands the velocity to that side's rule, of which :func:`wall_rule` is
+today's only one.
 """
 
 import math
@@ -31,8 +33,20 @@ def wall_predict(t, x, y, vx, vy, fpar, ipar):
 
 @nb.njit(cache=True, inline="always")
 def wall_rule(vx, vy, nx, ny, vn, kind, scale, rng):
-    """Velocity after a hit on a wall of outward normal (nx, ny): specular, plus an inward
-    kick of the kind ``kind`` and scale ``scale``. Returns (vx', vy', normal velocity change)."""
+    """Velocity after a hit on a wall of outward normal (nx, ny) by a disk with normal velocity
+    vn > 0. Returns (vx', vy', normal velocity change).
+
+    Kinds 0-3: specular, plus an inward kick of the kind ``kind`` and scale ``scale``
+    (:func:`~granulargas._core.heating.wall_kick_speed`). Kind 4, the thermal wall at
+    T_w = ``scale**2``: the outgoing velocity is drawn afresh, its inward normal speed u from
+    the flux-weighted Maxwellian p(u) ~ u exp(-u^2 / 2 T_w) (u^2 / 2 T_w is a standard
+    exponential: one draw), then its tangential component from N(0, T_w) (one draw).
+    """
+    if kind == 4:
+        u = scale * math.sqrt(2.0 * rng.standard_exponential())
+        w = scale * rng.standard_normal()
+        # tangent (-ny, nx): v' = -u n + w t
+        return -u * nx - w * ny, -u * ny + w * nx, -u - vn
     kick = wall_kick_speed(kind, scale, rng)
     dvn = -2.0 * vn - kick
     return vx + dvn * nx, vy + dvn * ny, dvn

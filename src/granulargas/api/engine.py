@@ -15,7 +15,7 @@ import numpy as np
 from granulargas._core import engine as _eng
 from granulargas._core import layout as L
 from granulargas._core.placement import min_gap, random_sequential
-from granulargas.api.params import SimulationParams
+from granulargas.api.params import WALL_KICK_CODES, SimulationParams
 from granulargas.errors import InfeasibleRunError, ParameterError, StallError
 
 
@@ -265,7 +265,10 @@ class Engine:
             n / p.box_area, p.radius, p.phi, p.temperature)
         fp[L.F_HEAT_DT] = p.dt if p.dt is not None else np.inf
         fp[L.F_KICK] = p.kick
-        fp[L.F_WALL_KICK] = p.kick
+        # the wall rule's velocity scale: the kick, or the thermal speed sqrt(T_w)
+        fp[L.F_WALL_KICK] = (math.sqrt(p.wall_temperature) if p.wall_kick == "thermal"
+                             else p.kick)
+        fp[L.F_THRESHOLD] = p.threshold_speed if p.restitution == "threshold" else 0.0
         fp[L.F_RING_IN2] = p.ring[0] ** 2
         fp[L.F_RING_OUT2] = p.ring[1] ** 2
         fp[L.F_HIST_INVW] = 1.0
@@ -278,7 +281,7 @@ class Engine:
             ip[L.I_HEAT] = 1 if p.fraction >= 1.0 else 2
             ip[L.I_HEAT_K] = n if p.fraction >= 1.0 else p.heated_per_step
         ip[L.I_WALL_KICK] = (0 if p.heating != "boundary"
-                             else 1 if p.wall_kick == "halfnormal" else 2)
+                             else WALL_KICK_CODES[p.wall_kick])
         ip[L.I_RING] = 1 if p.heating == "boundary" else 0
         ip[L.I_STALL_BLOCK] = max(10_000, 20 * n)
         acc = arrays["acc"]

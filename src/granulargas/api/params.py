@@ -12,7 +12,10 @@ from granulargas.errors import ParameterError
 
 GEOMETRIES = ("periodic", "circle")
 HEATINGS = ("none", "uniform", "boundary")
-WALL_KICKS = ("halfnormal", "fixed")
+WALL_KICKS = ("halfnormal", "fixed", "exponential", "thermal")
+#: The engine's code of each wall rule (``_core.layout.I_WALL_KICK``; 0 is the elastic wall).
+WALL_KICK_CODES = {"halfnormal": 1, "fixed": 2, "exponential": 3, "thermal": 4}
+RESTITUTIONS = ("constant", "threshold")
 #: Largest area fraction accepted at all (hexagonal close packing is pi / sqrt(12) = 0.9069).
 PHI_MAX = 0.85
 #: The ways to give the length of the sampling phase; at most one may be given.
@@ -55,9 +58,15 @@ class SimulationParams:
     fraction: float = param(1.0, "float", "Fraction of the disks kicked at each uniform-heating "
                             "step (a new random subset each step).", lo=0.0, hi=1.0,
                             lo_open=True, applies={"heating": ("uniform",)})
-    wall_kick: str = param("halfnormal", "choice", "Distribution of the inward wall kick: "
-                           "|N(0, kick^2)| or exactly kick.", choices=WALL_KICKS,
+    wall_kick: str = param("halfnormal", "choice", "Wall rule: specular reflection plus an "
+                           "inward kick |N(0, kick^2)|, exactly kick, or exponential of mean "
+                           "kick; or 'thermal': the outgoing velocity drawn afresh at "
+                           "wall_temperature (normal speed from the flux-weighted Maxwellian, "
+                           "tangential N(0, T_w)).", choices=WALL_KICKS,
                            applies={"heating": ("boundary",)})
+    wall_temperature: float = param(1.0, "float", "Temperature T_w of the thermal wall "
+                                    "(wall_kick='thermal').", lo=0.0, hi=1e200, lo_open=True,
+                                    unit="energy", applies={"wall_kick": ("thermal",)})
     ring: tuple = param((0.4, 0.6), "pair", "Sampling ring R_IN,R_OUT: boundary heating "
                         "samples the disks with R_IN < r <= R_OUT.", lo=0.0, unit="length",
                         applies={"heating": ("boundary",)})
@@ -69,6 +78,15 @@ class SimulationParams:
     tc: float | None = param(None, "float", "TC-model time: a collision within tc of either "
                              "disk's previous one is elastic; 0 switches it off.", lo=0.0,
                              none_means="1e-5 initial Enskog mean free times", unit="time")
+    restitution: str = param("constant", "choice", "Restitution law: eta for every "
+                             "collision, or 'threshold': collisions whose normal relative "
+                             "speed is below threshold_speed are elastic.",
+                             choices=RESTITUTIONS)
+    threshold_speed: float | None = param(None, "float", "Normal relative speed below which a "
+                                          "collision is elastic (restitution='threshold').",
+                                          lo=0.0, hi=1e200, lo_open=True, unit="velocity",
+                                          none_means="required with restitution='threshold'",
+                                          applies={"restitution": ("threshold",)})
     warmup: object = param("auto", "auto_float", "Simulated time discarded before sampling; "
                            "'auto': until the temperature stops drifting (heated runs), none "
                            "otherwise.", lo=0.0, unit="time")
@@ -104,11 +122,13 @@ class SimulationParams:
 
     def __post_init__(self):
         check_fields(self)
-        if self.heating != "none" and self.eta == 1.0:
+        if self.heating != "none" and self.eta == 1.0 and self.wall_kick != "thermal":
             raise ParameterError(
                 "heating with eta = 1 has no steady state (the energy grows without bound): "
-                "give eta in [0, 1)"
+                "give eta in [0, 1), or a thermal wall (wall_kick='thermal')"
             )
+        if self.restitution == "threshold" and self.threshold_speed is None:
+            raise ParameterError("restitution='threshold' needs threshold_speed (a speed > 0)")
         if self.heating == "uniform" and self.geometry != "periodic":
             raise ParameterError("heating='uniform' needs geometry='periodic'")
         if self.heating == "boundary" and self.geometry != "circle":

@@ -324,12 +324,28 @@ def variations(settings: Settings, groups=None) -> list[Variation]:
             Variation(WALL, "fixed (exactly kick)", "wall-fixed",
                       consistent="no: the paper's kick is 'a random contribution'",
                       changes=_boundary(lambda p, t: {"wall_kick": "fixed"})),
+            Variation(WALL, "exponential, mean kick", "wall-exp",
+                      consistent="yes: a random contribution",
+                      changes=_boundary(lambda p, t: {"wall_kick": "exponential"})),
+            # T_w = kick^2: only the shape of P(v / sigma) matters, and hard disks have no
+            # velocity scale of their own, so T_w sets nothing but the units
+            Variation(WALL, "thermal wall, T_w = kick²", "wall-thermal",
+                      consistent="no: the paper's wall is elastic plus a random normal kick, "
+                                 "a thermal wall redraws the whole velocity",
+                      changes=_boundary(lambda p, t: {"wall_kick": "thermal",
+                                                      "wall_temperature": p.kick ** 2})),
         ]
-    if TC in groups:
+    if TC in groups:  # the collapse remedy: the TC time, or a threshold restitution instead
         decades = (1e-7, 1e-6, 1e-4, 1e-3) if settings.name == "full" else (1e-7, 1e-3)
         out += [Variation(TC, f"tc = {f:g} mean free times", f"tc{f:g}",
                           consistent="yes: no remedy stated", changes=_tc_changes(f))
                 for f in decades]
+        out += [Variation(TC, f"no TC; ε = 1 below a normal speed of {f:g} kick", f"thr{f:g}",
+                          consistent="yes: no remedy stated",
+                          changes=_boundary(lambda p, t, f=f: {
+                              "tc": 0.0, "restitution": "threshold",
+                              "threshold_speed": float(f"{f * p.kick:.6g}")}))
+                for f in (1e-3, 1e-2)]
     if RING in groups:
         out += [Variation(RING, f"{a:g} < r ≤ {b:g}", f"ring{a:g}-{b:g}",
                           consistent="no: the paper samples 0.4 < r ≤ 0.6",
@@ -842,10 +858,17 @@ def _markdown(by: dict, verdicts: dict, numbers: dict, settings: Settings,
               "line over \"half the range used by Rouyer and Menon\" (we read |c| ≤ 2.5). "
               "A variation marked \"no\" contradicts that text; one that makes a statement "
               "agree is then no evidence for the paper's number.",
-              "- A variation that halves the run length also doubles the statistical errors; "
+              "- A variation that halves the run length also raises the statistical errors "
+              "by √2; "
               "a narrow agreement that fails only there is a statistical, not a modelling, "
               "fragility.",
               "- TC time in units of the initial Enskog mean free time (the default's unit). "
+              "The threshold variations switch the TC model off (tc = 0) and make every "
+              "collision with a normal relative speed below the threshold elastic instead "
+              "(a run that then collapses is listed as failed). The thermal wall draws the "
+              "outgoing velocity from the flux-weighted Maxwellian at T_w = kick² (only the "
+              "shape of P(v/σ) matters); q counts every one of its hits as a heating, as for "
+              "the kicking wall. "
               "Run length multiplies the samples of each curve and the length of the runs "
               "that only measure q (not the uniform-heating dt calibration). The warm-up "
               "variation simulates three times the automatic warm-up of the same run before "
