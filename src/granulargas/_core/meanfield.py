@@ -179,7 +179,12 @@ def _index(u, scale, n):
 @nb.njit(cache=True, inline="always")
 def _partner(i, n, nm1, rng):
     """A uniform partner j != i and the leftover fraction of the uniform that chose it."""
-    j, frac = _index(rng.random(), nm1, n - 1)
+    y = rng.random() * nm1
+    j = int(y)
+    frac = y - j
+    if j > n - 2:  # cannot happen (module docstring); keeps j valid anyway
+        j = n - 2
+        frac = 0.0
     if j >= i:
         j += 1
     return j, frac
@@ -235,32 +240,32 @@ def sampling_frame(vel, collisions, heatings, istate, hist, lo, inv_width, momen
 
 @nb.njit(cache=True, inline="always")
 def maxwell_pair(i, n, nm1, vel, rng):
-    """Maxwell kernel: partner uniform among the others. Returns (j, frac, gx, gy, g2, 1)."""
+    """Maxwell kernel: partner uniform among the others. Returns (j, frac, gx, gy, g2)."""
     j, frac = _partner(i, n, nm1, rng)
     gx, gy, g2 = _relative(vel, i, j)
-    return i, j, frac, gx, gy, g2, 1
+    return j, frac, gx, gy, g2
 
 
 @nb.njit(cache=True, inline="always")
-def hard_disk_pair(i, fi, n, nf, nm1, bsq, vel, rng):
+def hard_disk_pair(i, fi, n, nf, nm1, bsq, vel, rng, candidates):
     """Hard-disk kernel: candidate pairs accepted with probability |g| / B (B^2 = bsq).
 
     The first candidate's i (and its leftover fraction fi, the acceptance uniform) comes from
     the event uniform, later ones from fresh uniforms. All candidates of this selection see the
-    same B: nothing changes until one is accepted. Returns (i, j, frac, gx, gy, g2, candidates).
+    same B: nothing changes until one is accepted. Returns (i, j, frac, gx, gy, g2) and
+    ``candidates`` raised by the candidates examined.
     """
-    examined = 0
     while True:
         j, frac = _partner(i, n, nm1, rng)
         gx, gy, g2 = _relative(vel, i, j)
-        examined += 1
+        candidates += 1
         # Accept if fi <= |g| / B, without a square root; fi is uniform and independent
         # of i, j and of the fraction that gives s. ``<=`` also ends the loop in the
         # degenerate state where every velocity is equal (B = 0).
         if fi * fi * bsq <= g2:
             break
         i, fi = _index(rng.random(), nf, n)
-    return i, j, frac, gx, gy, g2, examined
+    return i, j, frac, gx, gy, g2, candidates
 
 
 @nb.njit(cache=True, inline="always")
@@ -413,10 +418,11 @@ def run_events(
                 s2 = fstate[FST_S2]
                 bsq = 4.0 * s2 * _BOUND_PAD
                 next_bound += bound_every
-            i, j, frac, gx, gy, g2, examined = hard_disk_pair(i, fi, n, nf, nm1, bsq, vel, rng)
+            i, j, frac, gx, gy, g2, candidates = hard_disk_pair(i, fi, n, nf, nm1, bsq, vel, rng,
+                                                                 candidates)
         else:
-            i, j, frac, gx, gy, g2, examined = maxwell_pair(i, n, nm1, vel, rng)
-        candidates += examined
+            j, frac, gx, gy, g2 = maxwell_pair(i, n, nm1, vel, rng)
+            candidates += 1
         ax, ay, bx, by, c2 = pair_collision(vel, i, j, gx, gy, frac, k_coll)
         dissipated += loss * g2 * c2
         collisions += 1
