@@ -179,6 +179,9 @@ def _index(u, scale, n):
 @nb.njit(cache=True, inline="always")
 def _partner(i, n, nm1, rng):
     """A uniform partner j != i and the leftover fraction of the uniform that chose it."""
+    # Written out rather than as _index(u, nm1, n - 1): clamping against n - 2 computed from n
+    # leaves LLVM one loop invariant (n) in the hard-disk candidate loop instead of three (n,
+    # n - 1, n - 2), which spilled registers there (+3 % instructions per collision, measured).
     y = rng.random() * nm1
     j = int(y)
     frac = y - j
@@ -418,6 +421,9 @@ def run_events(
                 s2 = fstate[FST_S2]
                 bsq = 4.0 * s2 * _BOUND_PAD
                 next_bound += bound_every
+            # candidates goes through the helper and is raised there, not summed from a
+            # returned count: one counter in the loop instead of two (measured: fewer
+            # instructions for both kernels).
             i, j, frac, gx, gy, g2, candidates = hard_disk_pair(i, fi, n, nf, nm1, bsq, vel, rng,
                                                                  candidates)
         else:
