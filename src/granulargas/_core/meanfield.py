@@ -242,11 +242,14 @@ def sampling_frame(vel, collisions, heatings, istate, hist, lo, inv_width, momen
 
 
 @nb.njit(cache=True, inline="always")
-def maxwell_pair(i, n, nm1, vel, rng):
-    """Maxwell kernel: partner uniform among the others. Returns (j, frac, gx, gy, g2)."""
+def maxwell_pair(i, n, nm1, vel, rng, candidates):
+    """Maxwell kernel: partner uniform among the others, every candidate accepted.
+
+    Returns (i, j, frac, gx, gy, g2) and ``candidates`` raised by one.
+    """
     j, frac = _partner(i, n, nm1, rng)
     gx, gy, g2 = _relative(vel, i, j)
-    return j, frac, gx, gy, g2
+    return i, j, frac, gx, gy, g2, candidates + 1
 
 
 @nb.njit(cache=True, inline="always")
@@ -421,14 +424,13 @@ def run_events(
                 s2 = fstate[FST_S2]
                 bsq = 4.0 * s2 * _BOUND_PAD
                 next_bound += bound_every
-            # candidates goes through the helper and is raised there, not summed from a
+            # candidates goes through the helpers and is raised there, not summed from a
             # returned count: one counter in the loop instead of two (measured: fewer
             # instructions for both kernels).
             i, j, frac, gx, gy, g2, candidates = hard_disk_pair(i, fi, n, nf, nm1, bsq, vel, rng,
                                                                  candidates)
         else:
-            j, frac, gx, gy, g2 = maxwell_pair(i, n, nm1, vel, rng)
-            candidates += 1
+            i, j, frac, gx, gy, g2, candidates = maxwell_pair(i, n, nm1, vel, rng, candidates)
         ax, ay, bx, by, c2 = pair_collision(vel, i, j, gx, gy, frac, k_coll)
         dissipated += loss * g2 * c2
         collisions += 1
