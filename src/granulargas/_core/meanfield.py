@@ -181,7 +181,7 @@ def _partner(i, n, nm1, rng):
     """A uniform partner j != i and the leftover fraction of the uniform that chose it."""
     # Written out rather than as _index(u, nm1, n - 1): clamping against n - 2 computed from n
     # leaves LLVM one loop invariant (n) in the hard-disk candidate loop instead of three (n,
-    # n - 1, n - 2), which spilled registers there (+3 % instructions per collision, measured).
+    # n - 1, n - 2), which spilled registers there (measured: +3 % instructions, hard-disk kernel).
     y = rng.random() * nm1
     j = int(y)
     frac = y - j
