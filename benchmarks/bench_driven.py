@@ -20,23 +20,34 @@ def main() -> list[dict]:
     warm_up_compiler()
     rows = []
     print(f"{'system':<44} {'q':>7} {'coll/s':>10} {'kicks/s':>10}")
-    cases = [("boundary N=350 phi=0.05 eta=0.8",
-              dict(n=350, phi=0.05, eta=0.8, geometry="circle", heating="boundary")),
-             ("boundary N=350 phi=0.05 eta=0.6 (cluster)",
-              dict(n=350, phi=0.05, eta=0.6, geometry="circle", heating="boundary"))]
+    cases = [
+        (
+            "boundary N=350 phi=0.05 eta=0.8",
+            dict(n=350, phi=0.05, eta=0.8, geometry="circle", heating="boundary"),
+        ),
+        (
+            "boundary N=350 phi=0.05 eta=0.6 (cluster)",
+            dict(n=350, phi=0.05, eta=0.6, geometry="circle", heating="boundary"),
+        ),
+    ]
     for n in (350, 10_000):
         # Enskog collision time at the steady temperature (kick = 0.1 gives T ~ 0.7 at q ~ 12)
         for every, temp in ((0.1, 0.7), (1.0, 0.15)):
             tau = 1.0 / enskog_collision_rate(0.05 / math.pi, 1.0, 0.05, temp)
-            cases.append((f"uniform N={n} phi=0.05 eta=0.8 dt={every}*tau",
-                          dict(n=n, phi=0.05, eta=0.8, heating="uniform", dt=every * tau,
-                               kick=0.1)))
+            cases.append(
+                (
+                    f"uniform N={n} phi=0.05 eta=0.8 dt={every}*tau",
+                    dict(n=n, phi=0.05, eta=0.8, heating="uniform", dt=every * tau, kick=0.1),
+                )
+            )
     for name, kw in cases:
         r = gg.simulate(collisions_per_disk=200, seed=1, **kw).summary()
         kicks_per_s = r["heatings"] / r["kernel_time_s"]
         rows.append(dict(system=name, **r))
-        print(f"{name:<44} {r['q']:>7.3g} {r['collisions_per_s']:>10.3e} {kicks_per_s:>10.3e}",
-              flush=True)
+        print(
+            f"{name:<44} {r['q']:>7.3g} {r['collisions_per_s']:>10.3e} {kicks_per_s:>10.3e}",
+            flush=True,
+        )
     return rows
 
 

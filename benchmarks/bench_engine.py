@@ -33,8 +33,9 @@ def compile_times() -> tuple[float, float]:
     return cold, warm
 
 
-def bench_one(n: int, phi: float, eta: float, per_disk: float, seed: int = 1,
-              segments: int = 5) -> dict:
+def bench_one(
+    n: int, phi: float, eta: float, per_disk: float, seed: int = 1, segments: int = 5
+) -> dict:
     """Equilibrate, then time ``segments`` equal pieces; report the best piece.
 
     The best of several pieces is the most repeatable figure on a shared machine: other load
@@ -54,36 +55,51 @@ def bench_one(n: int, phi: float, eta: float, per_disk: float, seed: int = 1,
         if best is None or secs < best[0]:
             best = (secs, coll, events)
     secs, coll, events = best
-    return dict(n=n, phi=phi, eta=eta, collisions=coll, seconds=secs,
-                collisions_per_s=coll / secs, events_per_s=events / secs,
-                ns_per_collision=1e9 * secs / coll, events_per_collision=events / coll)
+    return dict(
+        n=n,
+        phi=phi,
+        eta=eta,
+        collisions=coll,
+        seconds=secs,
+        collisions_per_s=coll / secs,
+        events_per_s=events / secs,
+        ns_per_collision=1e9 * secs / coll,
+        events_per_collision=events / coll,
+    )
 
 
 def main(argv=None) -> list[dict]:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="N up to 10^4 only")
-    ap.add_argument("--per-disk", type=float, default=20.0,
-                    help="timed collisions per disk (default 20)")
+    ap.add_argument(
+        "--per-disk", type=float, default=20.0, help="timed collisions per disk (default 20)"
+    )
     args = ap.parse_args(argv)
     cold, warm = compile_times()
     warm_up_compiler()
-    print(f"# machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
-          f"python {platform.python_version()}, numpy {np.__version__}")
+    print(
+        f"# machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+        f"python {platform.python_version()}, numpy {np.__version__}"
+    )
     print(f"# compile time: {cold:.1f} s first call (empty cache), {warm:.2f} s cached")
     sizes = (1_000, 10_000) if args.quick else (1_000, 10_000, 100_000)
     rows = []
-    print(f"{'N':>7} {'phi':>5} {'eta':>4} {'coll/s':>10} {'events/s':>10} "
-          f"{'ns/coll':>8} {'ev/coll':>7}")
+    print(
+        f"{'N':>7} {'phi':>5} {'eta':>4} {'coll/s':>10} {'events/s':>10} "
+        f"{'ns/coll':>8} {'ev/coll':>7}"
+    )
     for n in sizes:
         for phi in (0.1, 0.4):
             for eta in (1.0, 0.8):
                 t = time.perf_counter()
                 r = bench_one(n, phi, eta, args.per_disk)
                 rows.append(r)
-                print(f"{n:>7} {phi:>5} {eta:>4} {r['collisions_per_s']:>10.3e} "
-                      f"{r['events_per_s']:>10.3e} {r['ns_per_collision']:>8.0f} "
-                      f"{r['events_per_collision']:>7.2f}   ({time.perf_counter() - t:.0f} s)",
-                      flush=True)
+                print(
+                    f"{n:>7} {phi:>5} {eta:>4} {r['collisions_per_s']:>10.3e} "
+                    f"{r['events_per_s']:>10.3e} {r['ns_per_collision']:>8.0f} "
+                    f"{r['events_per_collision']:>7.2f}   ({time.perf_counter() - t:.0f} s)",
+                    flush=True,
+                )
     return rows
 
 

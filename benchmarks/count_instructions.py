@@ -52,20 +52,35 @@ def _meanfield(kernel, n, collisions):
     every = n // 2
     series = np.zeros((collisions // every + 1, k.N_SERIES))
     k.init_state(vel, istate, fstate, 0, p.bound_every)
-    k.run_events(vel, rng, collisions, p.p_heat, p.kick, p.eta, KERNELS[kernel],
-                 p.bound_every, every, istate, fstate, np.zeros(p.nbins, dtype=np.int64),
-                 -5.0, p.nbins / 10.0, s.new_moments(), series)
+    k.run_events(
+        vel,
+        rng,
+        collisions,
+        p.p_heat,
+        p.kick,
+        p.eta,
+        KERNELS[kernel],
+        p.bound_every,
+        every,
+        istate,
+        fstate,
+        np.zeros(p.nbins, dtype=np.int64),
+        -5.0,
+        p.nbins / 10.0,
+        s.new_moments(),
+        series,
+    )
     return istate.copy()
 
 
 CASES = {
     "dense": lambda: _engine(1000, 0.4, 0.8, 100_000),
     "dilute": lambda: _engine(1000, 0.1, 1.0, 100_000),
-    "boundary": lambda: _engine(350, 0.05, 0.8, 50_000, geometry="circle",
-                                heating="boundary"),
+    "boundary": lambda: _engine(350, 0.05, 0.8, 50_000, geometry="circle", heating="boundary"),
     "uniform": lambda: _engine(350, 0.05, 0.8, 50_000, heating="uniform", dt=0.05, kick=0.1),
-    "subset": lambda: _engine(350, 0.05, 0.8, 50_000, heating="uniform", dt=0.05, kick=0.1,
-                              fraction=0.2),
+    "subset": lambda: _engine(
+        350, 0.05, 0.8, 50_000, heating="uniform", dt=0.05, kick=0.1, fraction=0.2
+    ),
     "mf-maxwell": lambda: _meanfield("maxwell", 10_000, 1_000_000),
     "mf-hard": lambda: _meanfield("hard-disk", 10_000, 1_000_000),
 }

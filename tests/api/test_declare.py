@@ -37,8 +37,9 @@ def _context(model: str, p: Param) -> dict:
     if p.name == "heating":  # its valid value below is "boundary"
         ctx.update(geometry="circle", eta=0.8)
     if "wall_kick" in p.applies:
-        ctx.update(heating="boundary", geometry="circle", eta=0.8,
-                   wall_kick=p.applies["wall_kick"][0])
+        ctx.update(
+            heating="boundary", geometry="circle", eta=0.8, wall_kick=p.applies["wall_kick"][0]
+        )
     if "restitution" in p.applies:
         ctx["restitution"] = p.applies["restitution"][0]
     if p.name == "restitution":  # its valid value below is "threshold"

@@ -30,8 +30,15 @@ def test_elastic_energy_conserved_over_a_million_collisions():
 @pytest.mark.parametrize("geometry,phi", [("periodic", 0.4), ("circle", 0.3)])
 def test_no_overlap_and_no_escape_over_long_inelastic_runs(geometry, phi):
     heating = "uniform" if geometry == "periodic" else "boundary"
-    e = _engine(n=400, phi=phi, eta=0.6, geometry=geometry, heating=heating,
-                dt=0.05 if heating == "uniform" else None, kick=0.3)
+    e = _engine(
+        n=400,
+        phi=phi,
+        eta=0.6,
+        geometry=geometry,
+        heating=heating,
+        dt=0.05 if heating == "uniform" else None,
+        kick=0.3,
+    )
     radius, box = e.params.radius, e.params.box
     for _ in range(40):
         e.run_until(collision_target=e.counter(L.C_COLLISIONS) + 5000)
@@ -54,8 +61,15 @@ def test_energy_lost_equals_sum_of_collision_losses():
 
 @pytest.mark.parametrize("geometry,heating", [("periodic", "uniform"), ("circle", "boundary")])
 def test_energy_bookkeeping_with_heating(geometry, heating):
-    e = _engine(n=300, phi=0.1, eta=0.7, geometry=geometry, heating=heating,
-                dt=0.2 if heating == "uniform" else None, kick=0.5)
+    e = _engine(
+        n=300,
+        phi=0.1,
+        eta=0.7,
+        geometry=geometry,
+        heating=heating,
+        dt=0.2 if heating == "uniform" else None,
+        kick=0.5,
+    )
     ke0 = e.kinetic_energy(com_frame=False)
     e.run_until(collision_target=50_000)
     ke1 = e.kinetic_energy(com_frame=False)

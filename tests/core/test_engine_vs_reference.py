@@ -34,8 +34,9 @@ def test_same_events_and_state_as_reference(geometry, eta, tc):
     phi = 0.25 if geometry == "periodic" else 0.2
     params = SimulationParams(n=n, phi=phi, eta=eta, geometry=geometry)
     pos, vel = random_state(n, params.radius, geometry, params.box, seed=7)
-    ref = run_reference(pos, vel, params.radius, geometry, params.box, eta=eta, tc=tc,
-                        n_events=N_EVENTS)
+    ref = run_reference(
+        pos, vel, params.radius, geometry, params.box, eta=eta, tc=tc, n_events=N_EVENTS
+    )
     e = _engine_trace(params, pos, vel, tc, N_EVENTS)
     ev = ref["events"]
     assert len(ev) == N_EVENTS
@@ -57,8 +58,9 @@ def test_tc_model_fires_and_matches_reference():
     params = SimulationParams(n=n, phi=0.3, eta=0.3)
     pos, vel = random_state(n, params.radius, "periodic", params.box, seed=3)
     tc = 2.0  # long enough that re-collisions fall inside it
-    ref = run_reference(pos, vel, params.radius, "periodic", params.box, eta=0.3, tc=tc,
-                        n_events=150)
+    ref = run_reference(
+        pos, vel, params.radius, "periodic", params.box, eta=0.3, tc=tc, n_events=150
+    )
     e = _engine_trace(params, pos, vel, tc, 150)
     assert ref["tc_events"] > 0
     assert e.counter(L.C_TC) == ref["tc_events"]
@@ -68,13 +70,21 @@ def test_tc_model_fires_and_matches_reference():
 def test_boundary_heating_matches_reference_with_the_same_kicks():
     """Wall hits with half-normal inward kicks, drawn from the same stream in both codes."""
     n, kick, eta = 30, 0.7, 0.6
-    params = SimulationParams(n=n, phi=0.2, eta=eta, geometry="circle", heating="boundary",
-                              kick=kick)
+    params = SimulationParams(
+        n=n, phi=0.2, eta=eta, geometry="circle", heating="boundary", kick=kick
+    )
     pos, vel = random_state(n, params.radius, "circle", params.box, seed=1)
     stream = np.random.default_rng(1)
-    ref = run_reference(pos, vel, params.radius, "circle", params.box, eta=eta,
-                        n_events=N_EVENTS,
-                        wall_kick=lambda i, n_hat: kick * abs(stream.standard_normal()))
+    ref = run_reference(
+        pos,
+        vel,
+        params.radius,
+        "circle",
+        params.box,
+        eta=eta,
+        n_events=N_EVENTS,
+        wall_kick=lambda i, n_hat: kick * abs(stream.standard_normal()),
+    )
     e = Engine.create(params, np.random.default_rng(1), positions=pos, velocities=vel)
     e.fpar[L.F_TC] = 0.0
     e.enable_trace(N_EVENTS)
@@ -92,13 +102,18 @@ def test_heating_step_shortcut_equals_rebuilding_every_prediction(fraction):
     kicks every disk; per-disk prediction for a subset) against the plain engine with the same
     kicks applied from outside and every prediction rebuilt from scratch after each step."""
     n, dt, kick, eta, n_events = 30, 0.05, 0.5, 0.8, 150
-    params = SimulationParams(n=n, phi=0.25, eta=eta, heating="uniform", dt=dt, kick=kick,
-                              fraction=fraction)
+    params = SimulationParams(
+        n=n, phi=0.25, eta=eta, heating="uniform", dt=dt, kick=kick, fraction=fraction
+    )
     k_heat = params.heated_per_step
     pos, vel = random_state(n, params.radius, "periodic", params.box, seed=2)
     fast = _engine_trace(params, pos, vel, 0.0, n_events)
-    plain = Engine.create(params.replace(heating="none", dt=None, fraction=1.0, kick=1.0),
-                          np.random.default_rng(0), positions=pos, velocities=vel)
+    plain = Engine.create(
+        params.replace(heating="none", dt=None, fraction=1.0, kick=1.0),
+        np.random.default_rng(0),
+        positions=pos,
+        velocities=vel,
+    )
     plain.fpar[L.F_TC] = 0.0
     plain.enable_trace(n_events + 1)
     rng = np.random.default_rng(0)  # the stream the fast engine's kicks came from
@@ -124,8 +139,18 @@ def test_heating_step_shortcut_equals_rebuilding_every_prediction(fraction):
             plain.pf[perm[a], L.PF_VX] += kicks[a, 0] - mean[0] / k_heat
             plain.pf[perm[a], L.PF_VY] += kicks[a, 1] - mean[1] / k_heat
         plain.acc[L.A_TIME] = t_heat
-        _eng.build(plain.pf, plain.pi, plain.head, plain.ev_t, plain.heap, plain.hkey,
-                   plain.slot, plain.fpar, plain.ipar, plain.acc)
+        _eng.build(
+            plain.pf,
+            plain.pi,
+            plain.head,
+            plain.ev_t,
+            plain.heap,
+            plain.hkey,
+            plain.slot,
+            plain.fpar,
+            plain.ipar,
+            plain.acc,
+        )
         t_heat = t_heat + dt
     assert fast.counter(L.C_HEAT_STEPS) > 20  # many heating steps inside the compared events
     np.testing.assert_array_equal(fast.trace[:n_events, 1:], plain.trace[:n_events, 1:])

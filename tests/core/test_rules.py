@@ -72,9 +72,19 @@ def test_elastic_gas_relaxes_to_the_thermal_wall_temperature():
     t_w, n = 2.0, 40
     temps, kurt = [], []
     for seed in range(8):
-        res = gg.simulate(n=n, phi=0.05, eta=1.0, geometry="circle", heating="boundary",
-                          wall_kick="thermal", wall_temperature=t_w, temperature=0.5,
-                          ring=(0.0, 0.9), samples=100_000, seed=seed)
+        res = gg.simulate(
+            n=n,
+            phi=0.05,
+            eta=1.0,
+            geometry="circle",
+            heating="boundary",
+            wall_kick="thermal",
+            wall_temperature=t_w,
+            temperature=0.5,
+            ring=(0.0, 0.9),
+            samples=100_000,
+            seed=seed,
+        )
         temps.append(res.histogram.temperature)
         kurt.append(res.histogram.kurtosis)
         assert res.scalars["heatings"] == res.scalars["wall_collisions"] > 0
@@ -88,12 +98,27 @@ def test_elastic_gas_relaxes_to_the_thermal_wall_temperature():
 
 def test_exponential_wall_matches_reference_event_by_event():
     n, kick, eta = 30, 0.7, 0.6
-    params = SimulationParams(n=n, phi=0.2, eta=eta, geometry="circle", heating="boundary",
-                              kick=kick, wall_kick="exponential")
+    params = SimulationParams(
+        n=n,
+        phi=0.2,
+        eta=eta,
+        geometry="circle",
+        heating="boundary",
+        kick=kick,
+        wall_kick="exponential",
+    )
     pos, vel = random_state(n, params.radius, "circle", params.box, seed=1)
     stream = np.random.default_rng(1)
-    ref = run_reference(pos, vel, params.radius, "circle", params.box, eta=eta, n_events=150,
-                        wall_kick=lambda i, n_hat: kick * stream.standard_exponential())
+    ref = run_reference(
+        pos,
+        vel,
+        params.radius,
+        "circle",
+        params.box,
+        eta=eta,
+        n_events=150,
+        wall_kick=lambda i, n_hat: kick * stream.standard_exponential(),
+    )
     e = Engine.create(params, np.random.default_rng(1), positions=pos, velocities=vel)
     e.fpar[L.F_TC] = 0.0
     e.enable_trace(150)
@@ -123,15 +148,15 @@ def _collisions_one_by_one(params, n_collisions, seed=2):
         nrm = d / np.linalg.norm(d)
         before = -float(np.dot(v0[i] - v0[j], nrm))
         after = float(np.dot(e.vel[i] - e.vel[j], nrm))
-        out.append((before, after, e.kinetic_energy(com_frame=False) - ke0,
-                    e.acc[L.A_DISSIPATED] - lost0))
+        out.append(
+            (before, after, e.kinetic_energy(com_frame=False) - ke0, e.acc[L.A_DISSIPATED] - lost0)
+        )
     return np.array(out)
 
 
 def test_threshold_collisions_below_the_speed_are_elastic():
     eta, vstar = 0.5, 1.0  # about the thermal normal speed: both kinds occur
-    p = SimulationParams(n=40, phi=0.3, eta=eta, restitution="threshold",
-                         threshold_speed=vstar)
+    p = SimulationParams(n=40, phi=0.3, eta=eta, restitution="threshold", threshold_speed=vstar)
     c = _collisions_one_by_one(p, 400)
     slow = c[:, 0] < vstar
     assert 50 < slow.sum() < 350
@@ -141,8 +166,7 @@ def test_threshold_collisions_below_the_speed_are_elastic():
     np.testing.assert_allclose(c[slow, 2], 0.0, atol=1e-12)
     # above: eta, and the loss (1 - eta^2) g^2 / 4 of each collision
     np.testing.assert_allclose(c[~slow, 1], eta * c[~slow, 0], rtol=1e-9)
-    np.testing.assert_allclose(c[~slow, 3], 0.25 * (1 - eta**2) * c[~slow, 0] ** 2,
-                               rtol=1e-9)
+    np.testing.assert_allclose(c[~slow, 3], 0.25 * (1 - eta**2) * c[~slow, 0] ** 2, rtol=1e-9)
 
 
 def test_threshold_above_every_speed_is_the_elastic_gas_bit_for_bit():

@@ -16,8 +16,9 @@ from granulargas.sweep.tasks import Task, execute, task_key
 
 
 def _small(settings, seed=None, **kw):
-    p = SimulationParams(n=40, phi=0.05, eta=0.8, geometry="circle", heating="boundary",
-                         collisions_per_disk=20, **kw)
+    p = SimulationParams(
+        n=40, phi=0.05, eta=0.8, geometry="circle", heating="boundary", collisions_per_disk=20, **kw
+    )
     return edmd_spec(p, settings.replace(batches=4), seed=seed)
 
 

@@ -22,8 +22,9 @@ def test_interrupted_reproduction_resumes(tmp_path, signum, settings):
     out = tmp_path / "repro"
     runs = out / "runs"
     # Fig. 3 alone: four runs of under a second each, then the plot and the table
-    proc = start_command(["reproduce", "--tiny", "--only", "fig3", "--workers", "2", "-o",
-                          str(out)])
+    proc = start_command(
+        ["reproduce", "--tiny", "--only", "fig3", "--workers", "2", "-o", str(out)]
+    )
     children = Descendants(proc.pid)
     try:
         run_until(proc, children, lambda: runs.is_dir() and any(runs.glob("*.h5")))

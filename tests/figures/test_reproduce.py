@@ -18,9 +18,17 @@ def test_reproduction_json(tiny_run):
         assert isinstance(r["agrees"], bool)
         assert r["statement"] and r["ours"] and r["criterion"]
     text = " ".join(r["statement"] for r in rows)
-    for needle in ("Panel A", "Panel B", "Panel C", "(Nφ)^(-1/2)", "0.7 ≲ α2 < 2",
-                   "Rouyer-Menon", "Uniform heating, η = 0.8", "Mean-field model",
-                   "cluster"):
+    for needle in (
+        "Panel A",
+        "Panel B",
+        "Panel C",
+        "(Nφ)^(-1/2)",
+        "0.7 ≲ α2 < 2",
+        "Rouyer-Menon",
+        "Uniform heating, η = 0.8",
+        "Mean-field model",
+        "cluster",
+    ):
         assert needle in text
     md = (outdir / "REPRODUCTION.md").read_text()
     assert "| # | Figure | Statement | Paper | Ours | Criterion | Agrees |" in md
@@ -31,8 +39,10 @@ def test_reproduction_json(tiny_run):
 
 def test_reproduce_command_uses_the_cache(tiny_run):
     outdir, _ = tiny_run
-    res = CliRunner().invoke(reproduce_command, ["--tiny", "-o", str(outdir), "--workers", "1",
-                                                 "-q", "--only", "fig2,fig3"])
+    res = CliRunner().invoke(
+        reproduce_command,
+        ["--tiny", "-o", str(outdir), "--workers", "1", "-q", "--only", "fig2,fig3"],
+    )
     assert res.exit_code == 0, res.output
     assert "statements agree" in res.output and "finished in" in res.output
     checks = json.loads((outdir / "checks.json").read_text())
@@ -40,13 +50,13 @@ def test_reproduce_command_uses_the_cache(tiny_run):
 
 
 def test_reproduce_command_rejects_unknown_figure(tmp_path):
-    res = CliRunner().invoke(reproduce_command, ["--tiny", "-o", str(tmp_path), "--only",
-                                                 "fig9"])
+    res = CliRunner().invoke(reproduce_command, ["--tiny", "-o", str(tmp_path), "--only", "fig9"])
     assert res.exit_code == 2 and "fig9" in res.output
 
 
-@pytest.mark.parametrize("flags", [["--quick", "--full"], ["--full", "--tiny"],
-                                   ["--quick", "--tiny"]])
+@pytest.mark.parametrize(
+    "flags", [["--quick", "--full"], ["--full", "--tiny"], ["--quick", "--tiny"]]
+)
 def test_reproduce_refuses_exclusive_flags(tmp_path, flags):
     res = CliRunner().invoke(reproduce_command, [*flags, "-o", str(tmp_path / "x")])
     assert res.exit_code == 2
@@ -64,13 +74,15 @@ def test_movie_gif(tiny_run, tmp_path, settings):
 
     outdir, _ = tiny_run
     gif = tmp_path / "cluster.gif"
-    res = CliRunner().invoke(movie_command, [str(_fig1_file(outdir)), "-o", str(gif),
-                                             "--dpi", "40"])
+    res = CliRunner().invoke(
+        movie_command, [str(_fig1_file(outdir)), "-o", str(gif), "--dpi", "40"]
+    )
     assert res.exit_code == 0, res.output
     with Image.open(gif) as im:
         assert im.n_frames == settings.snapshots
-    bad = CliRunner().invoke(movie_command, [str(_fig1_file(outdir)), "-o",
-                                             str(tmp_path / "x.avi")])
+    bad = CliRunner().invoke(
+        movie_command, [str(_fig1_file(outdir)), "-o", str(tmp_path / "x.avi")]
+    )
     assert bad.exit_code == 2
 
 
@@ -101,8 +113,9 @@ def test_export_xyz_round_trip(tiny_run, tmp_path, settings):
 def test_export_periodic(tmp_path):
     from granulargas import SimulationParams, simulate
 
-    r = simulate(SimulationParams(n=30, phi=0.1, eta=0.9, collisions_per_disk=5, snapshots=3),
-                 seed=3)
+    r = simulate(
+        SimulationParams(n=30, phi=0.1, eta=0.9, collisions_per_disk=5, snapshots=3), seed=3
+    )
     frames = read_extxyz(write_extxyz(r, tmp_path / "p.xyz"))
     assert len(frames) == 3 and frames[0]["info"]["pbc"] == "T T F"
     lat = [float(x) for x in frames[0]["info"]["Lattice"].split()]

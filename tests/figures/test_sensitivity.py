@@ -32,8 +32,13 @@ def study(tmp_path_factory, settings):
     from granulargas.figures.reproduce import reproduce
 
     outdir = tmp_path_factory.mktemp("sensitivity")
-    out = reproduce(outdir, settings, workers=2, only=["fig2"],
-                    sensitivity={"groups": [WALL, FIT], "statements": list(STATEMENTS)})
+    out = reproduce(
+        outdir,
+        settings,
+        workers=2,
+        only=["fig2"],
+        sensitivity={"groups": [WALL, FIT], "statements": list(STATEMENTS)},
+    )
     return outdir, out
 
 
@@ -62,9 +67,11 @@ def test_outputs_and_fields(study, settings):
     assert "| # | Statement | Covered because | Verdict |" in md
     for sid in STATEMENTS:
         assert doc["verdicts"][sid] in md
-        assert doc["verdicts"][sid].split(":")[0] in (
-            "robust agreement", "robust disagreement") or "agrees under" in doc["verdicts"][sid] \
+        assert (
+            doc["verdicts"][sid].split(":")[0] in ("robust agreement", "robust disagreement")
+            or "agrees under" in doc["verdicts"][sid]
             or doc["verdicts"][sid].startswith("fragile agreement")
+        )
     assert "[SENSITIVITY.md](SENSITIVITY.md)" in (outdir / "REPRODUCTION.md").read_text()
 
 
@@ -79,8 +86,11 @@ def test_default_entries_are_the_reproduction(study):
             continue
         row = rows[e["number"] - 1]
         assert row["statement"] == e["statement"] and row["agrees"] == e["agrees"]
-        key = {"fig2:4": "boundary eta=0.9", "fig2:6": "boundary eta=0.6",
-               "fig2:8": "boundary eta=0.4"}[e["id"]]
+        key = {
+            "fig2:4": "boundary eta=0.9",
+            "fig2:6": "boundary eta=0.6",
+            "fig2:8": "boundary eta=0.4",
+        }[e["id"]]
         assert e["ours"] == checks[key]["alpha1"]
         assert e["error"] == checks[key]["alpha1_err"]
 
@@ -111,8 +121,7 @@ def test_refit_with_the_default_window_is_the_default(study, settings):
         c = sensitivity._fit_checks("fig2", checks, settings, runner, v)
     for key in ("boundary eta=0.9", "boundary eta=0.6", "boundary eta=0.4"):
         assert c[key]["alpha1"] == pytest.approx(checks["fig2"][key]["alpha1"], abs=1e-12)
-        assert c[key]["alpha1_err"] == pytest.approx(checks["fig2"][key]["alpha1_err"],
-                                                      rel=1e-9)
+        assert c[key]["alpha1_err"] == pytest.approx(checks["fig2"][key]["alpha1_err"], rel=1e-9)
 
 
 def test_variation_tasks(settings):
@@ -120,7 +129,8 @@ def test_variation_tasks(settings):
     curve = fig2.boundary_spec(350, 0.05, 0.8, settings)
     q_only = fig4.inset_spec(350, 0.05, settings)
     uniform = fig2.calibration.pilot_spec(
-        fig2.calibration.Calibration(350, 0.02, 0.8, 120.0), 0.007, 10.0, settings)
+        fig2.calibration.Calibration(350, 0.02, 0.8, 120.0), 0.007, 10.0, settings
+    )
     vr = VariedRunner(None, _variation(TC, "1e-07", settings))
     p = curve.parameters()
     tau = 1.0 / enskog_collision_rate(p.n / p.box_area, p.radius, p.phi, p.temperature)
@@ -132,7 +142,8 @@ def test_variation_tasks(settings):
     length = VariedRunner(None, _variation("run length", "0.5", settings))
     assert length.map(curve).params["samples"] == round(0.5 * curve.params["samples"])
     assert length.map(q_only).params["collisions_per_disk"] == pytest.approx(
-        0.5 * q_only.params["collisions_per_disk"])
+        0.5 * q_only.params["collisions_per_disk"]
+    )
     assert length.map(uniform) is uniform  # pilots calibrate dt; not a run length
     labels = {v.label for v in variations(settings)}
     assert len(labels) == len(variations(settings))  # every variation distinguishable
@@ -162,11 +173,11 @@ def _outcome(default, agrees, consistent="yes (free)"):
 def test_verdicts():
     st = sensitivity.BY_ID["fig2:6"]
     v = sensitivity.verdict
-    assert v(st, [_outcome(True, False), _outcome(False, False)]).startswith(
-        "robust disagreement")
+    assert v(st, [_outcome(True, False), _outcome(False, False)]).startswith("robust disagreement")
     assert v(st, [_outcome(True, True), _outcome(False, True)]).startswith("robust agreement")
-    text = v(st, [_outcome(True, False), _outcome(False, True),
-                  _outcome(False, True, "no: not random")])
+    text = v(
+        st, [_outcome(True, False), _outcome(False, True), _outcome(False, True, "no: not random")]
+    )
     assert text.startswith("agrees under 2 of 2 variations")
     assert "consistent with the text" in text and "not the paper's text: not random" in text
     assert v(st, [_outcome(True, True), _outcome(False, False)]).startswith("fragile agreement")

@@ -124,7 +124,7 @@ def test_failing_task_is_recorded_and_the_others_complete(tmp_path):
     assert res.exit_code == 1, res.output
     rows = read_csv(out / "summary.csv")
     assert [r["status"] for r in rows] == ["failed", "ok", "ok"]
-    assert "ValueError" in rows[0]["error"] and "cannot be placed" in rows[0]["error"]
+    assert "InfeasibleRunError" in rows[0]["error"] and "cannot be placed" in rows[0]["error"]
     assert rows[0]["file"] == "" and rows[0]["q"] == ""
     failed = list((out / "failed").glob("*.json"))
     assert [p.stem for p in failed] == [rows[0]["task"]]

@@ -51,8 +51,7 @@ def build(pf, pi, head, ev_t, heap, hkey, slot, fpar, ipar, acc):
     head[:] = -1
     for i in range(n):
         pf[i, L.PF_TLOC] = t
-        cell_insert(pi, head, i,
-                    cell_of(pf[i, L.PF_X], pf[i, L.PF_Y], fpar[L.F_ORIGIN], inv_w, m))
+        cell_insert(pi, head, i, cell_of(pf[i, L.PF_X], pf[i, L.PF_Y], fpar[L.F_ORIGIN], inv_w, m))
     for i in range(n):
         predict(i, pf, pi, head, ev_t, fpar, ipar)
     heap_build(heap, hkey, slot, ev_t)
@@ -75,8 +74,9 @@ def positions_at(pf, t, fpar, ipar, out):
 
 
 @nb.njit(cache=True, inline="always")
-def interaction_event(i, t, pf, tlast, pi, head, ev_t, heap, hkey, slot, trace, fpar, ipar,
-                      acc, cnt, collision_target):
+def interaction_event(
+    i, t, pf, tlast, pi, head, ev_t, heap, hkey, slot, trace, fpar, ipar, acc, cnt, collision_target
+):
     """Disk i's pair candidate is due at t: collide, or repredict i if the partner moved on."""
     j = pi[i, L.PI_CAND_P]
     advance(i, t, pf)
@@ -125,15 +125,36 @@ def global_event(i, t, pf, pi, head, ev_t, heap, hkey, slot, fpar, ipar, cnt):
 
 
 @nb.njit(cache=True, inline="always")
-def system_event(t, t_heat, t_samp, pf, pi, head, ev_t, heap, hkey, slot, perm, kick_buf,
-                 hist, moments, prof, fpar, ipar, acc, cnt, rng):
+def system_event(
+    t,
+    t_heat,
+    t_samp,
+    pf,
+    pi,
+    head,
+    ev_t,
+    heap,
+    hkey,
+    slot,
+    perm,
+    kick_buf,
+    hist,
+    moments,
+    prof,
+    fpar,
+    ipar,
+    acc,
+    cnt,
+    rng,
+):
     """The earlier of the heating step (at t_heat) and the sampling instant (at t_samp), at t;
     sampling first when both fall together."""
     if t_samp <= t_heat:
         sampling_instant(t, pf, kick_buf, hist, moments, prof, fpar, ipar, acc, cnt)
     else:
-        heating_step(t, pf, pi, head, ev_t, heap, hkey, slot, perm, kick_buf, fpar, ipar, acc,
-                     cnt, rng)
+        heating_step(
+            t, pf, pi, head, ev_t, heap, hkey, slot, perm, kick_buf, fpar, ipar, acc, cnt, rng
+        )
 
 
 # No reference counting (_nrt=False, inherited by the helpers it calls): the loop allocates
@@ -211,8 +232,28 @@ def run_events(
             return L.S_TIME
         if t_sys <= t_part:
             acc[L.A_TIME] = t_sys
-            system_event(t_sys, t_heat, t_samp, pf, pi, head, ev_t, heap, hkey, slot, perm,
-                         kick_buf, hist, moments, prof, fpar, ipar, acc, cnt, rng)
+            system_event(
+                t_sys,
+                t_heat,
+                t_samp,
+                pf,
+                pi,
+                head,
+                ev_t,
+                heap,
+                hkey,
+                slot,
+                perm,
+                kick_buf,
+                hist,
+                moments,
+                prof,
+                fpar,
+                ipar,
+                acc,
+                cnt,
+                rng,
+            )
             # system events count against the budget too, so that the kernel returns (progress,
             # Ctrl-C, checkpoints) even when heating or sampling is far more frequent than events
             done += 1
@@ -226,11 +267,28 @@ def run_events(
         done += 1
         # which of disk i's three predictions is due (see events.event_time)
         if t == pf[i, L.PF_CAND_T]:
-            status = interaction_event(i, t, pf, tlast, pi, head, ev_t, heap, hkey, slot,
-                                       trace, fpar, ipar, acc, cnt, collision_target)
+            status = interaction_event(
+                i,
+                t,
+                pf,
+                tlast,
+                pi,
+                head,
+                ev_t,
+                heap,
+                hkey,
+                slot,
+                trace,
+                fpar,
+                ipar,
+                acc,
+                cnt,
+                collision_target,
+            )
         elif t == pf[i, L.PF_WALL_T]:
-            status = local_event(i, t, pf, pi, head, ev_t, heap, hkey, slot, trace, fpar,
-                                 ipar, acc, cnt, rng)
+            status = local_event(
+                i, t, pf, pi, head, ev_t, heap, hkey, slot, trace, fpar, ipar, acc, cnt, rng
+            )
         else:
             global_event(i, t, pf, pi, head, ev_t, heap, hkey, slot, fpar, ipar, cnt)
             status = L.S_NONE

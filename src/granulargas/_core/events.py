@@ -139,8 +139,21 @@ def predict(i, pf, pi, head, ev_t, fpar, ipar):
             nc, shx, shy = neighbour_cell(cx, cy, dx, dy, m, periodic, box)
             if nc >= 0:
                 best_t, best_p = scan_cell(
-                    i, nc, shx, shy, t, xi, yi, vxi, vyi, pf, pi, head, diam2,
-                    best_t, best_p,
+                    i,
+                    nc,
+                    shx,
+                    shy,
+                    t,
+                    xi,
+                    yi,
+                    vxi,
+                    vyi,
+                    pf,
+                    pi,
+                    head,
+                    diam2,
+                    best_t,
+                    best_p,
                 )
     _store_candidate(i, best_t, best_p, pf, pi)
     predict_crossing(i, t, pf, pi, fpar, ipar)
@@ -187,8 +200,21 @@ def rescan_after_crossing(i, code, pf, pi, head, ev_t, fpar, ipar):
         nc, shx, shy = neighbour_cell(cx, cy, dx, dy, m, periodic, box)
         if nc >= 0:
             best_t, best_p = scan_cell(
-                i, nc, shx, shy, t, xi, yi, vxi, vyi, pf, pi, head, diam2,
-                best_t, best_p,
+                i,
+                nc,
+                shx,
+                shy,
+                t,
+                xi,
+                yi,
+                vxi,
+                vyi,
+                pf,
+                pi,
+                head,
+                diam2,
+                best_t,
+                best_p,
             )
     _store_candidate(i, best_t, best_p, pf, pi)
     predict_crossing(i, t, pf, pi, fpar, ipar)
@@ -260,6 +286,13 @@ def predict_all_before(horizon, pf, pi, head, ev_t, fpar, ipar):
         if pf[i, L.PF_CROSS_T] >= horizon:
             pf[i, L.PF_CROSS_T] = INF
             pi[i, L.PI_CROSS] = -1
-        pf[i, L.PF_WALL_T] = wall_predict(pf[i, L.PF_TLOC], pf[i, L.PF_X], pf[i, L.PF_Y],
-                                          pf[i, L.PF_VX], pf[i, L.PF_VY], fpar, ipar)
+        pf[i, L.PF_WALL_T] = wall_predict(
+            pf[i, L.PF_TLOC],
+            pf[i, L.PF_X],
+            pf[i, L.PF_Y],
+            pf[i, L.PF_VX],
+            pf[i, L.PF_VY],
+            fpar,
+            ipar,
+        )
         ev_t[i] = event_time(i, pf)

@@ -411,8 +411,7 @@ def run_events(
 
         # A pair collision. Frames are taken just before it (see module docstring).
         if collisions == next_sample:
-            sampling_frame(vel, collisions, heatings, istate, hist, lo, inv_width, moments,
-                           series)
+            sampling_frame(vel, collisions, heatings, istate, hist, lo, inv_width, moments, series)
             next_sample += sample_every
         # i and, for the hard-disk acceptance test, the leftover fraction fi of its uniform
         i, fi = _index((x - p_heat) if reuse_c else rng.random(), scale_c, n)
@@ -427,8 +426,9 @@ def run_events(
             # candidates goes through the helpers and is raised there, not summed from a
             # returned count: one counter in the loop instead of two (measured: fewer
             # instructions for both kernels).
-            i, j, frac, gx, gy, g2, candidates = hard_disk_pair(i, fi, n, nf, nm1, bsq, vel, rng,
-                                                                 candidates)
+            i, j, frac, gx, gy, g2, candidates = hard_disk_pair(
+                i, fi, n, nf, nm1, bsq, vel, rng, candidates
+            )
         else:
             i, j, frac, gx, gy, g2, candidates = maxwell_pair(i, n, nm1, vel, rng, candidates)
         ax, ay, bx, by, c2 = pair_collision(vel, i, j, gx, gy, frac, k_coll)

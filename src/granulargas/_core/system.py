@@ -35,8 +35,9 @@ def next_sampling(ipar, acc):
 
 
 @nb.njit(cache=True, inline="always")
-def heating_step(t, pf, pi, head, ev_t, heap, hkey, slot, perm, kick_buf, fpar, ipar, acc,
-                 cnt, rng):
+def heating_step(
+    t, pf, pi, head, ev_t, heap, hkey, slot, perm, kick_buf, fpar, ipar, acc, cnt, rng
+):
     """Uniform heating at time t: kick every disk (``I_HEAT`` 1) or a random subset of
     ``I_HEAT_K`` disks (``I_HEAT`` 2), then repredict the kicked disks."""
     n = pf.shape[0]

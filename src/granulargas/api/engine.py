@@ -61,8 +61,7 @@ def place_disks(params: SimulationParams, rng: np.random.Generator) -> np.ndarra
     periodic = params.geometry == "periodic"
     r = params.radius
     pos = np.zeros((params.n, 2))
-    placed = random_sequential(params.n, r, periodic, params.box, 200 * params.n + 10_000, rng,
-                               pos)
+    placed = random_sequential(params.n, r, periodic, params.box, 200 * params.n + 10_000, rng, pos)
     if placed == params.n:
         return pos
     lattice = _lattice(params, rng)
@@ -96,7 +95,7 @@ def _lattice(params: SimulationParams, rng: np.random.Generator) -> np.ndarray |
             return np.column_stack(((i + 0.5 * (j % 2) + 0.25) * dx, (j + 0.5) * dy))
         rw = box - r
         k = int(rw / a) + 1
-        j, i = np.mgrid[-2 * k:2 * k + 1, -2 * k:2 * k + 1]
+        j, i = np.mgrid[-2 * k : 2 * k + 1, -2 * k : 2 * k + 1]
         x = (i + 0.5 * (j % 2)) * a
         y = j * a * math.sqrt(3) / 2
         keep = x**2 + y**2 <= (rw * (1 - 1e-9)) ** 2
@@ -198,18 +197,22 @@ class Engine:
     @property
     def pos(self) -> np.ndarray:
         """(N, 2) view of the raw positions, each valid at its disk's local time."""
-        return self.pf[:, L.PF_X:L.PF_Y + 1]
+        return self.pf[:, L.PF_X : L.PF_Y + 1]
 
     @property
     def vel(self) -> np.ndarray:
         """(N, 2) view of the velocities."""
-        return self.pf[:, L.PF_VX:L.PF_VY + 1]
+        return self.pf[:, L.PF_VX : L.PF_VY + 1]
 
     # -- construction ------------------------------------------------------------------------
     @classmethod
-    def create(cls, params: SimulationParams, rng: np.random.Generator,
-               positions: np.ndarray | None = None,
-               velocities: np.ndarray | None = None) -> Engine:
+    def create(
+        cls,
+        params: SimulationParams,
+        rng: np.random.Generator,
+        positions: np.ndarray | None = None,
+        velocities: np.ndarray | None = None,
+    ) -> Engine:
         """A new engine with random (or given) positions and a Maxwellian at ``temperature``."""
         n = params.n
         m, w, origin = _grid(params)
@@ -233,8 +236,8 @@ class Engine:
             if velocities.shape != (n, 2):
                 raise ParameterError(f"velocities must have shape ({n}, 2), got {velocities.shape}")
         pf, tlast, pi, head = _eng.new_tables(n, m)
-        pf[:, L.PF_X:L.PF_Y + 1] = positions
-        pf[:, L.PF_VX:L.PF_VY + 1] = velocities
+        pf[:, L.PF_X : L.PF_Y + 1] = positions
+        pf[:, L.PF_VX : L.PF_VY + 1] = velocities
         arrays = dict(
             pf=pf,
             tlast=tlast,
@@ -261,13 +264,15 @@ class Engine:
         fp[L.F_CELL_W] = w
         fp[L.F_ORIGIN] = origin
         fp[L.F_ETA] = p.eta
-        fp[L.F_TC] = p.tc if p.tc is not None else 1e-5 / enskog_collision_rate(
-            n / p.box_area, p.radius, p.phi, p.temperature)
+        fp[L.F_TC] = (
+            p.tc
+            if p.tc is not None
+            else 1e-5 / enskog_collision_rate(n / p.box_area, p.radius, p.phi, p.temperature)
+        )
         fp[L.F_HEAT_DT] = p.dt if p.dt is not None else np.inf
         fp[L.F_KICK] = p.kick
         # the wall rule's velocity scale: the kick, or the thermal speed sqrt(T_w)
-        fp[L.F_WALL_KICK] = (math.sqrt(p.wall_temperature) if p.wall_kick == "thermal"
-                             else p.kick)
+        fp[L.F_WALL_KICK] = math.sqrt(p.wall_temperature) if p.wall_kick == "thermal" else p.kick
         fp[L.F_THRESHOLD] = p.threshold_speed if p.restitution == "threshold" else 0.0
         fp[L.F_RING_IN2] = p.ring[0] ** 2
         fp[L.F_RING_OUT2] = p.ring[1] ** 2
@@ -280,8 +285,7 @@ class Engine:
         if p.heating == "uniform":
             ip[L.I_HEAT] = 1 if p.fraction >= 1.0 else 2
             ip[L.I_HEAT_K] = n if p.fraction >= 1.0 else p.heated_per_step
-        ip[L.I_WALL_KICK] = (0 if p.heating != "boundary"
-                             else WALL_KICK_CODES[p.wall_kick])
+        ip[L.I_WALL_KICK] = 0 if p.heating != "boundary" else WALL_KICK_CODES[p.wall_kick]
         ip[L.I_RING] = 1 if p.heating == "boundary" else 0
         ip[L.I_STALL_BLOCK] = max(10_000, 20 * n)
         acc = arrays["acc"]
@@ -318,8 +322,12 @@ class Engine:
         return cls(params, arrays, rng)
 
     # -- running -----------------------------------------------------------------------------
-    def advance(self, t_stop: float = np.inf, collision_target: int | None = None,
-                event_budget: int = 2_000_000) -> int:
+    def advance(
+        self,
+        t_stop: float = np.inf,
+        collision_target: int | None = None,
+        event_budget: int = 2_000_000,
+    ) -> int:
         """Run the kernel once; returns the kernel's status code (see ``layout.S_*``)."""
         if collision_target is None:
             collision_target = np.iinfo(np.int64).max
@@ -358,8 +366,13 @@ class Engine:
             )
         return int(status)
 
-    def run_until(self, t_stop: float = np.inf, collision_target: int | None = None,
-                  on_chunk=None, event_budget: int = 2_000_000) -> int:
+    def run_until(
+        self,
+        t_stop: float = np.inf,
+        collision_target: int | None = None,
+        on_chunk=None,
+        event_budget: int = 2_000_000,
+    ) -> int:
         """Advance until ``t_stop`` or ``collision_target``; ``on_chunk()`` after every chunk."""
         while True:
             status = self.advance(t_stop, collision_target, event_budget)
@@ -411,14 +424,21 @@ class Engine:
         span = acc[L.A_TIME] - acc[L.A_MEAS_T0]
         if span <= 0:
             return self.temperature()
-        ke_int = acc[L.A_KE_INT] + (acc[L.A_KE] - 0.5 * (acc[L.A_PX] ** 2 + acc[L.A_PY] ** 2)
-                                    / self.n) * (acc[L.A_TIME] - acc[L.A_T_KE])
+        ke_int = acc[L.A_KE_INT] + (
+            acc[L.A_KE] - 0.5 * (acc[L.A_PX] ** 2 + acc[L.A_PY] ** 2) / self.n
+        ) * (acc[L.A_TIME] - acc[L.A_T_KE])
         return float(ke_int / span / self.n)
 
     def min_gap(self) -> float:
         """Smallest surface gap between two disks now (negative means overlap)."""
-        return float(min_gap(self.positions(), self.params.radius,
-                             self.params.geometry == "periodic", self.params.box))
+        return float(
+            min_gap(
+                self.positions(),
+                self.params.radius,
+                self.params.geometry == "periodic",
+                self.params.box,
+            )
+        )
 
     def max_radius(self) -> float:
         """Largest distance of a disk centre from the origin (circle)."""
@@ -444,16 +464,20 @@ class Engine:
         ParameterError
             If ``capacity`` is not an integer >= 1.
         """
-        if isinstance(capacity, bool) or not isinstance(capacity, (int, np.integer)) \
-                or capacity < 1:
+        if (
+            isinstance(capacity, bool)
+            or not isinstance(capacity, (int, np.integer))
+            or capacity < 1
+        ):
             raise ParameterError(f"capacity must be an integer >= 1, got {capacity!r}")
         self.trace = np.zeros((int(capacity), 4))
         self.cnt[L.C_TRACE] = 0
         self.ipar[L.I_TRACE] = 1
 
     # -- sampling ----------------------------------------------------------------------------
-    def start_sampling(self, vmax: float, nbins: int, sample_dt: float,
-                       first: float | None = None) -> None:
+    def start_sampling(
+        self, vmax: float, nbins: int, sample_dt: float, first: float | None = None
+    ) -> None:
         """Switch velocity sampling on, on ``[-vmax, vmax]``, every ``sample_dt`` from ``first``.
 
         ``first`` defaults to one ``sample_dt`` from now.
@@ -485,8 +509,14 @@ def warm_up_compiler() -> float:
     """Compile (or load from cache) every kernel on a tiny system; returns the seconds it took."""
     start = time.perf_counter()
     for geometry, heating in (("periodic", "uniform"), ("circle", "boundary")):
-        p = SimulationParams(n=16, phi=0.1, geometry=geometry, heating=heating,
-                             dt=0.1 if heating == "uniform" else None, eta=0.9)
+        p = SimulationParams(
+            n=16,
+            phi=0.1,
+            geometry=geometry,
+            heating=heating,
+            dt=0.1 if heating == "uniform" else None,
+            eta=0.9,
+        )
         e = Engine.create(p, np.random.default_rng(0))
         e.start_sampling(5.0, 10, 0.1)
         e.advance(collision_target=5, event_budget=1000)

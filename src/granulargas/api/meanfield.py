@@ -69,31 +69,77 @@ class MeanFieldParams:
 
     n: int = param(1000, "int", "Number of disks.", lo=2)
     eta: float = param(0.8, "float", "Coefficient of restitution.", lo=0.0, hi=1.0)
-    q: float = param(1.0, "float", "Heatings per particle collision, heatings / (2 pair "
-                     "collisions).", lo=0.0, hi=Q_MAX)
-    kick: float = param(1.0, "float", "Standard deviation of each velocity component of a "
-                        "heating kick.", lo=0.0, hi=1e100, lo_open=True, unit="velocity")
-    kernel: str = param("maxwell", "choice", "Pair selection: uniform over pairs (the paper's) "
-                        "or with probability proportional to |v_i - v_j| (hard disks).",
-                        choices=tuple(KERNELS))
-    collisions: int | None = param(None, "int", "Pair collisions in the sampling phase.", lo=0,
-                                   none_means="500 n (1000 per particle)")
-    sample_every: int | None = param(None, "int", "Pair collisions between sampling frames.",
-                                     lo=1, none_means="n // 2 (one collision per particle)")
-    warmup_collisions: int | None = param(None, "int", "Pair collisions before sampling "
-                                          "starts.", lo=0,
-                                          none_means="n/2 max(40, 30 / (1 - eta^2)): ten "
-                                          "energy relaxation times")
+    q: float = param(
+        1.0,
+        "float",
+        "Heatings per particle collision, heatings / (2 pair collisions).",
+        lo=0.0,
+        hi=Q_MAX,
+    )
+    kick: float = param(
+        1.0,
+        "float",
+        "Standard deviation of each velocity component of a heating kick.",
+        lo=0.0,
+        hi=1e100,
+        lo_open=True,
+        unit="velocity",
+    )
+    kernel: str = param(
+        "maxwell",
+        "choice",
+        "Pair selection: uniform over pairs (the paper's) "
+        "or with probability proportional to |v_i - v_j| (hard disks).",
+        choices=tuple(KERNELS),
+    )
+    collisions: int | None = param(
+        None,
+        "int",
+        "Pair collisions in the sampling phase.",
+        lo=0,
+        none_means="500 n (1000 per particle)",
+    )
+    sample_every: int | None = param(
+        None,
+        "int",
+        "Pair collisions between sampling frames.",
+        lo=1,
+        none_means="n // 2 (one collision per particle)",
+    )
+    warmup_collisions: int | None = param(
+        None,
+        "int",
+        "Pair collisions before sampling starts.",
+        lo=0,
+        none_means="n/2 max(40, 30 / (1 - eta^2)): ten energy relaxation times",
+    )
     nbins: int = param(400, "int", "Velocity-histogram bins.", lo=2)
-    vmax_sigma: float = param(10.0, "float", "Histogram half-range in units of the predicted "
-                              "sigma_x = sqrt(T).", lo=0.0, hi=1e6, lo_open=True)
-    initial: str = param("gaussian", "choice", "Initial velocities: Gaussian, or one speed in "
-                         "random directions (then zero momentum and the initial temperature "
-                         "exactly).", choices=INITIAL_STATES)
-    initial_temperature: float | None = param(None, "float", "Initial temperature.", lo=0.0,
-                                              hi=1e200, lo_open=True,
-                                              none_means="the predicted steady temperature",
-                                              unit="energy")
+    vmax_sigma: float = param(
+        10.0,
+        "float",
+        "Histogram half-range in units of the predicted sigma_x = sqrt(T).",
+        lo=0.0,
+        hi=1e6,
+        lo_open=True,
+    )
+    initial: str = param(
+        "gaussian",
+        "choice",
+        "Initial velocities: Gaussian, or one speed in "
+        "random directions (then zero momentum and the initial temperature "
+        "exactly).",
+        choices=INITIAL_STATES,
+    )
+    initial_temperature: float | None = param(
+        None,
+        "float",
+        "Initial temperature.",
+        lo=0.0,
+        hi=1e200,
+        lo_open=True,
+        none_means="the predicted steady temperature",
+        unit="energy",
+    )
 
     def __post_init__(self):
         check_fields(self)
@@ -402,9 +448,24 @@ def meanfield(
     kernel = KERNELS[params.kernel]
 
     def kernel_call(count: int) -> None:
-        _k.run_events(vel, rng, count, params.p_heat, params.kick, params.eta, kernel,
-                      params.bound_every, every, istate, fstate, hist.counts, hist.lo,
-                      hist.inv_width, hist.moments, series)
+        _k.run_events(
+            vel,
+            rng,
+            count,
+            params.p_heat,
+            params.kick,
+            params.eta,
+            kernel,
+            params.bound_every,
+            every,
+            istate,
+            fstate,
+            hist.counts,
+            hist.lo,
+            hist.inv_width,
+            hist.moments,
+            series,
+        )
 
     def run(count: int, bar) -> float:
         spent = 0.0

@@ -22,8 +22,14 @@ PHI_MAX = 0.85
 RUN_LENGTHS = ("collisions", "collisions_per_disk", "time", "samples")
 #: The root seed of a run (event-driven or mean-field); not a field of the parameter classes,
 #: so that one parameter set can be run with many seeds.
-SEED = Param("seed", "int", None, "Root seed of the run's random streams.", lo=0,
-             none_means="drawn from the operating system and recorded")
+SEED = Param(
+    "seed",
+    "int",
+    None,
+    "Root seed of the run's random streams.",
+    lo=0,
+    none_means="drawn from the operating system and recorded",
+)
 
 
 @declared
@@ -40,85 +46,225 @@ class SimulationParams:
     PARAMS: ClassVar[dict[str, Param]]
 
     n: int = param(350, "int", "Number of disks.", lo=2)
-    phi: float = param(0.05, "float", "Area fraction: N pi r^2 / L^2 (periodic) or N r^2 / R^2 "
-                       "(circle).", lo=0.0, hi=PHI_MAX, lo_open=True)
+    phi: float = param(
+        0.05,
+        "float",
+        "Area fraction: N pi r^2 / L^2 (periodic) or N r^2 / R^2 (circle).",
+        lo=0.0,
+        hi=PHI_MAX,
+        lo_open=True,
+    )
     eta: float = param(1.0, "float", "Coefficient of (normal) restitution.", lo=0.0, hi=1.0)
-    geometry: str = param("periodic", "choice", "Periodic square box, or circle of radius "
-                          "box_radius.", choices=GEOMETRIES)
-    heating: str = param("none", "choice", "Energy input: none, random kicks to the disks "
-                         "(needs periodic), or kicks at the wall (needs circle).",
-                         choices=HEATINGS)
-    dt: float | None = param(None, "float", "Time between uniform-heating steps.", lo=0.0,
-                             lo_open=True, none_means="required for uniform heating",
-                             unit="time", applies={"heating": ("uniform",)})
-    kick: float = param(1.0, "float", "Uniform heating: std of a kick per velocity component; "
-                        "boundary heating: scale of the inward wall kick.", lo=0.0, hi=1e100,
-                        lo_open=True, unit="velocity",
-                        applies={"heating": ("uniform", "boundary")})
-    fraction: float = param(1.0, "float", "Fraction of the disks kicked at each uniform-heating "
-                            "step (a new random subset each step).", lo=0.0, hi=1.0,
-                            lo_open=True, applies={"heating": ("uniform",)})
-    wall_kick: str = param("halfnormal", "choice", "Wall rule: specular reflection plus an "
-                           "inward kick |N(0, kick^2)|, exactly kick, or exponential of mean "
-                           "kick; or 'thermal': the outgoing velocity drawn afresh at "
-                           "wall_temperature (normal speed from the flux-weighted Maxwellian, "
-                           "tangential N(0, T_w)).", choices=WALL_KICKS,
-                           applies={"heating": ("boundary",)})
-    wall_temperature: float = param(1.0, "float", "Temperature T_w of the thermal wall "
-                                    "(wall_kick='thermal').", lo=0.0, hi=1e200, lo_open=True,
-                                    unit="energy", applies={"wall_kick": ("thermal",)})
-    ring: tuple = param((0.4, 0.6), "pair", "Sampling ring R_IN,R_OUT: boundary heating "
-                        "samples the disks with R_IN < r <= R_OUT.", lo=0.0, unit="length",
-                        applies={"heating": ("boundary",)})
-    box_radius: float = param(1.0, "float", "Radius R of the circular container.", lo=0.0,
-                              hi=1e300, lo_open=True, unit="length",
-                              applies={"geometry": ("circle",)})
-    temperature: float = param(1.0, "float", "Initial temperature (Maxwellian, zero total "
-                               "momentum).", lo=0.0, hi=1e200, lo_open=True, unit="energy")
-    tc: float | None = param(None, "float", "TC-model time: a collision within tc of either "
-                             "disk's previous one is elastic; 0 switches it off.", lo=0.0,
-                             none_means="1e-5 initial Enskog mean free times", unit="time")
-    restitution: str = param("constant", "choice", "Restitution law: eta for every "
-                             "collision, or 'threshold': collisions whose normal relative "
-                             "speed is below threshold_speed are elastic.",
-                             choices=RESTITUTIONS)
-    threshold_speed: float | None = param(None, "float", "Normal relative speed below which a "
-                                          "collision is elastic (restitution='threshold').",
-                                          lo=0.0, hi=1e200, lo_open=True, unit="velocity",
-                                          none_means="required with restitution='threshold'",
-                                          applies={"restitution": ("threshold",)})
-    warmup: object = param("auto", "auto_float", "Simulated time discarded before sampling; "
-                           "'auto': until the temperature stops drifting (heated runs), none "
-                           "otherwise.", lo=0.0, unit="time")
-    collisions: int | None = param(None, "int", "Length of the sampling phase in pair "
-                                   "collisions.", lo=0, none_means="see collisions_per_disk")
-    collisions_per_disk: float | None = param(None, "float", "Length of the sampling phase in "
-                                              "collisions per disk, 2 C / N.", lo=0.0,
-                                              none_means="100 unless another length is given")
-    time: float | None = param(None, "float", "Length of the sampling phase in simulated "
-                               "time.", lo=0.0, none_means="see collisions_per_disk",
-                               unit="time")
-    samples: int | None = param(None, "int", "Length of the sampling phase in velocity "
-                                "samples.", lo=0, none_means="see collisions_per_disk")
-    sample_dt: float | None = param(None, "float", "Interval between sampling instants.",
-                                    lo=0.0, lo_open=True,
-                                    none_means="dt (uniform heating), else half the mean time "
-                                    "between collisions of a disk after the warm-up",
-                                    unit="time")
+    geometry: str = param(
+        "periodic",
+        "choice",
+        "Periodic square box, or circle of radius box_radius.",
+        choices=GEOMETRIES,
+    )
+    heating: str = param(
+        "none",
+        "choice",
+        "Energy input: none, random kicks to the disks "
+        "(needs periodic), or kicks at the wall (needs circle).",
+        choices=HEATINGS,
+    )
+    dt: float | None = param(
+        None,
+        "float",
+        "Time between uniform-heating steps.",
+        lo=0.0,
+        lo_open=True,
+        none_means="required for uniform heating",
+        unit="time",
+        applies={"heating": ("uniform",)},
+    )
+    kick: float = param(
+        1.0,
+        "float",
+        "Uniform heating: std of a kick per velocity component; "
+        "boundary heating: scale of the inward wall kick.",
+        lo=0.0,
+        hi=1e100,
+        lo_open=True,
+        unit="velocity",
+        applies={"heating": ("uniform", "boundary")},
+    )
+    fraction: float = param(
+        1.0,
+        "float",
+        "Fraction of the disks kicked at each uniform-heating "
+        "step (a new random subset each step).",
+        lo=0.0,
+        hi=1.0,
+        lo_open=True,
+        applies={"heating": ("uniform",)},
+    )
+    wall_kick: str = param(
+        "halfnormal",
+        "choice",
+        "Wall rule: specular reflection plus an "
+        "inward kick |N(0, kick^2)|, exactly kick, or exponential of mean "
+        "kick; or 'thermal': the outgoing velocity drawn afresh at "
+        "wall_temperature (normal speed from the flux-weighted Maxwellian, "
+        "tangential N(0, T_w)).",
+        choices=WALL_KICKS,
+        applies={"heating": ("boundary",)},
+    )
+    wall_temperature: float = param(
+        1.0,
+        "float",
+        "Temperature T_w of the thermal wall (wall_kick='thermal').",
+        lo=0.0,
+        hi=1e200,
+        lo_open=True,
+        unit="energy",
+        applies={"wall_kick": ("thermal",)},
+    )
+    ring: tuple = param(
+        (0.4, 0.6),
+        "pair",
+        "Sampling ring R_IN,R_OUT: boundary heating samples the disks with R_IN < r <= R_OUT.",
+        lo=0.0,
+        unit="length",
+        applies={"heating": ("boundary",)},
+    )
+    box_radius: float = param(
+        1.0,
+        "float",
+        "Radius R of the circular container.",
+        lo=0.0,
+        hi=1e300,
+        lo_open=True,
+        unit="length",
+        applies={"geometry": ("circle",)},
+    )
+    temperature: float = param(
+        1.0,
+        "float",
+        "Initial temperature (Maxwellian, zero total momentum).",
+        lo=0.0,
+        hi=1e200,
+        lo_open=True,
+        unit="energy",
+    )
+    tc: float | None = param(
+        None,
+        "float",
+        "TC-model time: a collision within tc of either "
+        "disk's previous one is elastic; 0 switches it off.",
+        lo=0.0,
+        none_means="1e-5 initial Enskog mean free times",
+        unit="time",
+    )
+    restitution: str = param(
+        "constant",
+        "choice",
+        "Restitution law: eta for every "
+        "collision, or 'threshold': collisions whose normal relative "
+        "speed is below threshold_speed are elastic.",
+        choices=RESTITUTIONS,
+    )
+    threshold_speed: float | None = param(
+        None,
+        "float",
+        "Normal relative speed below which a collision is elastic (restitution='threshold').",
+        lo=0.0,
+        hi=1e200,
+        lo_open=True,
+        unit="velocity",
+        none_means="required with restitution='threshold'",
+        applies={"restitution": ("threshold",)},
+    )
+    warmup: object = param(
+        "auto",
+        "auto_float",
+        "Simulated time discarded before sampling; "
+        "'auto': until the temperature stops drifting (heated runs), none "
+        "otherwise.",
+        lo=0.0,
+        unit="time",
+    )
+    collisions: int | None = param(
+        None,
+        "int",
+        "Length of the sampling phase in pair collisions.",
+        lo=0,
+        none_means="see collisions_per_disk",
+    )
+    collisions_per_disk: float | None = param(
+        None,
+        "float",
+        "Length of the sampling phase in collisions per disk, 2 C / N.",
+        lo=0.0,
+        none_means="100 unless another length is given",
+    )
+    time: float | None = param(
+        None,
+        "float",
+        "Length of the sampling phase in simulated time.",
+        lo=0.0,
+        none_means="see collisions_per_disk",
+        unit="time",
+    )
+    samples: int | None = param(
+        None,
+        "int",
+        "Length of the sampling phase in velocity samples.",
+        lo=0,
+        none_means="see collisions_per_disk",
+    )
+    sample_dt: float | None = param(
+        None,
+        "float",
+        "Interval between sampling instants.",
+        lo=0.0,
+        lo_open=True,
+        none_means="dt (uniform heating), else half the mean time "
+        "between collisions of a disk after the warm-up",
+        unit="time",
+    )
     nbins: int = param(480, "int", "Velocity-histogram bins over [-vmax, vmax].", lo=2)
-    vmax_sigma: float = param(12.0, "float", "Histogram half-range in units of the sigma after "
-                              "the warm-up (rounded up to a power of sqrt 2).", lo=0.0, hi=1e6,
-                              lo_open=True)
-    vmax: float | None = param(None, "float", "Histogram half-range in velocity units (runs "
-                               "with the same vmax and nbins merge exactly).", lo=0.0, hi=1e200,
-                               lo_open=True, none_means="vmax_sigma sigmas", unit="velocity")
-    profile_bins: int = param(20, "int", "Radial bins of the area-fraction and temperature "
-                              "profiles.", lo=1, applies={"geometry": ("circle",)})
-    snapshots: int = param(1, "int", "Position/velocity snapshots spread evenly over the "
-                           "sampling phase (the last at its end).", lo=0)
-    stall_ratio: float = param(1e-7, "float", "A block of events lasting less than this "
-                               "fraction of the running average block means inelastic "
-                               "collapse: the run stops with an error.", lo=0.0, hi=1.0)
+    vmax_sigma: float = param(
+        12.0,
+        "float",
+        "Histogram half-range in units of the sigma after "
+        "the warm-up (rounded up to a power of sqrt 2).",
+        lo=0.0,
+        hi=1e6,
+        lo_open=True,
+    )
+    vmax: float | None = param(
+        None,
+        "float",
+        "Histogram half-range in velocity units (runs with the same vmax and nbins merge exactly).",
+        lo=0.0,
+        hi=1e200,
+        lo_open=True,
+        none_means="vmax_sigma sigmas",
+        unit="velocity",
+    )
+    profile_bins: int = param(
+        20,
+        "int",
+        "Radial bins of the area-fraction and temperature profiles.",
+        lo=1,
+        applies={"geometry": ("circle",)},
+    )
+    snapshots: int = param(
+        1,
+        "int",
+        "Position/velocity snapshots spread evenly over the sampling phase (the last at its end).",
+        lo=0,
+    )
+    stall_ratio: float = param(
+        1e-7,
+        "float",
+        "A block of events lasting less than this "
+        "fraction of the running average block means inelastic "
+        "collapse: the run stops with an error.",
+        lo=0.0,
+        hi=1.0,
+    )
 
     def __post_init__(self):
         check_fields(self)
@@ -134,8 +280,9 @@ class SimulationParams:
         if self.heating == "boundary" and self.geometry != "circle":
             raise ParameterError("heating='boundary' needs geometry='circle'")
         if self.heating == "uniform" and self.dt is None:
-            raise ParameterError("dt (time between heating steps) is required for uniform "
-                                 "heating: give a number > 0")
+            raise ParameterError(
+                "dt (time between heating steps) is required for uniform heating: give a number > 0"
+            )
         if self.heating == "uniform" and self.fraction < 1.0 and self.heated_per_step < 2:
             raise ParameterError(
                 f"fraction * n must be >= 2 (kicks sum to zero momentum), got "

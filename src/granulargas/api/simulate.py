@@ -227,8 +227,9 @@ class Simulation:
         eta = self.params.eta
         # eta = 1 (an elastic gas at a thermal wall): no collisional relaxation time; the
         # drift test alone decides
-        relax = (WARMUP_RELAXATION_TIMES * 3.0 / (1.0 - eta * eta) / WARMUP_WINDOW
-                 if eta < 1.0 else 0.0)
+        relax = (
+            WARMUP_RELAXATION_TIMES * 3.0 / (1.0 - eta * eta) / WARMUP_WINDOW if eta < 1.0 else 0.0
+        )
         min_windows = max(WARMUP_MIN_WINDOWS + 1, math.ceil(relax))
         if k >= min_windows:
             recent = 0.5 * (d.windows[-1] + d.windows[-2])

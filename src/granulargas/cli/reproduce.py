@@ -18,25 +18,34 @@ from granulargas.cli.output import cli_errors, interrupted_exit
 from granulargas.errors import ParameterError
 
 
-@click.command("reproduce",
-               short_help="Re-create every figure of the paper and the reproduction table.")
-@click.option("--quick", is_flag=True,
-              help="Reduced statistics, minutes (the default).")
-@click.option("--full", is_flag=True,
-              help="Publication quality: 10^6 samples per curve.")
+@click.command(
+    "reproduce", short_help="Re-create every figure of the paper and the reproduction table."
+)
+@click.option("--quick", is_flag=True, help="Reduced statistics, minutes (the default).")
+@click.option("--full", is_flag=True, help="Publication quality: 10^6 samples per curve.")
 @click.option("--tiny", is_flag=True, hidden=True, help="Test resolution (seconds).")
-@click.option("-o", "--output", "outdir", default="reproduction", show_default=True,
-              type=click.Path(file_okay=False), help="Output directory (runs are cached in "
-                                                     "DIR/runs and reused).")
-@click.option("--workers", type=int, default=None,
-              help="Worker processes for the runs. [all CPUs available]")
+@click.option(
+    "-o",
+    "--output",
+    "outdir",
+    default="reproduction",
+    show_default=True,
+    type=click.Path(file_okay=False),
+    help="Output directory (runs are cached in DIR/runs and reused).",
+)
+@click.option(
+    "--workers", type=int, default=None, help="Worker processes for the runs. [all CPUs available]"
+)
 @click.option("--only", default=None, help="Comma-separated subset, e.g. 'fig2,fig4'.")
 @click.option("--seed", type=int, default=None, help="Root seed of every run. [2004]")
-@click.option("--sensitivity", is_flag=True,
-              help="Also rerun each disagreeing or narrowly agreeing statement under the "
-                   "modelling choices the paper leaves open (wall kick, TC time, sampling "
-                   "ring, fit windows, run length, warm-up, Fig. 5 system): SENSITIVITY.md, "
-                   "sensitivity.json, sensitivity/*.png.")
+@click.option(
+    "--sensitivity",
+    is_flag=True,
+    help="Also rerun each disagreeing or narrowly agreeing statement under the "
+    "modelling choices the paper leaves open (wall kick, TC time, sampling "
+    "ring, fit windows, run length, warm-up, Fig. 5 system): SENSITIVITY.md, "
+    "sensitivity.json, sensitivity/*.png.",
+)
 @click.option("-q", "--quiet", is_flag=True, help="Only print the summary.")
 @cli_errors
 def reproduce_command(quick, full, tiny, outdir, workers, only, seed, sensitivity, quiet):
@@ -67,8 +76,9 @@ def reproduce_command(quick, full, tiny, outdir, workers, only, seed, sensitivit
     t0 = time.perf_counter()
     log = (lambda line: None) if quiet else click.echo
     try:
-        out = reproduce(outdir, settings, workers=workers, only=names, log=log,
-                        sensitivity=sensitivity)
+        out = reproduce(
+            outdir, settings, workers=workers, only=names, log=log, sensitivity=sensitivity
+        )
     except KeyboardInterrupt as exc:
         interrupted_exit(exc, outdir)
     rows = out["rows"]
@@ -82,14 +92,22 @@ def reproduce_command(quick, full, tiny, outdir, workers, only, seed, sensitivit
         click.echo(f"sensitivity ({sens['seconds']:.1f} s): see {outdir}/SENSITIVITY.md")
         for sid, text in sens["verdicts"].items():
             click.echo(f"  {sid}: {text}")
-    click.echo(f"{settings.name} reproduction finished in {time.perf_counter() - t0:.1f} s "
-               f"({workers} worker(s))")
+    click.echo(
+        f"{settings.name} reproduction finished in {time.perf_counter() - t0:.1f} s "
+        f"({workers} worker(s))"
+    )
 
 
 @click.command("movie", short_help="Animate the snapshots of a result file (GIF).")
 @click.argument("result", type=click.Path(dir_okay=False, exists=True))
-@click.option("-o", "--output", "path", required=True, type=click.Path(dir_okay=False),
-              help="Output file: .gif (Pillow) or .mp4 (needs ffmpeg).")
+@click.option(
+    "-o",
+    "--output",
+    "path",
+    required=True,
+    type=click.Path(dir_okay=False),
+    help="Output file: .gif (Pillow) or .mp4 (needs ffmpeg).",
+)
 @click.option("--fps", type=float, default=8.0, show_default=True, help="Frames per second.")
 @click.option("--dpi", type=int, default=80, show_default=True, help="Frame resolution.")
 @cli_errors
@@ -105,9 +123,15 @@ def movie_command(result, path, fps, dpi):
 
 @click.command("export")
 @click.argument("result", type=click.Path(dir_okay=False, exists=True))
-@click.option("-o", "--output", "path", required=True, type=click.Path(dir_okay=False),
-              help="Output file; the extension chooses the format: .gsd (2D GSD: OVITO, "
-                   "freud, HOOMD) or .xyz (extended XYZ).")
+@click.option(
+    "-o",
+    "--output",
+    "path",
+    required=True,
+    type=click.Path(dir_okay=False),
+    help="Output file; the extension chooses the format: .gsd (2D GSD: OVITO, "
+    "freud, HOOMD) or .xyz (extended XYZ).",
+)
 @cli_errors
 def export_command(result, path):
     """Write the snapshots of a result file as a trajectory: GSD or extended XYZ."""

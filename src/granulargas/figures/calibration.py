@@ -83,19 +83,40 @@ def initial_guess(n: int, phi: float, eta: float, q: float) -> tuple[float, floa
     return 1.0 / (q * omega), t
 
 
-def uniform_params(n: int, phi: float, eta: float, dt: float, temperature: float,
-                   **length) -> SimulationParams:
+def uniform_params(
+    n: int, phi: float, eta: float, dt: float, temperature: float, **length
+) -> SimulationParams:
     """Uniform heating in the periodic box: every disk kicked (kick = 1) every ``dt``."""
-    return SimulationParams(n=n, phi=phi, eta=eta, geometry="periodic", heating="uniform",
-                            dt=dt, kick=1.0, fraction=1.0, temperature=temperature,
-                            vmax_sigma=VMAX_SIGMA, nbins=NBINS, **length)
+    return SimulationParams(
+        n=n,
+        phi=phi,
+        eta=eta,
+        geometry="periodic",
+        heating="uniform",
+        dt=dt,
+        kick=1.0,
+        fraction=1.0,
+        temperature=temperature,
+        vmax_sigma=VMAX_SIGMA,
+        nbins=NBINS,
+        **length,
+    )
 
 
 def pilot_spec(cal: Calibration, dt: float, temperature: float, settings: Settings):
-    p = uniform_params(cal.n, cal.phi, cal.eta, dt, temperature,
-                       collisions_per_disk=settings.pilot_collisions_per_disk)
-    return edmd_spec(p, settings.replace(batches=1),
-                     label=f"pilot-uniform-n{cal.n}-phi{cal.phi:g}-eta{cal.eta:g}-dt{dt:.4g}")
+    p = uniform_params(
+        cal.n,
+        cal.phi,
+        cal.eta,
+        dt,
+        temperature,
+        collisions_per_disk=settings.pilot_collisions_per_disk,
+    )
+    return edmd_spec(
+        p,
+        settings.replace(batches=1),
+        label=f"pilot-uniform-n{cal.n}-phi{cal.phi:g}-eta{cal.eta:g}-dt{dt:.4g}",
+    )
 
 
 def _next_dt(cal: Calibration) -> float:
@@ -109,8 +130,9 @@ def _next_dt(cal: Calibration) -> float:
     return last["dt"] * (cal.q_target / last["q"]) ** (1.0 / slope)
 
 
-def calibrate_uniform(systems, settings: Settings, runner: Runner,
-                      q_target: float | None = None) -> dict:
+def calibrate_uniform(
+    systems, settings: Settings, runner: Runner, q_target: float | None = None
+) -> dict:
     """Calibrate dt for several uniform-heating systems at once (their pilots run in parallel).
 
     Parameters
@@ -147,8 +169,14 @@ def calibrate_uniform(systems, settings: Settings, runner: Runner,
             cal = cals[k]
             dt, _ = state[k]
             s = r.scalars
-            cal.pilots.append({"dt": dt, "q": s["q"], "collision_rate": s["collision_rate"],
-                               "temperature": s["temperature"]})
+            cal.pilots.append(
+                {
+                    "dt": dt,
+                    "q": s["q"],
+                    "collision_rate": s["collision_rate"],
+                    "temperature": s["temperature"],
+                }
+            )
             if abs(s["q"] / q_target - 1.0) <= settings.calibration_tol:
                 cal.converged = True
                 cal.dt = dt
@@ -176,6 +204,7 @@ def production_spec(cal: Calibration, settings: Settings, **length):
     """
     if not length:
         length = {"samples": settings.samples}
-    p = uniform_params(cal.n, cal.phi, cal.eta, cal.dt, cal.temperature,
-                       sample_dt=cal.sample_dt, **length)
+    p = uniform_params(
+        cal.n, cal.phi, cal.eta, cal.dt, cal.temperature, sample_dt=cal.sample_dt, **length
+    )
     return edmd_spec(p, settings, label=f"uniform-n{cal.n}-phi{cal.phi:g}-eta{cal.eta:g}")

@@ -106,19 +106,37 @@ class Settings:
     @classmethod
     def full(cls) -> Settings:
         """Publication quality: 10^6 samples per EDMD curve, 10^7 per model curve."""
-        return cls(name="full", samples=1_000_000, model_samples=10_000_000,
-                   q_collisions_per_disk=400.0, pilot_collisions_per_disk=100.0,
-                   fig1_collisions_per_disk=3000.0, snapshots=120, inset_phis=5,
-                   calibration_tol=0.02)
+        return cls(
+            name="full",
+            samples=1_000_000,
+            model_samples=10_000_000,
+            q_collisions_per_disk=400.0,
+            pilot_collisions_per_disk=100.0,
+            fig1_collisions_per_disk=3000.0,
+            snapshots=120,
+            inset_phis=5,
+            calibration_tol=0.02,
+        )
 
     @classmethod
     def tiny(cls) -> Settings:
         """Test resolution: seconds per figure, enough for the numeric checks of the tests."""
-        return cls(name="tiny", samples=25_000, model_samples=400_000,
-                   q_collisions_per_disk=30.0, pilot_collisions_per_disk=20.0,
-                   fig1_collisions_per_disk=600.0, snapshots=12, inset_phis=2,
-                   inset_range=(1e-3, 0.4), batches=8, replicas=4, n_model=500,
-                   calibration_tol=0.08, dpi=60)
+        return cls(
+            name="tiny",
+            samples=25_000,
+            model_samples=400_000,
+            q_collisions_per_disk=30.0,
+            pilot_collisions_per_disk=20.0,
+            fig1_collisions_per_disk=600.0,
+            snapshots=12,
+            inset_phis=2,
+            inset_range=(1e-3, 0.4),
+            batches=8,
+            replicas=4,
+            n_model=500,
+            calibration_tol=0.08,
+            dpi=60,
+        )
 
     @classmethod
     def named(cls, name: str) -> Settings:
@@ -141,8 +159,13 @@ class Settings:
 # -- the runs of a figure -------------------------------------------------------------------
 def edmd_spec(params, settings: Settings, label: str = "", seed: int | None = None) -> Task:
     """Task of an event-driven run, cut into ``settings.batches`` blocks, with its seed."""
-    return Task.make("edmd", params, settings.seed if seed is None else seed,
-                     batches=settings.batches, label=label or _edmd_label(params))
+    return Task.make(
+        "edmd",
+        params,
+        settings.seed if seed is None else seed,
+        batches=settings.batches,
+        label=label or _edmd_label(params),
+    )
 
 
 def _edmd_label(p) -> str:
@@ -151,8 +174,13 @@ def _edmd_label(p) -> str:
 
 def meanfield_spec(params, settings: Settings, label: str = "") -> Task:
     """Task of a mean-field curve: ``settings.replicas`` independent runs merged."""
-    return Task.make("meanfield", params, settings.seed, batches=settings.replicas,
-                     label=label or f"meanfield-eta{params.eta:g}-q{params.q:.4g}")
+    return Task.make(
+        "meanfield",
+        params,
+        settings.seed,
+        batches=settings.replicas,
+        label=label or f"meanfield-eta{params.eta:g}-q{params.q:.4g}",
+    )
 
 
 def estimated_cost(task: Task) -> float:
@@ -199,10 +227,16 @@ class Runner(RunCache):
         :func:`granulargas.sweep.run_sweep`).
     """
 
-    def __init__(self, directory, workers: int = 1, log: Callable[[str], None] | None = None,
-                 scheduler=None):
-        super().__init__(directory, workers=None if scheduler is not None else workers,
-                         scheduler=scheduler, log=log, order=estimated_cost)
+    def __init__(
+        self, directory, workers: int = 1, log: Callable[[str], None] | None = None, scheduler=None
+    ):
+        super().__init__(
+            directory,
+            workers=None if scheduler is not None else workers,
+            scheduler=scheduler,
+            log=log,
+            order=estimated_cost,
+        )
 
 
 # -- plotting helpers ------------------------------------------------------------------------
@@ -217,8 +251,15 @@ def pyplot():
     matplotlib.use("Agg", force=True)
     import matplotlib.pyplot as plt
 
-    plt.rcParams.update({"font.size": 9, "axes.labelsize": 10, "legend.fontsize": 7.5,
-                         "figure.dpi": 100, "savefig.bbox": "tight"})
+    plt.rcParams.update(
+        {
+            "font.size": 9,
+            "axes.labelsize": 10,
+            "legend.fontsize": 7.5,
+            "figure.dpi": 100,
+            "savefig.bbox": "tight",
+        }
+    )
     return plt
 
 
@@ -238,8 +279,9 @@ def save_figure(fig, directory, name: str, dpi: int = 150) -> list[Path]:
 def open_symbol(ax, x, y, marker: str, label: str, color="k", ms: float = 4.0, **kw):
     """Open symbols as in the paper (``*`` has no inside, so it is drawn as is)."""
     face = color if marker == "*" else "none"
-    return ax.plot(x, y, ls="none", marker=marker, ms=ms, mfc=face, mec=color, mew=0.8,
-                   label=label, **kw)
+    return ax.plot(
+        x, y, ls="none", marker=marker, ms=ms, mfc=face, mec=color, mew=0.8, label=label, **kw
+    )
 
 
 def gaussian_loglog(ax, x_range=(-2.5, 1.7), **kw):

@@ -43,17 +43,26 @@ DENSE_PRESENT = 0.10
 
 def boundary_spec(settings: Settings):
     """The Fig. 1 run (also the movie's): no warm-up, ``settings.snapshots`` snapshots."""
-    p = SimulationParams(n=N, phi=PHI, eta=ETA, geometry="circle", heating="boundary",
-                         warmup=0.0, collisions_per_disk=settings.fig1_collisions_per_disk,
-                         snapshots=settings.snapshots)
+    p = SimulationParams(
+        n=N,
+        phi=PHI,
+        eta=ETA,
+        geometry="circle",
+        heating="boundary",
+        warmup=0.0,
+        collisions_per_disk=settings.fig1_collisions_per_disk,
+        snapshots=settings.snapshots,
+    )
     return edmd_spec(p, settings, label=f"fig1-boundary-n{N}-phi{PHI:g}-eta{ETA:g}")
 
 
 def planned(settings: Settings) -> list:
     dt, t = calibration.initial_guess(N, PHI, ETA, settings.q_uniform)
     cal = calibration.Calibration(N, PHI, ETA, settings.q_uniform)
-    return [boundary_spec(settings),
-            calibration.pilot_spec(cal, calibration._round(dt), calibration._round(t), settings)]
+    return [
+        boundary_spec(settings),
+        calibration.pilot_spec(cal, calibration._round(dt), calibration._round(t), settings),
+    ]
 
 
 def neighbour_counts(positions: np.ndarray, cutoff: float, box: float | None = None):
@@ -125,8 +134,11 @@ def compute(settings: Settings, runner: Runner) -> Fig1Data:
     res = runner.run(boundary_spec(settings))
     cals = calibration.calibrate_uniform([(N, PHI, ETA)], settings, runner)
     cal = cals[(N, PHI, ETA)]
-    uni = runner.run(calibration.production_spec(
-        cal, settings, collisions_per_disk=max(50.0, settings.fig1_collisions_per_disk / 10)))
+    uni = runner.run(
+        calibration.production_spec(
+            cal, settings, collisions_per_disk=max(50.0, settings.fig1_collisions_per_disk / 10)
+        )
+    )
     p = res.params
     snaps = res.snapshots
     fractions = np.array([clustered_mask(x, p["radius"]).mean() for x in snaps["positions"]])
@@ -138,7 +150,9 @@ def compute(settings: Settings, runner: Runner) -> Fig1Data:
     up = uni.params
     udense = dense_mask(uni.state["positions"], up["radius"], up["box"]).mean()
     checks = {
-        "n": N, "phi": PHI, "eta": ETA,
+        "n": N,
+        "phi": PHI,
+        "eta": ETA,
         "cluster_fraction_mean": float(cf.mean()),
         "cluster_fraction_err": block_error(cf),
         "cluster_fraction_max": float(cf.max()),
@@ -161,8 +175,9 @@ def compute(settings: Settings, runner: Runner) -> Fig1Data:
     return Fig1Data(res, frame, uni, cal.to_dict(), checks)
 
 
-def draw_state(ax, positions, velocities, params: dict, shade=None,
-               speed_scale: float | None = None) -> float:
+def draw_state(
+    ax, positions, velocities, params: dict, shade=None, speed_scale: float | None = None
+) -> float:
     """Disks as circles of their true radius and velocity lines, inside the container.
 
     Parameters
@@ -191,10 +206,19 @@ def draw_state(ax, positions, velocities, params: dict, shade=None,
         vrms = float(np.sqrt(np.mean(np.sum(velocities**2, axis=1)))) or 1.0
         speed_scale = 4.0 * radius / vrms
     face = np.where(shade, "0.7", "none") if shade is not None else "none"
-    ax.add_collection(EllipseCollection(
-        np.full(n, 2 * radius), np.full(n, 2 * radius), np.zeros(n), units="x",
-        offsets=positions, offset_transform=ax.transData, facecolors=face, edgecolors="k",
-        linewidths=0.5))
+    ax.add_collection(
+        EllipseCollection(
+            np.full(n, 2 * radius),
+            np.full(n, 2 * radius),
+            np.zeros(n),
+            units="x",
+            offsets=positions,
+            offset_transform=ax.transData,
+            facecolors=face,
+            edgecolors="k",
+            linewidths=0.5,
+        )
+    )
     seg = np.stack([positions, positions + speed_scale * velocities], axis=1)
     ax.add_collection(LineCollection(seg, colors="C3", linewidths=0.6))
     if params.get("geometry") == "periodic":
@@ -222,10 +246,13 @@ def plot(data: Fig1Data, outdir, settings: Settings) -> list:
     fig, ax = plt.subplots(figsize=(4.2, 4.4))
     draw_state(ax, pos, vel, p, shade=clustered_mask(pos, p["radius"]))
     c = data.checks
-    ax.set_title(f"Fig. 1: N = {N}, $\\phi$ = {PHI}, $\\eta$ = {ETA}, boundary heating\n"
-                 f"t = {c['snapshot_time']:.1f}; clustered (shaded) "
-                 f"{c['snapshot_cluster_fraction']:.2f}; mean cluster fraction "
-                 f"{c['cluster_fraction_mean']:.3f}", fontsize=8)
+    ax.set_title(
+        f"Fig. 1: N = {N}, $\\phi$ = {PHI}, $\\eta$ = {ETA}, boundary heating\n"
+        f"t = {c['snapshot_time']:.1f}; clustered (shaded) "
+        f"{c['snapshot_cluster_fraction']:.2f}; mean cluster fraction "
+        f"{c['cluster_fraction_mean']:.3f}",
+        fontsize=8,
+    )
     return save_figure(fig, outdir, NAME, settings.dpi)
 
 

@@ -54,16 +54,27 @@ CORE_FIT = (0.2, 0.8)
 
 def boundary_params(n: int, phi: float, eta: float, **length) -> SimulationParams:
     """Boundary heating in the circle R = 1 (half-normal kicks, ring 0.4 < r <= 0.6)."""
-    return SimulationParams(n=n, phi=phi, eta=eta, geometry="circle", heating="boundary",
-                            vmax_sigma=VMAX_SIGMA, nbins=NBINS, **length)
+    return SimulationParams(
+        n=n,
+        phi=phi,
+        eta=eta,
+        geometry="circle",
+        heating="boundary",
+        vmax_sigma=VMAX_SIGMA,
+        nbins=NBINS,
+        **length,
+    )
 
 
 def boundary_spec(n: int, phi: float, eta: float, settings: Settings, **length):
     """Production spec of a boundary-heating curve (``settings.samples`` unless given)."""
     if not length:
         length = {"samples": settings.samples}
-    return edmd_spec(boundary_params(n, phi, eta, **length), settings,
-                     label=f"boundary-n{n}-phi{phi:.4g}-eta{eta:g}")
+    return edmd_spec(
+        boundary_params(n, phi, eta, **length),
+        settings,
+        label=f"boundary-n{n}-phi{phi:.4g}-eta{eta:g}",
+    )
 
 
 def uniform_systems() -> list[tuple]:
@@ -76,8 +87,9 @@ def planned(settings: Settings) -> list:
     for n, phi, eta in uniform_systems():
         cal = calibration.Calibration(n, phi, eta, settings.q_uniform)
         dt, t = calibration.initial_guess(n, phi, eta, settings.q_uniform)
-        specs.append(calibration.pilot_spec(cal, calibration._round(dt), calibration._round(t),
-                                            settings))
+        specs.append(
+            calibration.pilot_spec(cal, calibration._round(dt), calibration._round(t), settings)
+        )
     return specs
 
 
@@ -100,9 +112,15 @@ def compute(settings: Settings, runner: Runner) -> Fig2Data:
     """Run (or load) everything Fig. 2 shows and measure it."""
     runner.prefetch(planned(settings))
     uni = uniform_runs(settings, runner)
-    bnd = dict(zip([eta for _, h, eta, _ in CURVES if h == "boundary"],
-                   runner.run([boundary_spec(N, PHI, eta, settings)
-                               for _, h, eta, _ in CURVES if h == "boundary"]), strict=True))
+    bnd = dict(
+        zip(
+            [eta for _, h, eta, _ in CURVES if h == "boundary"],
+            runner.run(
+                [boundary_spec(N, PHI, eta, settings) for _, h, eta, _ in CURVES if h == "boundary"]
+            ),
+            strict=True,
+        )
+    )
     data = Fig2Data()
     for label, heating, eta, marker in CURVES:
         if heating == "uniform":
@@ -112,12 +130,17 @@ def compute(settings: Settings, runner: Runner) -> Fig2Data:
             res = bnd[eta]
         st = curve_stats(res, extra_fits={"core": CORE_FIT})
         data.curves.append((label, heating, eta, marker, st))
-        data.checks[label] = {"heating": heating, "n": N, "phi": PHI, "eta": eta,
-                              **st.values,
-                              "dt": res.params.get("dt"),
-                              "collision_rate": res.scalars.get("collision_rate"),
-                              "tc_events": res.scalars.get("tc_events"),
-                              "cluster_fraction": _mean_cluster(res)}
+        data.checks[label] = {
+            "heating": heating,
+            "n": N,
+            "phi": PHI,
+            "eta": eta,
+            **st.values,
+            "dt": res.params.get("dt"),
+            "collision_rate": res.scalars.get("collision_rate"),
+            "tc_events": res.scalars.get("tc_events"),
+            "cluster_fraction": _mean_cluster(res),
+        }
     data.checks["calibration"] = data.calibrations
     return data
 

@@ -69,10 +69,16 @@ def compute(settings: Settings, runner: Runner) -> Fig3Data:
         rm = fit_rouyer_menon(st.dist)
         data.curves.append((n, phi, eta, marker, st, rm))
         data.checks[label(n, phi, eta)] = {
-            "n": n, "phi": phi, "eta": eta, **st.values,
-            "rm_beta": rm.beta, "rm_beta_err": rm.beta_err,
+            "n": n,
+            "phi": phi,
+            "eta": eta,
+            **st.values,
+            "rm_beta": rm.beta,
+            "rm_beta_err": rm.beta_err,
             "rm_chi2_dof": rm.chi2 / rm.dof if rm.dof > 0 else float("nan"),
-            "rm_npoints": rm.npoints, "rm_c_max": rm.c_max, "rm_alpha": RM_ALPHA,
+            "rm_npoints": rm.npoints,
+            "rm_c_max": rm.c_max,
+            "rm_alpha": RM_ALPHA,
             "fit_range": list(RM_FIT),
         }
     return data
@@ -83,8 +89,10 @@ def plot(data: Fig3Data, outdir, settings: Settings) -> list:
     fig, ax = plt.subplots(figsize=(4.2, 3.4))
     for n, phi, eta, marker, st, rm in data.curves:
         x, y = loglog_points(st.dist, SYMBOL_SPACING)
-        name = (f"N={n}, $\\phi$={phi:g}, $\\eta$={eta:g}: "
-                f"$\\alpha$={st['alpha_rm_range']:.2f}$\\pm${st['alpha_rm_range_err']:.2f}")
+        name = (
+            f"N={n}, $\\phi$={phi:g}, $\\eta$={eta:g}: "
+            f"$\\alpha$={st['alpha_rm_range']:.2f}$\\pm${st['alpha_rm_range_err']:.2f}"
+        )
         open_symbol(ax, x, y, marker, name, ms=3)
         if rm.ok:
             lx, ly = rm.loglog_line(np.geomspace(0.5, rm.c_max, 60))
@@ -95,8 +103,11 @@ def plot(data: Fig3Data, outdir, settings: Settings) -> list:
     ax.set_xlabel(r"$\ln(v_x/\sigma_x)$")
     ax.set_ylabel(r"$-\ln\{-\ln[P(v_x/\sigma_x)]\}$")
     ax.set_ylim(-3.0, 6.0)
-    ax.set_title(f"Fig. 3: boundary heating ({settings.name}); "
-                 f"$\\alpha$ fitted over {RM_FIT[0]:g} ≤ |c| ≤ {RM_FIT[1]:g}", fontsize=8)
+    ax.set_title(
+        f"Fig. 3: boundary heating ({settings.name}); "
+        f"$\\alpha$ fitted over {RM_FIT[0]:g} ≤ |c| ≤ {RM_FIT[1]:g}",
+        fontsize=8,
+    )
     ax.legend(loc="upper right", frameon=False, fontsize=6.5)
     fig.tight_layout()
     return save_figure(fig, outdir, NAME, settings.dpi)

@@ -45,8 +45,12 @@ PANELS = {
     "C": (0.013, [(100, 0.4), (200, 0.2), (400, 0.1)]),
 }
 PANEL_MARKERS = (MARKERS["circle"], MARKERS["square"], MARKERS["diamond"])
-INSET_N = {800: MARKERS["circle"], 400: MARKERS["square"], 200: MARKERS["diamond"],
-           100: MARKERS["star"]}
+INSET_N = {
+    800: MARKERS["circle"],
+    400: MARKERS["square"],
+    200: MARKERS["diamond"],
+    100: MARKERS["star"],
+}
 #: Range of |c| over which curves of one panel are compared (the analysis layer's default).
 COLLAPSE_RANGE = (0.5, 3.0)
 #: N phi up to which the mean-field argument (no clustering) is fitted separately.
@@ -60,8 +64,7 @@ def inset_phis(settings: Settings) -> np.ndarray:
 
 def inset_spec(n: int, phi: float, settings: Settings):
     """A short run that measures q at (N, phi) (eta = 0.8)."""
-    return boundary_spec(n, phi, ETA, settings,
-                         collisions_per_disk=settings.q_collisions_per_disk)
+    return boundary_spec(n, phi, ETA, settings, collisions_per_disk=settings.q_collisions_per_disk)
 
 
 def inset_specs(settings: Settings) -> list:
@@ -69,8 +72,10 @@ def inset_specs(settings: Settings) -> list:
 
 
 def panel_specs(settings: Settings) -> dict:
-    return {k: [boundary_spec(n, phi, ETA, settings) for n, phi in runs]
-            for k, (_, runs) in PANELS.items()}
+    return {
+        k: [boundary_spec(n, phi, ETA, settings) for n, phi in runs]
+        for k, (_, runs) in PANELS.items()
+    }
 
 
 def planned(settings: Settings) -> list:
@@ -101,17 +106,30 @@ def compute(settings: Settings, runner: Runner) -> Fig4Data:
             data.inset.append((n, phi, st["q"], st["q_err"]))
         data.panels[key] = curves
         cm = collapse_measure([c[3].dist for c in curves], c_range=COLLAPSE_RANGE)
-        raw = collapse_measure([VelocityDistribution(MIN_COUNT).compute(r.histogram)
-                                for r in results], c_range=COLLAPSE_RANGE)
+        raw = collapse_measure(
+            [VelocityDistribution(MIN_COUNT).compute(r.histogram) for r in results],
+            c_range=COLLAPSE_RANGE,
+        )
         qs = np.array([c[3]["q"] for c in curves])
         data.checks[f"panel {key}"] = {
             "q_paper": q_paper,
-            "runs": [{"n": n, "phi": phi, "q": st["q"], "q_err": st["q_err"],
-                      "alpha1": st["alpha1"], "alpha1_err": st["alpha1_err"],
-                      "alpha2": st["alpha2"], "alpha2_err": st["alpha2_err"],
-                      "kurtosis": st["kurtosis"], "kurtosis_err": st["kurtosis_err"],
-                      "samples": st["samples"], "inefficiency": st.get("inefficiency")}
-                     for n, phi, _, st in curves],
+            "runs": [
+                {
+                    "n": n,
+                    "phi": phi,
+                    "q": st["q"],
+                    "q_err": st["q_err"],
+                    "alpha1": st["alpha1"],
+                    "alpha1_err": st["alpha1_err"],
+                    "alpha2": st["alpha2"],
+                    "alpha2_err": st["alpha2_err"],
+                    "kurtosis": st["kurtosis"],
+                    "kurtosis_err": st["kurtosis_err"],
+                    "samples": st["samples"],
+                    "inefficiency": st.get("inefficiency"),
+                }
+                for n, phi, _, st in curves
+            ],
             "q_mean": float(qs.mean()),
             "q_min": float(qs.min()),
             "q_max": float(qs.max()),
@@ -137,16 +155,24 @@ def compute(settings: Settings, runner: Runner) -> Fig4Data:
     data.fit_dilute = fit_power_law(nphi[dilute], q[dilute])
     f, fd = data.fit, data.fit_dilute
     data.checks["inset"] = {
-        "points": [{"n": n, "phi": phi, "n_phi": n * phi, "q": qq, "q_err": e}
-                   for n, phi, qq, e in data.inset],
-        "exponent": f.exponent, "exponent_err": f.exponent_err,
-        "prefactor": f.prefactor, "prefactor_err": f.prefactor_err, "npoints": f.npoints,
+        "points": [
+            {"n": n, "phi": phi, "n_phi": n * phi, "q": qq, "q_err": e}
+            for n, phi, qq, e in data.inset
+        ],
+        "exponent": f.exponent,
+        "exponent_err": f.exponent_err,
+        "prefactor": f.prefactor,
+        "prefactor_err": f.prefactor_err,
+        "npoints": f.npoints,
         "dilute_max_n_phi": DILUTE_NPHI,
-        "dilute_exponent": fd.exponent, "dilute_exponent_err": fd.exponent_err,
-        "dilute_prefactor": fd.prefactor, "dilute_npoints": fd.npoints,
+        "dilute_exponent": fd.exponent,
+        "dilute_exponent_err": fd.exponent_err,
+        "dilute_prefactor": fd.prefactor,
+        "dilute_npoints": fd.npoints,
         # q = A (N phi)^(-1/2) with the exponent fixed, fitted (in ln q) to the dilute points
-        "half_law_prefactor": float(np.exp(np.mean(np.log(q[dilute])
-                                                   + 0.5 * np.log(nphi[dilute])))),
+        "half_law_prefactor": float(
+            np.exp(np.mean(np.log(q[dilute]) + 0.5 * np.log(nphi[dilute])))
+        ),
     }
     return data
 
@@ -162,8 +188,12 @@ def plot(data: Fig4Data, outdir, settings: Settings) -> list:
         gaussian_loglog(ax, (-2.5, 2.0))
         ax.set_xlim(-2.5, 2.0)
         c = data.checks[f"panel {key}"]
-        ax.set_title(f"({key}) paper q = {q_paper:g}; ours {c['q_min']:.3g}-{c['q_max']:.3g}; "
-                     f"max |z| = {c['collapse_max_significance']:.1f}", fontsize=8, loc="left")
+        ax.set_title(
+            f"({key}) paper q = {q_paper:g}; ours {c['q_min']:.3g}-{c['q_max']:.3g}; "
+            f"max |z| = {c['collapse_max_significance']:.1f}",
+            fontsize=8,
+            loc="left",
+        )
         ax.set_xlabel(r"$\ln(v_x/\sigma_x)$")
         ax.set_ylabel(r"$-\ln\{-\ln[P(v_x/\sigma_x)]\}$")
         ax.legend(loc="upper right", frameon=False, fontsize=6.5)
@@ -172,18 +202,38 @@ def plot(data: Fig4Data, outdir, settings: Settings) -> list:
         pts = [(a * b, qq, e) for a, b, qq, e in data.inset if a == n]
         if pts:
             x, y, e = (np.array(v) for v in zip(*pts, strict=True))
-            ax.errorbar(x, y, yerr=np.nan_to_num(e), ls="none", marker=marker, ms=4,
-                        mfc="k" if marker == "*" else "none", mec="k", ecolor="k",
-                        label=f"N={n}")
+            ax.errorbar(
+                x,
+                y,
+                yerr=np.nan_to_num(e),
+                ls="none",
+                marker=marker,
+                ms=4,
+                mfc="k" if marker == "*" else "none",
+                mec="k",
+                ecolor="k",
+                label=f"N={n}",
+            )
     f = data.fit
     if f.ok:
-        xs = np.geomspace(min(x[0] * x[1] for x in data.inset),
-                          max(x[0] * x[1] for x in data.inset), 50)
-        ax.plot(xs, f(xs), "k-", lw=1,
-                label=f"fit $q \\propto (N\\phi)^{{{f.exponent:.2f}\\pm{f.exponent_err:.2f}}}$")
+        xs = np.geomspace(
+            min(x[0] * x[1] for x in data.inset), max(x[0] * x[1] for x in data.inset), 50
+        )
+        ax.plot(
+            xs,
+            f(xs),
+            "k-",
+            lw=1,
+            label=f"fit $q \\propto (N\\phi)^{{{f.exponent:.2f}\\pm{f.exponent_err:.2f}}}$",
+        )
         a = data.checks["inset"]["half_law_prefactor"]
-        ax.plot(xs, a * xs**-0.5, "k:", lw=1,
-                label=f"${a:.2f}\\,(N\\phi)^{{-1/2}}$ ($N\\phi \\leq {DILUTE_NPHI:g}$)")
+        ax.plot(
+            xs,
+            a * xs**-0.5,
+            "k:",
+            lw=1,
+            label=f"${a:.2f}\\,(N\\phi)^{{-1/2}}$ ($N\\phi \\leq {DILUTE_NPHI:g}$)",
+        )
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel(r"$N\phi$")

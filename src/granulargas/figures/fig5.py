@@ -83,8 +83,7 @@ def _interpolate_phi(points: list, q_target: float) -> float:
     return float(f"{min(math.exp(x), 0.6):.3g}")
 
 
-def choose_phi(q_target: float, settings: Settings, runner: Runner,
-               n: int = N_BOUNDARY) -> dict:
+def choose_phi(q_target: float, settings: Settings, runner: Runner, n: int = N_BOUNDARY) -> dict:
     """Pick phi at N = ``n`` for a boundary-heated gas with q near ``q_target``."""
     grid = runner.run([fig4.inset_spec(n, phi, settings) for phi in fig4.inset_phis(settings)])
     known = [(r.params["phi"], r.scalars["q"]) for r in grid]
@@ -107,8 +106,15 @@ def choose_phi(q_target: float, settings: Settings, runner: Runner,
 def model_spec(q: float, settings: Settings):
     """Mean-field curve at per-particle q: ``settings.model_samples`` samples in all."""
     collisions = max(1, settings.model_samples // (2 * settings.replicas))
-    p = MeanFieldParams(n=settings.n_model, eta=ETA, q=float(f"{q:.4g}"), kernel="maxwell",
-                        collisions=collisions, nbins=NBINS, vmax_sigma=VMAX_SIGMA)
+    p = MeanFieldParams(
+        n=settings.n_model,
+        eta=ETA,
+        q=float(f"{q:.4g}"),
+        kernel="maxwell",
+        collisions=collisions,
+        nbins=NBINS,
+        vmax_sigma=VMAX_SIGMA,
+    )
     return meanfield_spec(p, settings)
 
 
@@ -125,14 +131,33 @@ def compute(settings: Settings, runner: Runner, n_boundary: int = N_BOUNDARY) ->
     """
     runner.prefetch(planned(settings))
     cal, uni = fig2.uniform_runs(settings, runner)[ETA]
-    sims = [(uni, {"heating": "uniform", "n": uni.params["n"], "phi": uni.params["phi"],
-                   "dt": cal.dt, "why": "q >> 1 needs uniform heating"})]
+    sims = [
+        (
+            uni,
+            {
+                "heating": "uniform",
+                "n": uni.params["n"],
+                "phi": uni.params["phi"],
+                "dt": cal.dt,
+                "why": "q >> 1 needs uniform heating",
+            },
+        )
+    ]
     choices = [choose_phi(q, settings, runner, n_boundary) for q in Q_PAPER[1:]]
     bnd = runner.run([fig2.boundary_spec(c["n"], c["phi"], ETA, settings) for c in choices])
     for c, r in zip(choices, bnd, strict=True):
-        sims.append((r, {"heating": "boundary", "n": c["n"], "phi": c["phi"],
-                         "pilots": c["pilots"],
-                         "why": "boundary heating as in the experiments; (N, phi) by measured q"}))
+        sims.append(
+            (
+                r,
+                {
+                    "heating": "boundary",
+                    "n": c["n"],
+                    "phi": c["phi"],
+                    "pilots": c["pilots"],
+                    "why": "boundary heating as in the experiments; (N, phi) by measured q",
+                },
+            )
+        )
     sim_stats = [curve_stats(r) for r, _ in sims]
     models = runner.run([model_spec(st["q"], settings) for st in sim_stats])
     data = Fig5Data()
@@ -144,9 +169,14 @@ def compute(settings: Settings, runner: Runner, n_boundary: int = N_BOUNDARY) ->
         data.checks[f"q={q_paper:g}"] = {
             "q_paper": q_paper,
             "simulation": {**info, **st.values},
-            "model": {**mst.values, "n": mres.params["n"], "kernel": mres.params["kernel"],
-                      "q_input": mres.params["q"], "a2_theory": maxwell_a2(ETA, mres.params["q"]),
-                      "replicas": mres.params.get("replicas")},
+            "model": {
+                **mst.values,
+                "n": mres.params["n"],
+                "kernel": mres.params["kernel"],
+                "q_input": mres.params["q"],
+                "a2_theory": maxwell_a2(ETA, mres.params["q"]),
+                "replicas": mres.params.get("replicas"),
+            },
             "collapse_max_significance": cm.max_significance,
             "collapse_max_difference": cm.max_difference,
             "collapse_npoints": cm.npoints,
@@ -160,17 +190,24 @@ def plot(data: Fig5Data, outdir, settings: Settings) -> list:
     fig, ax = plt.subplots(figsize=(4.4, 3.6))
     for (_q, st, mst, info), marker, ls in zip(data.rows, SYMBOLS, LINES, strict=True):
         x, y = loglog_points(st.dist, SYMBOL_SPACING)
-        open_symbol(ax, x, y, marker,
-                    f"simulation q={st['q']:.3g} ({info['heating']}, N={info['n']}, "
-                    f"$\\phi$={info['phi']:g})", ms=3)
+        open_symbol(
+            ax,
+            x,
+            y,
+            marker,
+            f"simulation q={st['q']:.3g} ({info['heating']}, N={info['n']}, "
+            f"$\\phi$={info['phi']:g})",
+            ms=3,
+        )
         mx, my = loglog_points(mst.dist, SYMBOL_SPACING / 2)
         ax.plot(mx, my, color="k", ls=ls, lw=1.1, zorder=3, label=f"model q={info['q_model']:.4g}")
     gaussian_loglog(ax, (-2.5, 2.2), color="0.6", lw=0.8)
     ax.set_xlim(-2.5, 2.2)
     ax.set_xlabel(r"$\ln(v_x/\sigma_x)$")
     ax.set_ylabel(r"$-\ln\{-\ln[P(v_x/\sigma_x)]\}$")
-    ax.set_title(f"Fig. 5: simulation vs mean-field model, $\\eta$ = {ETA} ({settings.name})",
-                 fontsize=8)
+    ax.set_title(
+        f"Fig. 5: simulation vs mean-field model, $\\eta$ = {ETA} ({settings.name})", fontsize=8
+    )
     ax.legend(loc="upper right", frameon=False, fontsize=6)
     fig.tight_layout()
     return save_figure(fig, outdir, NAME, settings.dpi)

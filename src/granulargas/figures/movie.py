@@ -24,8 +24,11 @@ def _render(fig, ax, result, k, times, pos, vel, scale, box) -> None:
     p = result.params
     shade = clustered_mask(pos[k], p["radius"], box)
     draw_state(ax, pos[k], vel[k], p, shade=shade, speed_scale=scale)
-    ax.set_title(f"N = {p['n']}, φ = {p['phi']:g}, η = {p['eta']:g}, {p.get('heating')} heating"
-                 f"\nt = {times[k]:.1f}   clustered fraction {shade.mean():.2f}", fontsize=8)
+    ax.set_title(
+        f"N = {p['n']}, φ = {p['phi']:g}, η = {p['eta']:g}, {p.get('heating')} heating"
+        f"\nt = {times[k]:.1f}   clustered fraction {shade.mean():.2f}",
+        fontsize=8,
+    )
 
 
 def write_movie(result, path, fps: float = 8.0, dpi: int = 80) -> Path:
@@ -55,8 +58,9 @@ def write_movie(result, path, fps: float = 8.0, dpi: int = 80) -> Path:
         raise ParameterError(f"only EDMD results have positions, got kind={result.kind!r}")
     times, pos, vel = frames_of(result)
     if pos.shape[0] < 2:
-        raise ParameterError("the result has fewer than 2 snapshots; run with "
-                         "SimulationParams(snapshots=K), K >= 2")
+        raise ParameterError(
+            "the result has fewer than 2 snapshots; run with SimulationParams(snapshots=K), K >= 2"
+        )
     if not fps > 0:
         raise ParameterError(f"fps must be > 0, got {fps!r}")
     path = Path(path)
@@ -92,10 +96,18 @@ def write_movie(result, path, fps: float = 8.0, dpi: int = 80) -> Path:
             _render(fig, ax, result, k, times, pos, vel, scale, box)
             fig.canvas.draw()
             rgba = np.asarray(fig.canvas.buffer_rgba())
-            images.append(Image.fromarray(rgba[..., :3].copy()).convert(
-                "P", palette=Image.Palette.ADAPTIVE, colors=64))
-        images[0].save(path, save_all=True, append_images=images[1:],
-                       duration=max(1, round(1000.0 / fps)), loop=0)
+            images.append(
+                Image.fromarray(rgba[..., :3].copy()).convert(
+                    "P", palette=Image.Palette.ADAPTIVE, colors=64
+                )
+            )
+        images[0].save(
+            path,
+            save_all=True,
+            append_images=images[1:],
+            duration=max(1, round(1000.0 / fps)),
+            loop=0,
+        )
     finally:
         plt.close(fig)
     return path

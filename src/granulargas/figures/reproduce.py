@@ -42,26 +42,35 @@ def _notes(checks: dict, settings: Settings) -> list[str]:
     for label, c in cal.items():
         pilots = "; ".join(f"dt = {p['dt']:.4g} → q = {p['q']:.4g}" for p in c["pilots"])
         q = checks["fig2"][label]["q"]
-        notes.append(f"Uniform heating {label.split()[-1]} (N = {c['n']}, φ = {c['phi']:g}): "
-                     f"the paper gives neither dt nor the kick; with kick = 1 (only q = "
-                     f"1/(collision rate · dt) matters) dt was calibrated to q = "
-                     f"{c['q_target']:g} by pilots ({pilots}); production dt = {c['dt']:.5g}, "
-                     f"realised q = {q:.4g}.")
+        notes.append(
+            f"Uniform heating {label.split()[-1]} (N = {c['n']}, φ = {c['phi']:g}): "
+            f"the paper gives neither dt nor the kick; with kick = 1 (only q = "
+            f"1/(collision rate · dt) matters) dt was calibrated to q = "
+            f"{c['q_target']:g} by pilots ({pilots}); production dt = {c['dt']:.5g}, "
+            f"realised q = {q:.4g}."
+        )
     for key, row in checks.get("fig5", {}).items():
         s = row["simulation"]
         extra = ""
         if s.get("pilots"):
-            extra = " φ chosen from pilots " + ", ".join(
-                f"φ = {p['phi']:g} → q = {p['q']:.3g}" for p in s["pilots"]) + "."
-        notes.append(f"Fig. 5 {key}: {s['heating']} heating, N = {s['n']}, φ = {s['phi']:g}, "
-                     f"measured q = {s['q']:.4g} ({s['why']}).{extra} Model: meanfield(n = "
-                     f"{row['model']['n']}, eta = 0.8, q = {row['model']['q_input']:g}, "
-                     f"kernel = '{row['model']['kernel']}').")
+            extra = (
+                " φ chosen from pilots "
+                + ", ".join(f"φ = {p['phi']:g} → q = {p['q']:.3g}" for p in s["pilots"])
+                + "."
+            )
+        notes.append(
+            f"Fig. 5 {key}: {s['heating']} heating, N = {s['n']}, φ = {s['phi']:g}, "
+            f"measured q = {s['q']:.4g} ({s['why']}).{extra} Model: meanfield(n = "
+            f"{row['model']['n']}, eta = 0.8, q = {row['model']['q_input']:g}, "
+            f"kernel = '{row['model']['kernel']}')."
+        )
     f4 = checks.get("fig4", {})
     if "panel C" in f4:
-        notes.append("Fig. 4 C: at N φ = 40 the gas clusters and q is no longer a function of "
-                     "N φ alone (see the q values of its three runs); the collapse fails "
-                     "accordingly.")
+        notes.append(
+            "Fig. 4 C: at N φ = 40 the gas clusters and q is no longer a function of "
+            "N φ alone (see the q values of its three runs); the collapse fails "
+            "accordingly."
+        )
     return notes
 
 
@@ -80,8 +89,7 @@ def _previous_checks(outdir: Path, settings: Settings, names: list) -> dict:
         return {}
     if old.get("settings") != _clean(settings.to_dict()):
         return {}
-    return {k: _nan(v) for k, v in old.get("checks", {}).items()
-            if k not in names and k in FIGURES}
+    return {k: _nan(v) for k, v in old.get("checks", {}).items() if k not in names and k in FIGURES}
 
 
 def _nan(x):
@@ -95,9 +103,14 @@ def _nan(x):
     return x
 
 
-def reproduce(outdir, settings: Settings | None = None, workers: int = 1,
-              only=None, log: Callable[[str], None] | None = None,
-              sensitivity: bool | dict = False) -> dict:
+def reproduce(
+    outdir,
+    settings: Settings | None = None,
+    workers: int = 1,
+    only=None,
+    log: Callable[[str], None] | None = None,
+    sensitivity: bool | dict = False,
+) -> dict:
     """Make the figures and the reproduction table in ``outdir``.
 
     Parameters
@@ -142,8 +155,9 @@ def _reproduce(outdir, settings, workers, only, log, sensitivity=False) -> dict:
     names = list(FIGURES) if not only else [n.strip() for n in only]
     unknown = [n for n in names if n not in FIGURES]
     if unknown:
-        raise ParameterError(f"unknown figure(s) {', '.join(unknown)}; choose from "
-                         f"{', '.join(FIGURES)}")
+        raise ParameterError(
+            f"unknown figure(s) {', '.join(unknown)}; choose from {', '.join(FIGURES)}"
+        )
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
@@ -172,17 +186,35 @@ def _reproduce(outdir, settings, workers, only, log, sensitivity=False) -> dict:
     rows = table.build({n: merged[n] for n in FIGURES if n in merged})
     atomic_write_text(
         outdir / "checks.json",
-        json.dumps(_clean({"settings": settings.to_dict(), "seconds": seconds,
-                           "computed_runs": [{"label": k, "seconds": s}
-                                             for k, s in computed_runs],
-                           "checks": merged}), indent=1, ensure_ascii=False) + "\n")
-    header = {"mode": settings.name, "seconds": seconds, "workers": workers,
-              "computed": computed, "cached": max(cached, 0), "version": __version__}
+        json.dumps(
+            _clean(
+                {
+                    "settings": settings.to_dict(),
+                    "seconds": seconds,
+                    "computed_runs": [{"label": k, "seconds": s} for k, s in computed_runs],
+                    "checks": merged,
+                }
+            ),
+            indent=1,
+            ensure_ascii=False,
+        )
+        + "\n",
+    )
+    header = {
+        "mode": settings.name,
+        "seconds": seconds,
+        "workers": workers,
+        "computed": computed,
+        "cached": max(cached, 0),
+        "version": __version__,
+    }
     notes = _notes(merged, settings)
     if (outdir / "SENSITIVITY.md").exists():
-        notes.append("Which modelling choices the paper leaves open move each disagreement "
-                     "(wall kick, collapse remedy, sampling ring, fit windows, run length, "
-                     "warm-up, Fig. 5 system): [SENSITIVITY.md](SENSITIVITY.md).")
+        notes.append(
+            "Which modelling choices the paper leaves open move each disagreement "
+            "(wall kick, collapse remedy, sampling ring, fit windows, run length, "
+            "warm-up, Fig. 5 system): [SENSITIVITY.md](SENSITIVITY.md)."
+        )
     files += [str(p) for p in table.write(rows, outdir, header, notes)]
     out = {"checks": checks, "rows": rows, "files": files, "seconds": seconds}
     if sens is not None:

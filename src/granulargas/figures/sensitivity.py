@@ -54,13 +54,23 @@ from granulargas.sweep.store import atomic_write_text
 from granulargas.sweep.tasks import Task
 
 FIGURES = {"fig2": fig2, "fig3": fig3, "fig4": fig4, "fig5": fig5}
-BUILDERS = {"fig2": table.rows_fig2, "fig3": table.rows_fig3, "fig4": table.rows_fig4,
-            "fig5": table.rows_fig5}
+BUILDERS = {
+    "fig2": table.rows_fig2,
+    "fig3": table.rows_fig3,
+    "fig4": table.rows_fig4,
+    "fig5": table.rows_fig5,
+}
 
 #: Variation groups; a statement lists the ones that can move it.
-WALL, TC, RING, FIT, LENGTH, WARMUP, SYSTEM = ("wall kick", "collapse remedy", "sampling ring",
-                                               "fit window", "run length", "warm-up",
-                                               "Fig. 5 system")
+WALL, TC, RING, FIT, LENGTH, WARMUP, SYSTEM = (
+    "wall kick",
+    "collapse remedy",
+    "sampling ring",
+    "fit window",
+    "run length",
+    "warm-up",
+    "Fig. 5 system",
+)
 GROUPS = (WALL, TC, RING, FIT, LENGTH, WARMUP, SYSTEM)
 #: Groups that apply to every boundary-heated distribution statement.
 _BOUNDARY = (WALL, TC, RING, FIT, LENGTH, WARMUP)
@@ -94,13 +104,22 @@ def _model_ratio(row: dict) -> tuple[float, float]:
     """Worst of the three model criteria, each divided by its tolerance (<= 1 agrees)."""
     s, m = row["simulation"], row["model"]
     parts = [
-        (abs(m["kurtosis"] - s["kurtosis"]) / s["kurtosis"] / table.MODEL_K_TOL,
-         math.hypot(_num(s.get("kurtosis_err")), _num(m.get("kurtosis_err")))
-         / s["kurtosis"] / table.MODEL_K_TOL),
-        (abs(m["alpha1"] - s["alpha1"]) / table.MODEL_ALPHA_TOL,
-         math.hypot(_num(s.get("alpha1_err")), _num(m.get("alpha1_err"))) / table.MODEL_ALPHA_TOL),
-        (abs(m["alpha2"] - s["alpha2"]) / table.MODEL_ALPHA_TOL,
-         math.hypot(_num(s.get("alpha2_err")), _num(m.get("alpha2_err"))) / table.MODEL_ALPHA_TOL),
+        (
+            abs(m["kurtosis"] - s["kurtosis"]) / s["kurtosis"] / table.MODEL_K_TOL,
+            math.hypot(_num(s.get("kurtosis_err")), _num(m.get("kurtosis_err")))
+            / s["kurtosis"]
+            / table.MODEL_K_TOL,
+        ),
+        (
+            abs(m["alpha1"] - s["alpha1"]) / table.MODEL_ALPHA_TOL,
+            math.hypot(_num(s.get("alpha1_err")), _num(m.get("alpha1_err")))
+            / table.MODEL_ALPHA_TOL,
+        ),
+        (
+            abs(m["alpha2"] - s["alpha2"]) / table.MODEL_ALPHA_TOL,
+            math.hypot(_num(s.get("alpha2_err")), _num(m.get("alpha2_err")))
+            / table.MODEL_ALPHA_TOL,
+        ),
     ]
     return max(parts, key=lambda p: p[0] if math.isfinite(p[0]) else -1.0)
 
@@ -164,6 +183,7 @@ def _panel(key: str):
 
     def runs(p) -> bool:
         return p.samples is not None and (p.n, p.phi) in systems
+
     return runs
 
 
@@ -173,54 +193,176 @@ _RM = (1.52 - table.ALPHA_TOL, 1.52 + table.ALPHA_TOL)
 #: Disagreements of the full reproduction, and narrow agreements (margin under a third of the
 #: tolerance, or a q within 1.5 of the factor allowed).
 STATEMENTS = (
-    Statement("fig2:4", "α1 (boundary, η = 0.9)", lambda c: _val(c["boundary eta=0.9"], "alpha1"),
-              2.0, (2.0 - table.GAUSS_ALPHA, 2.0 + table.GAUSS_ALPHA), _BOUNDARY,
-              "narrow: |α1 − 2| = 0.147 against 0.15 + 2σ", "alpha1"),
-    Statement("fig2:6", "α1 (boundary, η = 0.6)", lambda c: _val(c["boundary eta=0.6"], "alpha1"),
-              2.0, _A1, _BOUNDARY, "disagrees", "alpha1"),
-    Statement("fig2:8", "α1 (boundary, η = 0.4)", lambda c: _val(c["boundary eta=0.4"], "alpha1"),
-              2.0, _A1, _BOUNDARY, "disagrees", "alpha1"),
-    Statement("fig3:1", "α2 (N = 500, φ = 0.05, η = 0.9)", lambda c: _val(c[_f3(1)], "alpha2"),
-              1.52, _RM, _BOUNDARY, "narrow: |α2 − 1.52| = 0.083 against 0.1 + 2σ", "alpha2"),
-    Statement("fig3:2", "α2 (N = 350, φ = 0.25, η = 0.9)", lambda c: _val(c[_f3(3)], "alpha2"),
-              1.52, _RM, _BOUNDARY, "disagrees", "alpha2"),
-    Statement("fig3:3", "α over the RM range (N = 350, φ = 0.05, η = 0.9)",
-              lambda c: _val(c[_f3(0)], "alpha_rm_range"), 1.52, _RM, _BOUNDARY, "disagrees",
-              "rm"),
-    Statement("fig3:4", "α over the RM range (N = 500, φ = 0.05, η = 0.9)",
-              lambda c: _val(c[_f3(1)], "alpha_rm_range"), 1.52, _RM, _BOUNDARY, "disagrees",
-              "rm"),
-    Statement("fig3:5", "α over the RM range (N = 350, φ = 0.05, η = 0.8)",
-              lambda c: _val(c[_f3(2)], "alpha_rm_range"), 1.52, _RM, _BOUNDARY,
-              "narrow: |α − 1.52| = 0.111 against 0.1 + 2σ", "rm"),
-    Statement("fig4:0", "mean q, panel A", lambda c: _q_mean(c["panel A"]), 1.3,
-              (1.3 / table.Q_FACTOR, 1.3 * table.Q_FACTOR), (WALL, TC, LENGTH, WARMUP),
-              "narrow: 0.75 × the paper's q (factor 1.5 allowed)", runs=_panel("A")),
-    Statement("fig4:3", "mean q, panel B", lambda c: _q_mean(c["panel B"]), 0.13,
-              (0.13 / table.Q_FACTOR, 0.13 * table.Q_FACTOR), (WALL, TC, LENGTH, WARMUP),
-              "narrow: 0.67 × the paper's q (factor 1.5 allowed)", runs=_panel("B")),
-    Statement("fig4:6", "mean q, panel C", lambda c: _q_mean(c["panel C"]), 0.013,
-              (0.013 / table.Q_FACTOR, 0.013 * table.Q_FACTOR), (WALL, TC, LENGTH, WARMUP),
-              "disagrees", runs=_panel("C")),
-    Statement("fig4:7", "max/min q, panel C", lambda c: _q_spread(c["panel C"]), 1.0,
-              (1.0, table.Q_EQUAL), (WALL, TC, LENGTH, WARMUP), "disagrees", runs=_panel("C")),
-    Statement("fig4:8", "largest collapse deviation / σ, panel C",
-              lambda c: (c["panel C"]["collapse_max_significance"], float("nan")), 0.0,
-              (0.0, 3.8), (WALL, TC, RING, LENGTH, WARMUP), "disagrees", runs=_panel("C")),
-    Statement("fig4:9", "exponent of q(Nφ), all inset points",
-              lambda c: _val(c["inset"], "exponent"), -0.5,
-              (-0.5 - table.LAW_TOL, -0.5 + table.LAW_TOL), (WALL, TC, FIT, LENGTH, WARMUP),
-              "disagrees", "inset"),
-    Statement("fig4:10", "exponent of q(Nφ), N φ ≤ 10",
-              lambda c: _val(c["inset"], "dilute_exponent"), -0.5,
-              (-0.5 - table.LAW_TOL, -0.5 + table.LAW_TOL), (WALL, TC, FIT, LENGTH, WARMUP),
-              "narrow: exponent −0.535 against −1/2 ± 0.05", "inset_dilute"),
-    Statement("fig5:1", "worst model criterion / tolerance, q = 120",
-              lambda c: _model_ratio(c["q=120"]), 0.0, (0.0, 1.0), (FIT, LENGTH, WARMUP),
-              "narrow: |Δα2| = 0.19 against 0.25", "model"),
-    Statement("fig5:5", "worst model criterion / tolerance, q = 0.012",
-              lambda c: _model_ratio(c["q=0.012"]), 0.0, (0.0, 1.0), (*_BOUNDARY, SYSTEM),
-              "disagrees", "model"),
+    Statement(
+        "fig2:4",
+        "α1 (boundary, η = 0.9)",
+        lambda c: _val(c["boundary eta=0.9"], "alpha1"),
+        2.0,
+        (2.0 - table.GAUSS_ALPHA, 2.0 + table.GAUSS_ALPHA),
+        _BOUNDARY,
+        "narrow: |α1 − 2| = 0.147 against 0.15 + 2σ",
+        "alpha1",
+    ),
+    Statement(
+        "fig2:6",
+        "α1 (boundary, η = 0.6)",
+        lambda c: _val(c["boundary eta=0.6"], "alpha1"),
+        2.0,
+        _A1,
+        _BOUNDARY,
+        "disagrees",
+        "alpha1",
+    ),
+    Statement(
+        "fig2:8",
+        "α1 (boundary, η = 0.4)",
+        lambda c: _val(c["boundary eta=0.4"], "alpha1"),
+        2.0,
+        _A1,
+        _BOUNDARY,
+        "disagrees",
+        "alpha1",
+    ),
+    Statement(
+        "fig3:1",
+        "α2 (N = 500, φ = 0.05, η = 0.9)",
+        lambda c: _val(c[_f3(1)], "alpha2"),
+        1.52,
+        _RM,
+        _BOUNDARY,
+        "narrow: |α2 − 1.52| = 0.083 against 0.1 + 2σ",
+        "alpha2",
+    ),
+    Statement(
+        "fig3:2",
+        "α2 (N = 350, φ = 0.25, η = 0.9)",
+        lambda c: _val(c[_f3(3)], "alpha2"),
+        1.52,
+        _RM,
+        _BOUNDARY,
+        "disagrees",
+        "alpha2",
+    ),
+    Statement(
+        "fig3:3",
+        "α over the RM range (N = 350, φ = 0.05, η = 0.9)",
+        lambda c: _val(c[_f3(0)], "alpha_rm_range"),
+        1.52,
+        _RM,
+        _BOUNDARY,
+        "disagrees",
+        "rm",
+    ),
+    Statement(
+        "fig3:4",
+        "α over the RM range (N = 500, φ = 0.05, η = 0.9)",
+        lambda c: _val(c[_f3(1)], "alpha_rm_range"),
+        1.52,
+        _RM,
+        _BOUNDARY,
+        "disagrees",
+        "rm",
+    ),
+    Statement(
+        "fig3:5",
+        "α over the RM range (N = 350, φ = 0.05, η = 0.8)",
+        lambda c: _val(c[_f3(2)], "alpha_rm_range"),
+        1.52,
+        _RM,
+        _BOUNDARY,
+        "narrow: |α − 1.52| = 0.111 against 0.1 + 2σ",
+        "rm",
+    ),
+    Statement(
+        "fig4:0",
+        "mean q, panel A",
+        lambda c: _q_mean(c["panel A"]),
+        1.3,
+        (1.3 / table.Q_FACTOR, 1.3 * table.Q_FACTOR),
+        (WALL, TC, LENGTH, WARMUP),
+        "narrow: 0.75 × the paper's q (factor 1.5 allowed)",
+        runs=_panel("A"),
+    ),
+    Statement(
+        "fig4:3",
+        "mean q, panel B",
+        lambda c: _q_mean(c["panel B"]),
+        0.13,
+        (0.13 / table.Q_FACTOR, 0.13 * table.Q_FACTOR),
+        (WALL, TC, LENGTH, WARMUP),
+        "narrow: 0.67 × the paper's q (factor 1.5 allowed)",
+        runs=_panel("B"),
+    ),
+    Statement(
+        "fig4:6",
+        "mean q, panel C",
+        lambda c: _q_mean(c["panel C"]),
+        0.013,
+        (0.013 / table.Q_FACTOR, 0.013 * table.Q_FACTOR),
+        (WALL, TC, LENGTH, WARMUP),
+        "disagrees",
+        runs=_panel("C"),
+    ),
+    Statement(
+        "fig4:7",
+        "max/min q, panel C",
+        lambda c: _q_spread(c["panel C"]),
+        1.0,
+        (1.0, table.Q_EQUAL),
+        (WALL, TC, LENGTH, WARMUP),
+        "disagrees",
+        runs=_panel("C"),
+    ),
+    Statement(
+        "fig4:8",
+        "largest collapse deviation / σ, panel C",
+        lambda c: (c["panel C"]["collapse_max_significance"], float("nan")),
+        0.0,
+        (0.0, 3.8),
+        (WALL, TC, RING, LENGTH, WARMUP),
+        "disagrees",
+        runs=_panel("C"),
+    ),
+    Statement(
+        "fig4:9",
+        "exponent of q(Nφ), all inset points",
+        lambda c: _val(c["inset"], "exponent"),
+        -0.5,
+        (-0.5 - table.LAW_TOL, -0.5 + table.LAW_TOL),
+        (WALL, TC, FIT, LENGTH, WARMUP),
+        "disagrees",
+        "inset",
+    ),
+    Statement(
+        "fig4:10",
+        "exponent of q(Nφ), N φ ≤ 10",
+        lambda c: _val(c["inset"], "dilute_exponent"),
+        -0.5,
+        (-0.5 - table.LAW_TOL, -0.5 + table.LAW_TOL),
+        (WALL, TC, FIT, LENGTH, WARMUP),
+        "narrow: exponent −0.535 against −1/2 ± 0.05",
+        "inset_dilute",
+    ),
+    Statement(
+        "fig5:1",
+        "worst model criterion / tolerance, q = 120",
+        lambda c: _model_ratio(c["q=120"]),
+        0.0,
+        (0.0, 1.0),
+        (FIT, LENGTH, WARMUP),
+        "narrow: |Δα2| = 0.19 against 0.25",
+        "model",
+    ),
+    Statement(
+        "fig5:5",
+        "worst model criterion / tolerance, q = 0.012",
+        lambda c: _model_ratio(c["q=0.012"]),
+        0.0,
+        (0.0, 1.0),
+        (*_BOUNDARY, SYSTEM),
+        "disagrees",
+        "model",
+    ),
 )
 BY_ID = {s.sid: s for s in STATEMENTS}
 
@@ -267,15 +409,19 @@ class Variation:
 
 def _boundary(fn):
     """Changes only for boundary-heated event-driven runs."""
+
     def changes(p, task):
         return fn(p, task) if p.heating == "boundary" else {}
+
     return changes
 
 
 def _curves_only(fn):
     """Changes only for the runs that sample distributions (not the runs that only measure q)."""
+
     def changes(p, task):
         return fn(p, task) if p.samples is not None else {}
+
     return changes
 
 
@@ -283,6 +429,7 @@ def _tc_changes(factor: float):
     def changes(p, task):
         rate = enskog_collision_rate(p.n / p.box_area, p.radius, p.phi, p.temperature)
         return {"tc": float(f"{factor / rate:.6g}")}
+
     return _boundary(changes)
 
 
@@ -295,6 +442,7 @@ def _length_changes(factor: float):
         if p.collisions_per_disk is not None:
             return {"collisions_per_disk": float(f"{p.collisions_per_disk * factor:.6g}")}
         return {}
+
     return changes
 
 
@@ -316,52 +464,94 @@ def variations(settings: Settings, groups=None) -> list[Variation]:
     groups = set(GROUPS if groups is None else groups)
     unknown = groups - set(GROUPS)
     if unknown:
-        raise ParameterError(f"unknown sensitivity group(s) {', '.join(sorted(unknown))}; "
-                             f"choose from {', '.join(GROUPS)}")
+        raise ParameterError(
+            f"unknown sensitivity group(s) {', '.join(sorted(unknown))}; "
+            f"choose from {', '.join(GROUPS)}"
+        )
     out: list[Variation] = [DEFAULT]
     if WALL in groups:
         out += [
-            Variation(WALL, "fixed (exactly kick)", "wall-fixed",
-                      consistent="no: the paper's kick is 'a random contribution'",
-                      changes=_boundary(lambda p, t: {"wall_kick": "fixed"})),
-            Variation(WALL, "exponential, mean kick", "wall-exp",
-                      consistent="yes: a random contribution",
-                      changes=_boundary(lambda p, t: {"wall_kick": "exponential"})),
+            Variation(
+                WALL,
+                "fixed (exactly kick)",
+                "wall-fixed",
+                consistent="no: the paper's kick is 'a random contribution'",
+                changes=_boundary(lambda p, t: {"wall_kick": "fixed"}),
+            ),
+            Variation(
+                WALL,
+                "exponential, mean kick",
+                "wall-exp",
+                consistent="yes: a random contribution",
+                changes=_boundary(lambda p, t: {"wall_kick": "exponential"}),
+            ),
             # T_w = kick^2: only the shape of P(v / sigma) matters, and hard disks have no
             # velocity scale of their own, so T_w sets nothing but the units
-            Variation(WALL, "thermal wall, T_w = kick²", "wall-thermal",
-                      consistent="no: the paper's wall is elastic plus a random normal kick, "
-                                 "a thermal wall redraws the whole velocity",
-                      changes=_boundary(lambda p, t: {"wall_kick": "thermal",
-                                                      "wall_temperature": p.kick ** 2})),
+            Variation(
+                WALL,
+                "thermal wall, T_w = kick²",
+                "wall-thermal",
+                consistent="no: the paper's wall is elastic plus a random normal kick, "
+                "a thermal wall redraws the whole velocity",
+                changes=_boundary(
+                    lambda p, t: {"wall_kick": "thermal", "wall_temperature": p.kick**2}
+                ),
+            ),
         ]
     if TC in groups:  # the collapse remedy: the TC time, or a threshold restitution instead
         decades = (1e-7, 1e-6, 1e-4, 1e-3) if settings.name == "full" else (1e-7, 1e-3)
-        out += [Variation(TC, f"tc = {f:g} mean free times", f"tc{f:g}",
-                          consistent="yes: no remedy stated", changes=_tc_changes(f))
-                for f in decades]
-        out += [Variation(TC, f"no TC; ε = 1 below a normal speed of {f:g} kick", f"thr{f:g}",
-                          consistent="yes: no remedy stated",
-                          changes=_boundary(lambda p, t, f=f: {
-                              "tc": 0.0, "restitution": "threshold",
-                              "threshold_speed": float(f"{f * p.kick:.6g}")}))
-                for f in (1e-3, 1e-2)]
+        out += [
+            Variation(
+                TC,
+                f"tc = {f:g} mean free times",
+                f"tc{f:g}",
+                consistent="yes: no remedy stated",
+                changes=_tc_changes(f),
+            )
+            for f in decades
+        ]
+        out += [
+            Variation(
+                TC,
+                f"no TC; ε = 1 below a normal speed of {f:g} kick",
+                f"thr{f:g}",
+                consistent="yes: no remedy stated",
+                changes=_boundary(
+                    lambda p, t, f=f: {
+                        "tc": 0.0,
+                        "restitution": "threshold",
+                        "threshold_speed": float(f"{f * p.kick:.6g}"),
+                    }
+                ),
+            )
+            for f in (1e-3, 1e-2)
+        ]
     if RING in groups:
-        out += [Variation(RING, f"{a:g} < r ≤ {b:g}", f"ring{a:g}-{b:g}",
-                          consistent="no: the paper samples 0.4 < r ≤ 0.6",
-                          changes=_boundary(_curves_only(lambda p, t, a=a, b=b:
-                                                         {"ring": (a, b)})))
-                for a, b in ((0.3, 0.5), (0.5, 0.7))]
+        out += [
+            Variation(
+                RING,
+                f"{a:g} < r ≤ {b:g}",
+                f"ring{a:g}-{b:g}",
+                consistent="no: the paper samples 0.4 < r ≤ 0.6",
+                changes=_boundary(_curves_only(lambda p, t, a=a, b=b: {"ring": (a, b)})),
+            )
+            for a, b in ((0.3, 0.5), (0.5, 0.7))
+        ]
     if LENGTH in groups:
         factors = (0.5, 2.0) if settings.name == "full" else (0.5,)
-        out += [Variation(LENGTH, f"× {f:g}", f"len{f:g}", consistent=_FREE,
-                          changes=_length_changes(f)) for f in factors]
+        out += [
+            Variation(LENGTH, f"× {f:g}", f"len{f:g}", consistent=_FREE, changes=_length_changes(f))
+            for f in factors
+        ]
     if WARMUP in groups:
-        out.append(Variation(WARMUP, "3 × the automatic warm-up", "warm3",
-                             consistent=_FREE, changes=None))
+        out.append(
+            Variation(WARMUP, "3 × the automatic warm-up", "warm3", consistent=_FREE, changes=None)
+        )
     if SYSTEM in groups:
-        out += [Variation(SYSTEM, f"N = {n}", f"n{n}", consistent=_FREE,
-                          n_boundary=n) for n in (100, 200, 800)]
+        out += [
+            Variation(SYSTEM, f"N = {n}", f"n{n}", consistent=_FREE, n_boundary=n)
+            for n in (100, 200, 800)
+        ]
     if FIT in groups:
         out += _fit_variations()
     return out
@@ -371,29 +561,50 @@ def _fit_variations() -> list[Variation]:
     why = _FREE
     out = []
     for lo, hi in ((0.2, 0.8), (0.3, 1.0), (0.5, 1.0), (0.5, 2.0)):
-        out.append(Variation(FIT, f"α1 over {lo:g} ≤ |c| ≤ {hi:g}", window=("alpha1", lo, hi),
-                             consistent=why))
+        out.append(
+            Variation(
+                FIT, f"α1 over {lo:g} ≤ |c| ≤ {hi:g}", window=("alpha1", lo, hi), consistent=why
+            )
+        )
     for lo, hi in ((1.5, None), (2.5, None), (3.0, None), (2.0, 4.0)):
         rng = f"{lo:g} ≤ |c|" + (f" ≤ {hi:g}" if hi else "")
         out.append(Variation(FIT, f"α2 over {rng}", window=("alpha2", lo, hi), consistent=why))
     for lo, hi in ((1.0, 2.0), (1.5, 2.5), (1.0, 3.0), (0.5, 2.5), (1.5, 3.5)):
-        out.append(Variation(FIT, f"α over {lo:g} ≤ |c| ≤ {hi:g}", window=("rm", lo, hi),
-                             consistent="yes: the range is read from the figure"))
+        out.append(
+            Variation(
+                FIT,
+                f"α over {lo:g} ≤ |c| ≤ {hi:g}",
+                window=("rm", lo, hi),
+                consistent="yes: the range is read from the figure",
+            )
+        )
     for x in (1.0, 3.0, 10.0, 30.0):
-        out.append(Variation(FIT, f"q(Nφ) fit over the points with N φ ≤ {x:g}",
-                             window=("inset", x),
-                             consistent="yes: the inset's φ are not stated"))
+        out.append(
+            Variation(
+                FIT,
+                f"q(Nφ) fit over the points with N φ ≤ {x:g}",
+                window=("inset", x),
+                consistent="yes: the inset's φ are not stated",
+            )
+        )
     for x in (3.0, 30.0):
-        out.append(Variation(FIT, f"q(Nφ) fit over N φ ≤ {x:g}", window=("inset_dilute", x),
-                             consistent=why))
+        out.append(
+            Variation(
+                FIT, f"q(Nφ) fit over N φ ≤ {x:g}", window=("inset_dilute", x), consistent=why
+            )
+        )
     return out
 
 
 #: The reproduction itself: every choice at its default.
-DEFAULT = Variation("default", "half-normal kick, tc = 1e-5 mean free times, ring 0.4–0.6, "
-                    "α1 over 0.5–1.5, α2 from |c| = 2, RM-range α over 1–2.5, the "
-                    "reproduction's run length, automatic warm-up, Fig. 5 at N = 400",
-                    default=True, consistent="yes")
+DEFAULT = Variation(
+    "default",
+    "half-normal kick, tc = 1e-5 mean free times, ring 0.4–0.6, "
+    "α1 over 0.5–1.5, α2 from |c| = 2, RM-range α over 1–2.5, the "
+    "reproduction's run length, automatic warm-up, Fig. 5 at N = 400",
+    default=True,
+    consistent="yes",
+)
 
 
 def _applies(st: Statement, v: Variation) -> bool:
@@ -438,8 +649,13 @@ class VariedRunner:
             changes = v.changes(p, task) if v.changes is not None else {}
         if not changes:
             return task
-        return Task.make("edmd", p.replace(**changes), task.seed, batches=task.batches,
-                         label=f"{task.label}-{v.tag}")
+        return Task.make(
+            "edmd",
+            p.replace(**changes),
+            task.seed,
+            batches=task.batches,
+            label=f"{task.label}-{v.tag}",
+        )
 
     def run(self, tasks):
         if isinstance(tasks, Task):
@@ -493,11 +709,11 @@ def _fit_checks(name: str, base: dict, settings: Settings, runner, v: Variation)
     if name == "fig2":
         for eta in (0.9, 0.6, 0.4):
             res = runner.run(fig2.boundary_spec(fig2.N, fig2.PHI, eta, settings))
-            refit(res, c[f"boundary eta={eta:g}"], ("alpha1",) if kind == "alpha1" else
-                  ("alpha2",))
+            refit(res, c[f"boundary eta={eta:g}"], ("alpha1",) if kind == "alpha1" else ("alpha2",))
     elif name == "fig3":
-        for (n, phi, eta, _), res in zip(fig3.CURVES, runner.run(fig3.planned(settings)),
-                                         strict=True):
+        for (n, phi, eta, _), res in zip(
+            fig3.CURVES, runner.run(fig3.planned(settings)), strict=True
+        ):
             d = c[fig3.label(n, phi, eta)]
             key = {"alpha1": "alpha1", "alpha2": "alpha2", "rm": "alpha_rm_range"}[kind]
             refit(res, d, (key,))
@@ -509,8 +725,11 @@ def _fit_checks(name: str, base: dict, settings: Settings, runner, v: Variation)
         uni = fig2.uniform_runs(settings, runner)[fig5.ETA][1]
         for row in c.values():
             s = row["simulation"]
-            res = uni if s["heating"] == "uniform" else runner.run(
-                fig2.boundary_spec(s["n"], s["phi"], fig5.ETA, settings))
+            res = (
+                uni
+                if s["heating"] == "uniform"
+                else runner.run(fig2.boundary_spec(s["n"], s["phi"], fig5.ETA, settings))
+            )
             mres = runner.run(fig5.model_spec(s["q"], settings))
             for r, d in ((res, s), (mres, row["model"])):
                 refit(r, d, (kind,))
@@ -531,14 +750,25 @@ class Outcome:
 
     def to_dict(self, number: int | None) -> dict:
         r = self.row or {}
-        return {"id": self.statement.sid, "number": number,
-                "statement": r.get("statement", ""), "figure": r.get("figure", ""),
-                "quantity": self.statement.quantity, "group": self.variation.group,
-                "variation": self.variation.name, "default": self.variation.default,
-                "ours": self.value, "error": self.error, "agrees": self.agrees,
-                "paper": self.statement.paper, "paper_text": r.get("paper", ""),
-                "ours_text": r.get("ours", ""), "criterion": r.get("criterion", ""),
-                "consistent_with_text": self.variation.consistent, "failed": self.failed}
+        return {
+            "id": self.statement.sid,
+            "number": number,
+            "statement": r.get("statement", ""),
+            "figure": r.get("figure", ""),
+            "quantity": self.statement.quantity,
+            "group": self.variation.group,
+            "variation": self.variation.name,
+            "default": self.variation.default,
+            "ours": self.value,
+            "error": self.error,
+            "agrees": self.agrees,
+            "paper": self.statement.paper,
+            "paper_text": r.get("paper", ""),
+            "ours_text": r.get("ours", ""),
+            "criterion": r.get("criterion", ""),
+            "consistent_with_text": self.variation.consistent,
+            "failed": self.failed,
+        }
 
 
 def _outcome(st: Statement, v: Variation, checks: dict) -> Outcome:
@@ -548,8 +778,16 @@ def _outcome(st: Statement, v: Variation, checks: dict) -> Outcome:
     return Outcome(st, v, float(value), float(err), bool(row["agrees"]), row)
 
 
-def run(settings: Settings, outdir, runner, base_checks: dict, *, statements=None, groups=None,
-        log: Callable[[str], None] | None = None) -> dict:
+def run(
+    settings: Settings,
+    outdir,
+    runner,
+    base_checks: dict,
+    *,
+    statements=None,
+    groups=None,
+    log: Callable[[str], None] | None = None,
+) -> dict:
     """Rerun the covered statements under every variation; write the report and figures.
 
     Parameters
@@ -591,14 +829,17 @@ def run(settings: Settings, outdir, runner, base_checks: dict, *, statements=Non
     planned = []
     for v in sims:
         if v.group == SYSTEM:
-            planned += [fig4.inset_spec(v.n_boundary, phi, settings)
-                        for phi in fig4.inset_phis(settings)]
+            planned += [
+                fig4.inset_spec(v.n_boundary, phi, settings) for phi in fig4.inset_phis(settings)
+            ]
         elif v.group != WARMUP:
             for f in needed[v]:
                 vr = VariedRunner(runner, v, _only(chosen, f, v))
                 planned += [vr.map(t) for t in FIGURES[f].planned(settings)]
-    log(f"sensitivity: {len(chosen)} statements, {len(needed)} variations, "
-        f"{len(planned)} planned runs")
+    log(
+        f"sensitivity: {len(chosen)} statements, {len(needed)} variations, "
+        f"{len(planned)} planned runs"
+    )
     try:
         runner.prefetch(planned)
     except GranularGasError as exc:  # each variation reports its own failures below
@@ -613,8 +854,10 @@ def run(settings: Settings, outdir, runner, base_checks: dict, *, statements=Non
                 elif v.group == FIT:
                     checks = {**base_checks, f: _fit_checks(f, base_checks, settings, runner, v)}
                 else:
-                    checks = {**base_checks,
-                              f: _sim_checks(f, settings, runner, v, _only(chosen, f, v))}
+                    checks = {
+                        **base_checks,
+                        f: _sim_checks(f, settings, runner, v, _only(chosen, f, v)),
+                    }
                 err = ""
             except GranularGasError as exc:
                 checks, err = None, str(exc).splitlines()[0]
@@ -622,15 +865,21 @@ def run(settings: Settings, outdir, runner, base_checks: dict, *, statements=Non
             for st in chosen:
                 if st.figure != f or not _applies(st, v):
                     continue
-                outcomes.append(Outcome(st, v, failed=err) if checks is None
-                                else _outcome(st, v, checks))
+                outcomes.append(
+                    Outcome(st, v, failed=err) if checks is None else _outcome(st, v, checks)
+                )
     numbers = _numbers(base_checks)
     verdicts = {s.sid: verdict(s, [o for o in outcomes if o.statement is s]) for s in chosen}
     seconds = time.perf_counter() - t0
     computed = runner.computed[n_computed:]
     files = write(outcomes, verdicts, numbers, Path(outdir), settings, seconds, computed)
-    return {"outcomes": outcomes, "verdicts": verdicts, "files": files, "seconds": seconds,
-            "computed": computed}
+    return {
+        "outcomes": outcomes,
+        "verdicts": verdicts,
+        "files": files,
+        "seconds": seconds,
+        "computed": computed,
+    }
 
 
 def _statement(sid: str) -> Statement:
@@ -672,8 +921,11 @@ def verdict(st: Statement, outcomes: list[Outcome]) -> str:
     base_ok = base[0].agrees if base else None
     done = [o for o in outcomes if not o.variation.default and o.agrees is not None]
     failed = [o for o in outcomes if o.failed]
-    tail = (f" ({len(failed)} variation(s) failed: "
-            f"{', '.join(o.variation.label for o in failed)})") if failed else ""
+    tail = (
+        (f" ({len(failed)} variation(s) failed: {', '.join(o.variation.label for o in failed)})")
+        if failed
+        else ""
+    )
     if base_ok is None:
         return "not measured" + tail
     flips = [o for o in done if o.agrees != base_ok]
@@ -681,9 +933,11 @@ def verdict(st: Statement, outcomes: list[Outcome]) -> str:
         kind = "robust agreement" if base_ok else "robust disagreement"
         return f"{kind}: none of the {len(done)} variations changes it" + tail
     if base_ok:
-        return (f"fragile agreement: disagrees under {len(flips)} of {len(done)} variations: "
-                f"{_choices(flips)}" + tail)
-    return (f"agrees under {len(flips)} of {len(done)} variations: {_choices(flips)}" + tail)
+        return (
+            f"fragile agreement: disagrees under {len(flips)} of {len(done)} variations: "
+            f"{_choices(flips)}" + tail
+        )
+    return f"agrees under {len(flips)} of {len(done)} variations: {_choices(flips)}" + tail
 
 
 def reason(st: Statement, outcomes: list[Outcome]) -> str:
@@ -692,8 +946,7 @@ def reason(st: Statement, outcomes: list[Outcome]) -> str:
     if base is None:
         return st.why
     if not base.agrees:
-        return "disagrees" + ("" if st.why == "disagrees" else
-                              f" (full reproduction: {st.why})")
+        return "disagrees" + ("" if st.why == "disagrees" else f" (full reproduction: {st.why})")
     if st.why == "disagrees":
         return "agrees here; disagrees in the full reproduction"
     return f"agrees; {st.why} (full reproduction)"
@@ -706,8 +959,9 @@ def _fmt(value: float, err: float) -> str:
     return fmt_pm(value, err if math.isfinite(err) and err > 0 else None)
 
 
-def plot_statement(st: Statement, outcomes: list[Outcome], number, outdir: Path,
-                   settings: Settings) -> list[Path]:
+def plot_statement(
+    st: Statement, outcomes: list[Outcome], number, outdir: Path, settings: Settings
+) -> list[Path]:
     """The measured quantity under each variation; the paper's value and the band marked."""
     plt = pyplot()
     outcomes = [o for o in outcomes if not o.failed]
@@ -720,8 +974,16 @@ def plot_statement(st: Statement, outcomes: list[Outcome], number, outdir: Path,
     for y, o in zip(ys, outcomes, strict=True):
         color = "tab:blue" if o.agrees else "tab:red"
         err = o.error if math.isfinite(o.error) else 0.0
-        ax.errorbar([o.value], [y], xerr=[err], fmt="o" if o.variation.default else "s",
-                    ms=4, color=color, mfc=color if o.agrees else "none", capsize=2)
+        ax.errorbar(
+            [o.value],
+            [y],
+            xerr=[err],
+            fmt="o" if o.variation.default else "s",
+            ms=4,
+            color=color,
+            mfc=color if o.agrees else "none",
+            capsize=2,
+        )
     ax.set_yticks(ys)
     ax.set_yticklabels([o.variation.label for o in outcomes], fontsize=6.5)
     ax.set_xlabel(st.quantity)
@@ -729,8 +991,12 @@ def plot_statement(st: Statement, outcomes: list[Outcome], number, outdir: Path,
 
     num = f"#{number} " if number else ""
     text = next((o.row["statement"] for o in outcomes if o.row), st.sid)
-    ax.set_title(textwrap.fill(f"{num}({st.sid}) {text}", 95) + "\nfilled: agrees; open: "
-                 f"disagrees ({settings.name})", fontsize=7, loc="left")
+    ax.set_title(
+        textwrap.fill(f"{num}({st.sid}) {text}", 95) + "\nfilled: agrees; open: "
+        f"disagrees ({settings.name})",
+        fontsize=7,
+        loc="left",
+    )
     ax.legend(loc="best", fontsize=6, frameon=False)
     fig.tight_layout()
     png = outdir / "sensitivity" / f"{st.sid.replace(':', '-')}.png"
@@ -742,8 +1008,15 @@ def _clean(x):
     return table._clean(x)
 
 
-def write(outcomes: list[Outcome], verdicts: dict, numbers: dict, outdir: Path,
-          settings: Settings, seconds: float, computed=()) -> list[str]:
+def write(
+    outcomes: list[Outcome],
+    verdicts: dict,
+    numbers: dict,
+    outdir: Path,
+    settings: Settings,
+    seconds: float,
+    computed=(),
+) -> list[str]:
     """``sensitivity.json``, ``SENSITIVITY.md`` and the figures.
 
     ``computed``: ``(label, seconds)`` of the runs this call computed (the rest were loaded).
@@ -758,37 +1031,66 @@ def write(outcomes: list[Outcome], verdicts: dict, numbers: dict, outdir: Path,
             _drop_pdf(p)
             files.append(str(p))
     jpath = outdir / "sensitivity.json"
-    atomic_write_text(jpath, json.dumps(_clean({
-        "settings": settings.to_dict(), "seconds": seconds,
-        "computed_runs": [{"label": k, "seconds": t} for k, t in computed],
-        "verdicts": verdicts,
-        "statements": {sid: {"number": numbers.get(sid), "quantity": BY_ID[sid].quantity,
-                             "paper": BY_ID[sid].paper, "band": list(BY_ID[sid].band),
-                             "covered_because": reason(BY_ID[sid], os_),
-                             "verdict": verdicts.get(sid)} for sid, os_ in by.items()},
-        "entries": [o.to_dict(numbers.get(o.statement.sid)) for o in outcomes]}),
-        indent=1, ensure_ascii=False) + "\n")
+    atomic_write_text(
+        jpath,
+        json.dumps(
+            _clean(
+                {
+                    "settings": settings.to_dict(),
+                    "seconds": seconds,
+                    "computed_runs": [{"label": k, "seconds": t} for k, t in computed],
+                    "verdicts": verdicts,
+                    "statements": {
+                        sid: {
+                            "number": numbers.get(sid),
+                            "quantity": BY_ID[sid].quantity,
+                            "paper": BY_ID[sid].paper,
+                            "band": list(BY_ID[sid].band),
+                            "covered_because": reason(BY_ID[sid], os_),
+                            "verdict": verdicts.get(sid),
+                        }
+                        for sid, os_ in by.items()
+                    },
+                    "entries": [o.to_dict(numbers.get(o.statement.sid)) for o in outcomes],
+                }
+            ),
+            indent=1,
+            ensure_ascii=False,
+        )
+        + "\n",
+    )
     files.append(str(jpath))
     mpath = outdir / "SENSITIVITY.md"
-    atomic_write_text(mpath, _markdown(by, verdicts, numbers, settings, seconds,
-                                       len(computed), sum(t for _, t in computed)))
+    atomic_write_text(
+        mpath,
+        _markdown(
+            by, verdicts, numbers, settings, seconds, len(computed), sum(t for _, t in computed)
+        ),
+    )
     files.append(str(mpath))
     return files
 
 
 def _summary(by: dict, verdicts: dict) -> str:
     """One sentence counting the kinds of verdict."""
+
     def count(prefix):
         return sum(1 for sid in by if verdicts.get(sid, "").startswith(prefix))
 
-    agree_text = [sid for sid in by if verdicts.get(sid, "").startswith("agrees under")
-                  and "(consistent with the text)" in verdicts[sid]]
-    return (f"{len(by)} statements: {count('robust disagreement')} robust disagreements, "
-            f"{count('agrees under')} disagreements that some choice turns into agreement "
-            f"({len(agree_text)} of them under a choice consistent with the paper's text), "
-            f"{count('robust agreement')} robust and {count('fragile agreement')} fragile "
-            "agreements (this mode's default rows). The numbers # are those of "
-            "REPRODUCTION.md.")
+    agree_text = [
+        sid
+        for sid in by
+        if verdicts.get(sid, "").startswith("agrees under")
+        and "(consistent with the text)" in verdicts[sid]
+    ]
+    return (
+        f"{len(by)} statements: {count('robust disagreement')} robust disagreements, "
+        f"{count('agrees under')} disagreements that some choice turns into agreement "
+        f"({len(agree_text)} of them under a choice consistent with the paper's text), "
+        f"{count('robust agreement')} robust and {count('fragile agreement')} fragile "
+        "agreements (this mode's default rows). The numbers # are those of "
+        "REPRODUCTION.md."
+    )
 
 
 def _drop_pdf(png: Path) -> None:
@@ -797,8 +1099,15 @@ def _drop_pdf(png: Path) -> None:
         pdf.unlink()
 
 
-def _markdown(by: dict, verdicts: dict, numbers: dict, settings: Settings,
-              seconds: float, n_computed: int = 0, run_seconds: float = 0.0) -> str:
+def _markdown(
+    by: dict,
+    verdicts: dict,
+    numbers: dict,
+    settings: Settings,
+    seconds: float,
+    n_computed: int = 0,
+    run_seconds: float = 0.0,
+) -> str:
     md = table._md
     lines = [
         "# Sensitivity of the reproduction to the modelling choices",
@@ -828,55 +1137,67 @@ def _markdown(by: dict, verdicts: dict, numbers: dict, settings: Settings,
     for sid, outs in by.items():
         st = BY_ID[sid]
         text = next((o.row["statement"] for o in outs if o.row), sid)
-        lines.append(f"| {numbers.get(sid) or ''} | {md(text)} | {md(reason(st, outs))} | "
-                     f"{md(verdicts.get(sid, ''))} |")
+        lines.append(
+            f"| {numbers.get(sid) or ''} | {md(text)} | {md(reason(st, outs))} | "
+            f"{md(verdicts.get(sid, ''))} |"
+        )
     lines += ["", "## Per statement", ""]
     for sid, outs in by.items():
         st = BY_ID[sid]
         text = next((o.row["statement"] for o in outs if o.row), sid)
         num = numbers.get(sid)
-        lines += [f"### #{num or '?'} ({sid}) {text}", "",
-                  f"Paper: {next((o.row['paper'] for o in outs if o.row), '')}. Quantity: "
-                  f"{st.quantity}. **{verdicts.get(sid, '')}**", "",
-                  f"![{sid}](sensitivity/{sid.replace(':', '-')}.png)", "",
-                  "| Variation | Ours | Agrees | Consistent with the text |",
-                  "|---|---|---|---|"]
+        lines += [
+            f"### #{num or '?'} ({sid}) {text}",
+            "",
+            f"Paper: {next((o.row['paper'] for o in outs if o.row), '')}. Quantity: "
+            f"{st.quantity}. **{verdicts.get(sid, '')}**",
+            "",
+            f"![{sid}](sensitivity/{sid.replace(':', '-')}.png)",
+            "",
+            "| Variation | Ours | Agrees | Consistent with the text |",
+            "|---|---|---|---|",
+        ]
         for o in outs:
             ours = f"failed: {o.failed}" if o.failed else _fmt(o.value, o.error)
             agrees = "—" if o.agrees is None else ("yes" if o.agrees else "**no**")
-            lines.append(f"| {md(o.variation.label)} | {md(ours)} | {agrees} | "
-                         f"{md(o.variation.consistent)} |")
+            lines.append(
+                f"| {md(o.variation.label)} | {md(ours)} | {agrees} | "
+                f"{md(o.variation.consistent)} |"
+            )
         lines.append("")
-    lines += ["## Notes", "",
-              "- The paper's text on these choices: the wall collision is elastic and \"we "
-              "add a random contribution to the velocity in the direction perpendicular to "
-              "the boundary\" (its distribution is in the companion paper); \"we record the "
-              "velocity distribution in a ring of radius 0.4 < r ≤ 0.6 ... The velocity "
-              "distributions in the different rings varies only slightly\"; \"we allow the "
-              "system to reach steady state before taking data\". It names no collapse "
-              "remedy, run length, fit window or Fig. 5 system, and draws the Rouyer-Menon "
-              "line over \"half the range used by Rouyer and Menon\" (we read |c| ≤ 2.5). "
-              "A variation marked \"no\" contradicts that text; one that makes a statement "
-              "agree is then no evidence for the paper's number.",
-              "- A variation that halves the run length also raises the statistical errors "
-              "by √2; "
-              "a narrow agreement that fails only there is a statistical, not a modelling, "
-              "fragility.",
-              "- TC time in units of the initial Enskog mean free time (the default's unit). "
-              "The threshold variations switch the TC model off (tc = 0) and make every "
-              "collision with a normal relative speed below the threshold elastic instead "
-              "(a run that then collapses is listed as failed). The thermal wall draws the "
-              "outgoing velocity from the flux-weighted Maxwellian at T_w = kick² (only the "
-              "shape of P(v/σ) matters); q counts every one of its hits as a heating, as for "
-              "the kicking wall. "
-              "Run length multiplies the samples of each curve and the length of the runs "
-              "that only measure q (not the uniform-heating dt calibration). The warm-up "
-              "variation simulates three times the automatic warm-up of the same run before "
-              "sampling. The sampling ring cannot move q (it counts every disk), so q "
-              "statements are not rerun under it.",
-              "- Fig. 5 system: the boundary-heated curves at another N, φ again chosen by "
-              "measured q (from the Fig. 4 inset runs at that N and pilots).",
-              "- Errors are jackknife errors over the batches of each run; the figures show "
-              "the measured quantity (filled: agrees, open: disagrees), the paper's value "
-              "(line) and the criterion's band without its 2σ allowance (shaded)."]
+    lines += [
+        "## Notes",
+        "",
+        "- The paper's text on these choices: the wall collision is elastic and \"we "
+        "add a random contribution to the velocity in the direction perpendicular to "
+        'the boundary" (its distribution is in the companion paper); "we record the '
+        "velocity distribution in a ring of radius 0.4 < r ≤ 0.6 ... The velocity "
+        'distributions in the different rings varies only slightly"; "we allow the '
+        'system to reach steady state before taking data". It names no collapse '
+        "remedy, run length, fit window or Fig. 5 system, and draws the Rouyer-Menon "
+        'line over "half the range used by Rouyer and Menon" (we read |c| ≤ 2.5). '
+        'A variation marked "no" contradicts that text; one that makes a statement '
+        "agree is then no evidence for the paper's number.",
+        "- A variation that halves the run length also raises the statistical errors "
+        "by √2; "
+        "a narrow agreement that fails only there is a statistical, not a modelling, "
+        "fragility.",
+        "- TC time in units of the initial Enskog mean free time (the default's unit). "
+        "The threshold variations switch the TC model off (tc = 0) and make every "
+        "collision with a normal relative speed below the threshold elastic instead "
+        "(a run that then collapses is listed as failed). The thermal wall draws the "
+        "outgoing velocity from the flux-weighted Maxwellian at T_w = kick² (only the "
+        "shape of P(v/σ) matters); q counts every one of its hits as a heating, as for "
+        "the kicking wall. "
+        "Run length multiplies the samples of each curve and the length of the runs "
+        "that only measure q (not the uniform-heating dt calibration). The warm-up "
+        "variation simulates three times the automatic warm-up of the same run before "
+        "sampling. The sampling ring cannot move q (it counts every disk), so q "
+        "statements are not rerun under it.",
+        "- Fig. 5 system: the boundary-heated curves at another N, φ again chosen by "
+        "measured q (from the Fig. 4 inset runs at that N and pilots).",
+        "- Errors are jackknife errors over the batches of each run; the figures show "
+        "the measured quantity (filled: agrees, open: disagrees), the paper's value "
+        "(line) and the criterion's band without its 2σ allowance (shaded).",
+    ]
     return "\n".join(lines) + "\n"

@@ -81,9 +81,12 @@ def leave_one_out(result) -> list[VelocityHistogram]:
     frames = np.asarray(s["batch_frames"])
     if counts.shape[0] < 2:
         return []
-    return [VelocityHistogram(h.counts - counts[b], h.lo, h.width, h.moments - moments[b],
-                              int(h.frames - frames[b]))
-            for b in range(counts.shape[0])]
+    return [
+        VelocityHistogram(
+            h.counts - counts[b], h.lo, h.width, h.moments - moments[b], int(h.frames - frames[b])
+        )
+        for b in range(counts.shape[0])
+    ]
 
 
 def _q_of(collisions, heatings) -> float:
@@ -137,9 +140,16 @@ def curve_stats(result, extra_fits: dict | None = None) -> CurveStats:
     h = result.histogram
     a1, a2_, e1, e2, c_hi = _exponents(dist)
     v = {
-        "samples": h.samples, "alpha1": a1, "alpha1_err_poisson": e1, "alpha2": a2_,
-        "alpha2_err_poisson": e2, "alpha2_c_max": c_hi, "kurtosis": h.kurtosis, "a2": h.a2,
-        "sigma_x": h.sigma_x, "temperature": h.temperature,
+        "samples": h.samples,
+        "alpha1": a1,
+        "alpha1_err_poisson": e1,
+        "alpha2": a2_,
+        "alpha2_err_poisson": e2,
+        "alpha2_c_max": c_hi,
+        "kurtosis": h.kurtosis,
+        "a2": h.a2,
+        "sigma_x": h.sigma_x,
+        "temperature": h.temperature,
         "q": float(result.scalars.get("q", _NAN)),
     }
     extra = {name: fit_exponent(dist, lo, hi) for name, (lo, hi) in extra_fits.items()}

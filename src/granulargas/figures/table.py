@@ -59,46 +59,70 @@ def _err(x) -> float:
 
 
 def _row(figure, statement, paper, ours, criterion, agrees, **values) -> dict:
-    return {"figure": figure, "statement": statement, "paper": paper, "ours": ours,
-            "criterion": criterion, "agrees": bool(agrees), "values": values}
+    return {
+        "figure": figure,
+        "statement": statement,
+        "paper": paper,
+        "ours": ours,
+        "criterion": criterion,
+        "agrees": bool(agrees),
+        "values": values,
+    }
 
 
 def _gaussian(st: dict) -> tuple[bool, str]:
     a1, e1, a2, k = st["alpha1"], _err(st["alpha1_err"]), st["a2"], st["kurtosis"]
     ok = _finite(a1, a2) and abs(a2) <= GAUSS_A2 and abs(a1 - 2.0) <= GAUSS_ALPHA + 2 * e1
-    ours = (f"α1 = {fmt_pm(a1, st['alpha1_err'])}, α2 = {fmt_pm(st['alpha2'], st['alpha2_err'])},"
-            f" a2 = {fmt_pm(a2, st['a2_err'])}, kurtosis = {fmt_pm(k, st['kurtosis_err'])}"
-            f" (q = {_f(st['q'])})")
+    ours = (
+        f"α1 = {fmt_pm(a1, st['alpha1_err'])}, α2 = {fmt_pm(st['alpha2'], st['alpha2_err'])},"
+        f" a2 = {fmt_pm(a2, st['a2_err'])}, kurtosis = {fmt_pm(k, st['kurtosis_err'])}"
+        f" (q = {_f(st['q'])})"
+    )
     return ok, ours
 
 
 def _gauss_criterion() -> str:
-    return (f"close to Gaussian: |a2| ≤ {GAUSS_A2} (kurtosis within {GAUSS_A2:.0%} of 3) and "
-            f"|α1 − 2| ≤ {GAUSS_ALPHA} + 2σ")
+    return (
+        f"close to Gaussian: |a2| ≤ {GAUSS_A2} (kurtosis within {GAUSS_A2:.0%} of 3) and "
+        f"|α1 − 2| ≤ {GAUSS_ALPHA} + 2σ"
+    )
 
 
 def rows_fig1(c: dict) -> list:
     return [
-        _row("Fig. 1", "Boundary heating, N = 350, φ = 0.05, η = 0.6: a liquid-like cluster "
-             "forms", "cluster (snapshot)",
-             f"cluster fraction {fmt_pm(c['cluster_fraction_mean'], c['cluster_fraction_err'])}"
-             f" (mean over the second half; max {_f(c['cluster_fraction_max'])}; "
-             f"{_f(c['snapshot_cluster_fraction'])} in the snapshot shown)",
-             "mean cluster fraction (disks with ≥ 4 centres within 2.5 r) > 0.02 and > 3σ; "
-             "a homogeneous gas at φ = 0.05 gives ~1e-5",
-             c["cluster_fraction_mean"] > 0.02
-             and c["cluster_fraction_mean"] > 3 * _err(c["cluster_fraction_err"]), **c),
-        _row("Fig. 1", "... and the cluster is stable", "stable cluster",
-             f"dense region (≥ 5 centres within 4 r) holds ≥ 10 % of the disks in "
-             f"{c['dense_persistence']:.0%} of {c['dense_snapshots']} snapshots of the second "
-             f"half; the tight cluster (series) is present (> 0.05) "
-             f"{c['cluster_present_fraction']:.0%} of the time",
-             "dense region present in ≥ 80 % of the second-half snapshots",
-             c["dense_persistence"] >= 0.8),
-        _row("Fig. 1", "No clusters under uniform heating (same N, φ, η)", "no clusters",
-             f"cluster fraction {_f(c['uniform_cluster_fraction_mean'])} (max "
-             f"{_f(c['uniform_cluster_fraction_max'])}) at q = {_f(c['uniform_q'])}",
-             "mean cluster fraction < 0.01", c["uniform_cluster_fraction_mean"] < 0.01),
+        _row(
+            "Fig. 1",
+            "Boundary heating, N = 350, φ = 0.05, η = 0.6: a liquid-like cluster forms",
+            "cluster (snapshot)",
+            f"cluster fraction {fmt_pm(c['cluster_fraction_mean'], c['cluster_fraction_err'])}"
+            f" (mean over the second half; max {_f(c['cluster_fraction_max'])}; "
+            f"{_f(c['snapshot_cluster_fraction'])} in the snapshot shown)",
+            "mean cluster fraction (disks with ≥ 4 centres within 2.5 r) > 0.02 and > 3σ; "
+            "a homogeneous gas at φ = 0.05 gives ~1e-5",
+            c["cluster_fraction_mean"] > 0.02
+            and c["cluster_fraction_mean"] > 3 * _err(c["cluster_fraction_err"]),
+            **c,
+        ),
+        _row(
+            "Fig. 1",
+            "... and the cluster is stable",
+            "stable cluster",
+            f"dense region (≥ 5 centres within 4 r) holds ≥ 10 % of the disks in "
+            f"{c['dense_persistence']:.0%} of {c['dense_snapshots']} snapshots of the second "
+            f"half; the tight cluster (series) is present (> 0.05) "
+            f"{c['cluster_present_fraction']:.0%} of the time",
+            "dense region present in ≥ 80 % of the second-half snapshots",
+            c["dense_persistence"] >= 0.8,
+        ),
+        _row(
+            "Fig. 1",
+            "No clusters under uniform heating (same N, φ, η)",
+            "no clusters",
+            f"cluster fraction {_f(c['uniform_cluster_fraction_mean'])} (max "
+            f"{_f(c['uniform_cluster_fraction_max'])}) at q = {_f(c['uniform_q'])}",
+            "mean cluster fraction < 0.01",
+            c["uniform_cluster_fraction_mean"] < 0.01,
+        ),
     ]
 
 
@@ -107,32 +131,72 @@ def rows_fig2(c: dict) -> list:
     for eta in (0.8, 0.1):
         st = c[f"uniform eta={eta:g}"]
         ok, ours = _gaussian(st)
-        out.append(_row("Fig. 2", f"Uniform heating, η = {eta:g}: velocity distribution close "
-                        "to Gaussian (α1 ≈ 2, a2 ≈ 0, kurtosis ≈ 3)", "close to Gaussian", ours,
-                        _gauss_criterion(), ok, **st))
-        out.append(_row("Fig. 2", f"Uniform heating, η = {eta:g}: no clusters", "no clusters",
-                        f"cluster fraction {_f(st['cluster_fraction'])}",
-                        "mean cluster fraction < 0.01", st["cluster_fraction"] < 0.01))
+        out.append(
+            _row(
+                "Fig. 2",
+                f"Uniform heating, η = {eta:g}: velocity distribution close "
+                "to Gaussian (α1 ≈ 2, a2 ≈ 0, kurtosis ≈ 3)",
+                "close to Gaussian",
+                ours,
+                _gauss_criterion(),
+                ok,
+                **st,
+            )
+        )
+        out.append(
+            _row(
+                "Fig. 2",
+                f"Uniform heating, η = {eta:g}: no clusters",
+                "no clusters",
+                f"cluster fraction {_f(st['cluster_fraction'])}",
+                "mean cluster fraction < 0.01",
+                st["cluster_fraction"] < 0.01,
+            )
+        )
     st = c["boundary eta=0.9"]
     ok, ours = _gaussian(st)
-    out.append(_row("Fig. 2", "Boundary heating, η = 0.9: Gaussian (nearly elastic case)",
-                    "Gaussian", ours, _gauss_criterion(), ok, **st))
+    out.append(
+        _row(
+            "Fig. 2",
+            "Boundary heating, η = 0.9: Gaussian (nearly elastic case)",
+            "Gaussian",
+            ours,
+            _gauss_criterion(),
+            ok,
+            **st,
+        )
+    )
     for eta in (0.6, 0.4):
         st = c[f"boundary eta={eta:g}"]
         a1, a2 = st["alpha1"], st["alpha2"]
         cross = _crossover(st) and st["a2"] > GAUSS_A2
-        out.append(_row("Fig. 2", f"Boundary heating, η = {eta:g}: crossover to a lower "
-                        "high-velocity exponent α2 < α1", "crossover",
-                        f"α1 = {fmt_pm(a1, st['alpha1_err'])}, α2 = "
-                        f"{fmt_pm(a2, st['alpha2_err'])}, a2 = {fmt_pm(st['a2'], st['a2_err'])}"
-                        f" (q = {_f(st['q'])})",
-                        f"α1 − α2 > 3σ and a2 > {GAUSS_A2}", cross, **st))
+        out.append(
+            _row(
+                "Fig. 2",
+                f"Boundary heating, η = {eta:g}: crossover to a lower "
+                "high-velocity exponent α2 < α1",
+                "crossover",
+                f"α1 = {fmt_pm(a1, st['alpha1_err'])}, α2 = "
+                f"{fmt_pm(a2, st['alpha2_err'])}, a2 = {fmt_pm(st['a2'], st['a2_err'])}"
+                f" (q = {_f(st['q'])})",
+                f"α1 − α2 > 3σ and a2 > {GAUSS_A2}",
+                cross,
+                **st,
+            )
+        )
         ok1 = _finite(a1) and abs(a1 - 2.0) <= 0.25 + 2 * _err(st["alpha1_err"])
-        out.append(_row("Fig. 2", f"Boundary heating, η = {eta:g}: below the crossover the "
-                        "exponent is α1 ≈ 2", "α1 ≈ 2", f"α1 = {fmt_pm(a1, st['alpha1_err'])} "
-                        "(fit over 0.5 ≤ |c| ≤ 1.5; over 0.2 ≤ |c| ≤ 0.8: "
-                        f"{fmt_pm(st['alpha_core'], st['alpha_core_err'])})",
-                        "|α1 − 2| ≤ 0.25 + 2σ (α1 over 0.5 ≤ |c| ≤ 1.5)", ok1))
+        out.append(
+            _row(
+                "Fig. 2",
+                f"Boundary heating, η = {eta:g}: below the crossover the exponent is α1 ≈ 2",
+                "α1 ≈ 2",
+                f"α1 = {fmt_pm(a1, st['alpha1_err'])} "
+                "(fit over 0.5 ≤ |c| ≤ 1.5; over 0.2 ≤ |c| ≤ 0.8: "
+                f"{fmt_pm(st['alpha_core'], st['alpha_core_err'])})",
+                "|α1 − 2| ≤ 0.25 + 2σ (α1 over 0.5 ≤ |c| ≤ 1.5)",
+                ok1,
+            )
+        )
     return out
 
 
@@ -166,13 +230,19 @@ def rows_alpha_range(checks: dict) -> list:
     lo = min(vals, key=lambda v: v[1])
     hi = max(vals, key=lambda v: v[1])
     spans = lo[1] <= 0.9 and hi[1] >= 1.5
-    return [_row("Figs. 2-5", "Boundary heating: as dissipation grows the high-velocity "
-                 "exponent takes any value in 0.7 ≲ α2 < 2", "0.7 ≲ α2 < 2",
-                 f"{len(vals)} of {total} curves have a crossover (α1 − α2 > 3σ): α2 from "
-                 f"{fmt_pm(lo[1], lo[2])} ({lo[0]}) to {fmt_pm(hi[1], hi[2])} ({hi[0]})",
-                 "every crossover α2 within 2σ of [0.6, 2), the lowest ≤ 0.9 and the highest "
-                 "≥ 1.5", inside and spans,
-                 curves=[{"curve": k, "alpha2": a, "alpha2_err": e} for k, a, e in vals])]
+    return [
+        _row(
+            "Figs. 2-5",
+            "Boundary heating: as dissipation grows the high-velocity "
+            "exponent takes any value in 0.7 ≲ α2 < 2",
+            "0.7 ≲ α2 < 2",
+            f"{len(vals)} of {total} curves have a crossover (α1 − α2 > 3σ): α2 from "
+            f"{fmt_pm(lo[1], lo[2])} ({lo[0]}) to {fmt_pm(hi[1], hi[2])} ({hi[0]})",
+            "every crossover α2 within 2σ of [0.6, 2), the lowest ≤ 0.9 and the highest ≥ 1.5",
+            inside and spans,
+            curves=[{"curve": k, "alpha2": a, "alpha2_err": e} for k, a, e in vals],
+        )
+    ]
 
 
 def rows_fig3(c: dict) -> list:
@@ -182,19 +252,34 @@ def rows_fig3(c: dict) -> list:
             continue  # Rouyer and Menon: eta ~ 0.9, 100 < N < 500, 0.05 < phi < 0.25
         a, e = st["alpha2"], st["alpha2_err"]
         ok = _finite(a) and abs(a - 1.52) <= ALPHA_TOL + 2 * _err(e)
-        out.append(_row("Fig. 3", f"Boundary heating at Rouyer-Menon parameters, {key}: "
-                        "high-velocity exponent α2 ≈ 1.5", "α2 ≈ 1.52",
-                        f"α2 = {fmt_pm(a, e)} (|c| ≥ 2, up to {_f(st['alpha2_c_max'])})",
-                        f"|α2 − 1.52| ≤ {ALPHA_TOL} + 2σ", ok, **st))
+        out.append(
+            _row(
+                "Fig. 3",
+                f"Boundary heating at Rouyer-Menon parameters, {key}: "
+                "high-velocity exponent α2 ≈ 1.5",
+                "α2 ≈ 1.52",
+                f"α2 = {fmt_pm(a, e)} (|c| ≥ 2, up to {_f(st['alpha2_c_max'])})",
+                f"|α2 − 1.52| ≤ {ALPHA_TOL} + 2σ",
+                ok,
+                **st,
+            )
+        )
     for key, st in c.items():
         a, e = st["alpha_rm_range"], st["alpha_rm_range_err"]
         ok = _finite(a) and abs(a - 1.52) <= ALPHA_TOL + 2 * _err(e)
         lo, hi = st["fit_range"]
-        out.append(_row("Fig. 3", f"{key}: the Rouyer-Menon line (α = 1.52) coincides with the "
-                        f"tail over the range drawn ({lo:g} ≤ |c| ≤ {hi:g})", "slope 1.52",
-                        f"apparent exponent {fmt_pm(a, e)} over {lo:g} ≤ |c| ≤ {hi:g}; "
-                        f"α = 1.52 fit χ²/dof = {_f(st['rm_chi2_dof'])} (Poisson weights)",
-                        f"|α − 1.52| ≤ {ALPHA_TOL} + 2σ", ok))
+        out.append(
+            _row(
+                "Fig. 3",
+                f"{key}: the Rouyer-Menon line (α = 1.52) coincides with the "
+                f"tail over the range drawn ({lo:g} ≤ |c| ≤ {hi:g})",
+                "slope 1.52",
+                f"apparent exponent {fmt_pm(a, e)} over {lo:g} ≤ |c| ≤ {hi:g}; "
+                f"α = 1.52 fit χ²/dof = {_f(st['rm_chi2_dof'])} (Poisson weights)",
+                f"|α − 1.52| ≤ {ALPHA_TOL} + 2σ",
+                ok,
+            )
+        )
     return out
 
 
@@ -206,37 +291,68 @@ def rows_fig4(c: dict) -> list:
             continue
         qs = ", ".join(f"{_f(r['q'])}" for r in p["runs"])
         ratio = p["q_mean"] / p["q_paper"]
-        out.append(_row("Fig. 4", f"Panel {key}: q = {p['q_paper']:g} for "
-                        + ", ".join(f"(N, φ) = ({r['n']}, {r['phi']:g})" for r in p["runs"]),
-                        f"q = {p['q_paper']:g}", f"q = {qs} (mean {_f(p['q_mean'])}, "
-                        f"{_f(ratio)} × the paper's)",
-                        f"mean q within a factor {Q_FACTOR} of the paper's",
-                        1 / Q_FACTOR <= ratio <= Q_FACTOR, **{k: v for k, v in p.items()}))
-        out.append(_row("Fig. 4", f"Panel {key}: the three (N, φ) have the same q",
-                        "same q", f"max/min = {_f(p['q_spread'])}",
-                        f"max/min q ≤ {Q_EQUAL}", p["q_spread"] <= Q_EQUAL))
+        out.append(
+            _row(
+                "Fig. 4",
+                f"Panel {key}: q = {p['q_paper']:g} for "
+                + ", ".join(f"(N, φ) = ({r['n']}, {r['phi']:g})" for r in p["runs"]),
+                f"q = {p['q_paper']:g}",
+                f"q = {qs} (mean {_f(p['q_mean'])}, {_f(ratio)} × the paper's)",
+                f"mean q within a factor {Q_FACTOR} of the paper's",
+                1 / Q_FACTOR <= ratio <= Q_FACTOR,
+                **{k: v for k, v in p.items()},
+            )
+        )
+        out.append(
+            _row(
+                "Fig. 4",
+                f"Panel {key}: the three (N, φ) have the same q",
+                "same q",
+                f"max/min = {_f(p['q_spread'])}",
+                f"max/min q ≤ {Q_EQUAL}",
+                p["q_spread"] <= Q_EQUAL,
+            )
+        )
         z, zc = p["collapse_max_significance"], p["collapse_threshold"]
         word = {"A": "excellent", "B": "excellent", "C": "reasonable"}[key]
-        out.append(_row("Fig. 4", f"Panel {key}: distributions with the same q collapse "
-                        f"({word} collapse)", f"{word} collapse",
-                        f"largest difference {_f(z)} σ (jackknife; "
-                        f"{_f(p['collapse_max_significance_poisson'])} σ with Poisson errors) "
-                        f"at |c| = {_f(p['collapse_c_at_max'])}, "
-                        f"{p['collapse_npoints']} points",
-                        f"max |Δ ln P̃| / σ < {_f(zc)} (1 % Bonferroni, 0.5 ≤ |c| ≤ 3)",
-                        _finite(z) and z < zc))
+        out.append(
+            _row(
+                "Fig. 4",
+                f"Panel {key}: distributions with the same q collapse ({word} collapse)",
+                f"{word} collapse",
+                f"largest difference {_f(z)} σ (jackknife; "
+                f"{_f(p['collapse_max_significance_poisson'])} σ with Poisson errors) "
+                f"at |c| = {_f(p['collapse_c_at_max'])}, "
+                f"{p['collapse_npoints']} points",
+                f"max |Δ ln P̃| / σ < {_f(zc)} (1 % Bonferroni, 0.5 ≤ |c| ≤ 3)",
+                _finite(z) and z < zc,
+            )
+        )
     ins = c.get("inset")
     if ins:
         for tag, k, e, npts, what in (
-                ("", ins["exponent"], ins["exponent_err"], ins["npoints"], "all inset points"),
-                ("dilute_", ins["dilute_exponent"], ins["dilute_exponent_err"],
-                 ins["dilute_npoints"], f"N φ ≤ {ins['dilute_max_n_phi']:g}")):
+            ("", ins["exponent"], ins["exponent_err"], ins["npoints"], "all inset points"),
+            (
+                "dilute_",
+                ins["dilute_exponent"],
+                ins["dilute_exponent_err"],
+                ins["dilute_npoints"],
+                f"N φ ≤ {ins['dilute_max_n_phi']:g}",
+            ),
+        ):
             ok = _finite(k) and abs(k + 0.5) <= max(LAW_TOL, 2 * _err(e))
             stat = abs(k + 0.5) / e if _finite(k, e) and e > 0 else float("nan")
-            out.append(_row("Fig. 4 inset", f"q ∝ (Nφ)^(-1/2) ({what})", "exponent −1/2",
-                            f"exponent {fmt_pm(k, e)} ({npts} runs; {_f(stat, 2)} σ from "
-                            f"−1/2), prefactor {_f(ins[tag + 'prefactor'])}",
-                            f"|exponent + 1/2| ≤ max({LAW_TOL}, 2σ)", ok))
+            out.append(
+                _row(
+                    "Fig. 4 inset",
+                    f"q ∝ (Nφ)^(-1/2) ({what})",
+                    "exponent −1/2",
+                    f"exponent {fmt_pm(k, e)} ({npts} runs; {_f(stat, 2)} σ from "
+                    f"−1/2), prefactor {_f(ins[tag + 'prefactor'])}",
+                    f"|exponent + 1/2| ≤ max({LAW_TOL}, 2σ)",
+                    ok,
+                )
+            )
     return out
 
 
@@ -246,25 +362,39 @@ def rows_fig5(c: dict) -> list:
         s, m = row["simulation"], row["model"]
         qp = row["q_paper"]
         okq = abs(s["q"] / qp - 1.0) <= FIG5_Q_TOL
-        out.append(_row("Fig. 5", f"Simulation at q = {qp:g}", f"q = {qp:g}",
-                        f"q = {fmt_pm(s['q'], s['q_err'])} ({s['heating']} heating, N = "
-                        f"{s['n']}, φ = {s['phi']:g})",
-                        f"within {FIG5_Q_TOL:.0%}", okq))
+        out.append(
+            _row(
+                "Fig. 5",
+                f"Simulation at q = {qp:g}",
+                f"q = {qp:g}",
+                f"q = {fmt_pm(s['q'], s['q_err'])} ({s['heating']} heating, N = "
+                f"{s['n']}, φ = {s['phi']:g})",
+                f"within {FIG5_Q_TOL:.0%}",
+                okq,
+            )
+        )
         dk = abs(m["kurtosis"] - s["kurtosis"]) / s["kurtosis"]
         d1 = abs(m["alpha1"] - s["alpha1"])
         d2 = abs(m["alpha2"] - s["alpha2"])
         ok = dk <= MODEL_K_TOL and d1 <= MODEL_ALPHA_TOL and d2 <= MODEL_ALPHA_TOL
         z, zc = row["collapse_max_significance"], row["collapse_threshold"]
         dist = "distinguishable" if _finite(z) and z > zc else "not distinguishable"
-        out.append(_row(
-            "Fig. 5", f"Mean-field model reproduces the simulation at q = {_f(s['q'])} "
-            "(good qualitative agreement)", "good qualitative agreement",
-            f"kurtosis {fmt_pm(s['kurtosis'], s['kurtosis_err'])} (sim) vs "
-            f"{fmt_pm(m['kurtosis'], m['kurtosis_err'])} (model); α1 {_f(s['alpha1'])} vs "
-            f"{_f(m['alpha1'])}; α2 {_f(s['alpha2'])} vs {_f(m['alpha2'])}; curves differ by "
-            f"up to {_f(z)} σ ({dist} statistically)",
-            f"kurtosis within {MODEL_K_TOL:.0%}, |Δα1| and |Δα2| ≤ {MODEL_ALPHA_TOL}", ok,
-            simulation=s, model=m))
+        out.append(
+            _row(
+                "Fig. 5",
+                f"Mean-field model reproduces the simulation at q = {_f(s['q'])} "
+                "(good qualitative agreement)",
+                "good qualitative agreement",
+                f"kurtosis {fmt_pm(s['kurtosis'], s['kurtosis_err'])} (sim) vs "
+                f"{fmt_pm(m['kurtosis'], m['kurtosis_err'])} (model); α1 {_f(s['alpha1'])} vs "
+                f"{_f(m['alpha1'])}; α2 {_f(s['alpha2'])} vs {_f(m['alpha2'])}; curves differ by "
+                f"up to {_f(z)} σ ({dist} statistically)",
+                f"kurtosis within {MODEL_K_TOL:.0%}, |Δα1| and |Δα2| ≤ {MODEL_ALPHA_TOL}",
+                ok,
+                simulation=s,
+                model=m,
+            )
+        )
     return out
 
 
@@ -333,14 +463,18 @@ def write(rows: list, directory, header: dict, notes: list[str] | None = None) -
         "|---|---|---|---|---|---|---|",
     ]
     for i, r in enumerate(rows, 1):
-        lines.append(f"| {i} | {_md(r['figure'])} | {_md(r['statement'])} | {_md(r['paper'])} "
-                     f"| {_md(r['ours'])} | {_md(r['criterion'])} | "
-                     f"{'yes' if r['agrees'] else '**no**'} |")
+        lines.append(
+            f"| {i} | {_md(r['figure'])} | {_md(r['statement'])} | {_md(r['paper'])} "
+            f"| {_md(r['ours'])} | {_md(r['criterion'])} | "
+            f"{'yes' if r['agrees'] else '**no**'} |"
+        )
     bad = [r for r in rows if not r["agrees"]]
     lines += ["", "## Where we disagree", ""]
     if bad:
-        lines += [f"- {r['figure']}: {r['statement']} — paper: {r['paper']}; ours: {r['ours']}."
-                  for r in bad]
+        lines += [
+            f"- {r['figure']}: {r['statement']} — paper: {r['paper']}; ours: {r['ours']}."
+            for r in bad
+        ]
     else:
         lines.append("Nowhere, at this resolution.")
     if notes:
