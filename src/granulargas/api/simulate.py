@@ -502,22 +502,28 @@ class Simulation:
 
 
 @contextmanager
-def _sigterm_as_interrupt() -> Iterator[None]:
-    """Deliver SIGTERM and SIGHUP like Ctrl-C (as :class:`Interrupted`, which is a
-    ``KeyboardInterrupt``), so that a run killed by ``kill``, ``scancel`` or a closed terminal
-    still checkpoints."""
+def _stop_requests() -> Iterator[list[int]]:
+    """Note Ctrl-C, SIGTERM and SIGHUP instead of raising where they arrive.
+
+    Yields the list of signals received; the run loop stops at its next safe point (between
+    two kernel calls) when it is not empty, checkpoints, and raises :class:`Interrupted`. A
+    ``KeyboardInterrupt`` raised wherever the signal lands can fall inside h5py, which then
+    swallowed it (the run went on) or left HDF5 broken for the checkpoint written on the way
+    out (the process died by SIGSEGV). Outside the main thread signals are left alone.
+    """
+    received: list[int] = []
 
     def handler(signum, frame):
-        raise Interrupted(signum)
+        received.append(signum)
 
-    caught = (signal.SIGTERM, signal.SIGHUP)
+    caught = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
     try:
         old = {s: signal.signal(s, handler) for s in caught}
-    except ValueError:  # not in the main thread: leave signals alone
-        yield
+    except ValueError:  # not in the main thread
+        yield received
         return
     try:
-        yield
+        yield received
     finally:
         for s, h in old.items():
             signal.signal(s, h)
@@ -563,8 +569,10 @@ def run(
         return save(sim) if save is not None else None
 
     try:
-        with _sigterm_as_interrupt():
+        with _stop_requests() as stop:
             while sim.step():
+                if stop:
+                    raise Interrupted(stop[0])
                 if bar is not None:
                     bar.update()
                 if save is not None and time.perf_counter() - last_save > save_every:

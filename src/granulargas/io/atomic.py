@@ -5,16 +5,44 @@ failed write never leaves a cut-off file under the real name (readers, and sweep
 by skipping finished files, can trust any file that exists). The temporary is named
 ``.<name>.<pid>.tmp``; :func:`granulargas.sweep.store.SweepDir.remove_temporaries` clears those
 a killed process left behind.
+
+Ctrl-C, SIGTERM and SIGHUP are held back while a file is written and delivered right after it
+(:func:`signals_deferred`). Raised inside the HDF5 library, the ``KeyboardInterrupt`` of a
+signal can leave it in a broken state: the checkpoint written next on the way out then hung or
+crashed the process (seen: exit by SIGSEGV, and a SIGTERM swallowed by h5py so that the run
+went on).
 """
 
 from __future__ import annotations
 
 import os
+import signal
+import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-__all__ = ["atomic_path", "atomic_write_text", "temporary_name"]
+__all__ = ["atomic_path", "atomic_write_text", "signals_deferred", "temporary_name"]
+
+#: The signals that stop a command (and raise KeyboardInterrupt or Interrupted in Python).
+DEFERRED_SIGNALS = frozenset({signal.SIGINT, signal.SIGTERM, signal.SIGHUP})
+
+
+@contextmanager
+def signals_deferred() -> Iterator[None]:
+    """Hold SIGINT, SIGTERM and SIGHUP back inside the block; a pending one arrives after it.
+
+    Works in the main thread (the only one Python delivers signals to); elsewhere it does
+    nothing. SIGKILL cannot be held back: a killed writer leaves only its temporary.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, DEFERRED_SIGNALS)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 def temporary_name(path: Path) -> Path:
@@ -27,16 +55,18 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     """Yield a temporary path to write; rename it onto ``path`` if the block succeeds.
 
     The folder of ``path`` is created. Whatever happens, the temporary is gone afterwards.
+    Stopping signals wait until the file is complete (:func:`signals_deferred`).
     """
     path = Path(path)
     tmp = temporary_name(path)
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        yield tmp
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    with signals_deferred():
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            yield tmp
+            os.replace(tmp, path)
+        finally:
+            if tmp.exists():
+                tmp.unlink()
 
 
 def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
