@@ -12,8 +12,6 @@ import pytest
 from granulargas.sweep import run_sweep
 from tests.sweep.helpers import assert_same_runs, small_spec, subprocess_env, summary_rows
 
-pytest.importorskip("distributed")
-
 
 def _kill_group(proc: subprocess.Popen) -> None:
     if proc.poll() is None:

@@ -51,7 +51,8 @@ def test_serial_sweep_writes_one_complete_file_per_task(serial_sweep):
 
 
 def test_summary_table_reads_into_pandas_and_matches_the_files(serial_sweep):
-    pd = pytest.importorskip("pandas")
+    import pandas as pd  # in the test extra
+
     df = pd.read_csv(serial_sweep / "summary.csv")
     assert len(df) == 8 and df["n"].dtype.kind == "i" and df["q"].dtype.kind == "f"
     for row in df.itertuples():

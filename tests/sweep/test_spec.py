@@ -206,8 +206,6 @@ def test_the_documented_example_is_a_valid_sweep():
     from pathlib import Path
 
     doc = Path(__file__).resolve().parents[2] / "docs" / "sweeps.md"
-    if not doc.is_file():
-        pytest.skip("docs/sweeps.md not in this checkout")
     block = re.search(r"```toml\n(.*?)```", doc.read_text(), re.S).group(1)
     spec = load_spec(tomllib.loads(block))
     assert spec.grid["n"] == [100, 200, 400, 800] and len(spec.tasks()) == 4 * 8 * 3
