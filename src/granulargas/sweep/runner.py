@@ -84,6 +84,9 @@ def stop_on_signals():
         os.set_blocking(wfd, False)
         old_wakeup = signal.set_wakeup_fd(wfd, warn_on_full_buffer=False)
     except (OSError, ValueError):
+        for fd in (rfd, wfd):  # a pipe opened before the failure is not leaked
+            if fd is not None:
+                os.close(fd)
         rfd = wfd = None
     for s in STOP_SIGNALS:
         signal.signal(s, handler)
