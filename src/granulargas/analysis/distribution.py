@@ -15,6 +15,8 @@ generalised least squares (see :mod:`granulargas.analysis.exponents`).
 
 from __future__ import annotations
 
+from typing import Self
+
 import numpy as np
 
 from granulargas.api.histogram import VelocityHistogram
@@ -136,7 +138,7 @@ class VelocityDistribution:
         self._cache: dict = {}
         return self
 
-    def compute(self, data) -> VelocityDistribution:
+    def compute(self, data) -> Self:
         """Add data to the distribution.
 
         Parameters

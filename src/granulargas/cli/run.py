@@ -98,7 +98,7 @@ def run_command(config, **options):
             else "no --checkpoint or -o given: nothing saved"
         )
         interrupted_exit(exc, message=where)
-    if auto_checkpoint:
+    if auto_checkpoint and checkpoint is not None:
         Path(checkpoint).unlink(missing_ok=True)
     summary = summarize(result)
     if trajectory is not None:

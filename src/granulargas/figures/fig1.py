@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -121,9 +122,9 @@ def block_error(x: np.ndarray, blocks: int = 10) -> float:
 
 @dataclass
 class Fig1Data:
-    result: object = None
+    result: Any = None  # the Result of the boundary-heated run (None until computed)
     frame: int = -1
-    uniform: object = None
+    uniform: Any = None
     calibration: dict = field(default_factory=dict)
     checks: dict = field(default_factory=dict)
 
@@ -220,7 +221,7 @@ def draw_state(
         )
     )
     seg = np.stack([positions, positions + speed_scale * velocities], axis=1)
-    ax.add_collection(LineCollection(seg, colors="C3", linewidths=0.6))
+    ax.add_collection(LineCollection(list(seg), colors="C3", linewidths=0.6))
     if params.get("geometry") == "periodic":
         side = float(params["box"])
         ax.add_patch(plt.Rectangle((0, 0), side, side, fill=False, color="k", lw=1.0))

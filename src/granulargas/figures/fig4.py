@@ -18,6 +18,7 @@ power law (the statistical errors of q, about 1 %, are far smaller than the devi
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -87,8 +88,8 @@ def planned(settings: Settings) -> list:
 class Fig4Data:
     panels: dict = field(default_factory=dict)  # k -> [(n, phi, marker, CurveStats)]
     inset: list = field(default_factory=list)  # (n, phi, q, q_err)
-    fit: object = None
-    fit_dilute: object = None
+    fit: Any = None  # PowerLawFit of the inset (None until computed)
+    fit_dilute: Any = None
     checks: dict = field(default_factory=dict)
 
 

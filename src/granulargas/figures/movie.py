@@ -82,7 +82,8 @@ def write_movie(result, path, fps: float = 8.0, dpi: int = 80) -> Path:
         if suffix == ".mp4":
             from matplotlib.animation import FFMpegWriter
 
-            writer = FFMpegWriter(fps=fps)
+            # matplotlib's stub says int; ffmpeg takes any positive frame rate
+            writer = FFMpegWriter(fps=fps)  # type: ignore[arg-type]
             with writer.saving(fig, str(path), dpi):
                 for k in range(pos.shape[0]):
                     _render(fig, ax, result, k, times, pos, vel, scale, box)

@@ -406,6 +406,20 @@ class Variation:
     def label(self) -> str:
         return "the reproduction (defaults)" if self.default else f"{self.group}: {self.name}"
 
+    @property
+    def fit(self) -> tuple:
+        """The fit window of a variation of the fit group."""
+        if self.window is None:
+            raise TypeError(f"{self.label} has no fit window")
+        return self.window
+
+    @property
+    def system_n(self) -> int:
+        """The N of the boundary-heated systems of a variation of the system group."""
+        if self.n_boundary is None:
+            raise TypeError(f"{self.label} has no n_boundary")
+        return self.n_boundary
+
 
 def _boundary(fn):
     """Changes only for boundary-heated event-driven runs."""
@@ -566,9 +580,15 @@ def _fit_variations() -> list[Variation]:
                 FIT, f"α1 over {lo:g} ≤ |c| ≤ {hi:g}", window=("alpha1", lo, hi), consistent=why
             )
         )
-    for lo, hi in ((1.5, None), (2.5, None), (3.0, None), (2.0, 4.0)):
-        rng = f"{lo:g} ≤ |c|" + (f" ≤ {hi:g}" if hi else "")
-        out.append(Variation(FIT, f"α2 over {rng}", window=("alpha2", lo, hi), consistent=why))
+    upper: tuple[tuple[float, float | None], ...] = (
+        (1.5, None),
+        (2.5, None),
+        (3.0, None),
+        (2.0, 4.0),
+    )
+    for c_lo, c_hi in upper:
+        rng = f"{c_lo:g} ≤ |c|" + (f" ≤ {c_hi:g}" if c_hi else "")
+        out.append(Variation(FIT, f"α2 over {rng}", window=("alpha2", c_lo, c_hi), consistent=why))
     for lo, hi in ((1.0, 2.0), (1.5, 2.5), (1.0, 3.0), (0.5, 2.5), (1.5, 3.5)):
         out.append(
             Variation(
@@ -614,7 +634,7 @@ def _applies(st: Statement, v: Variation) -> bool:
         return False
     if v.group != FIT:
         return True
-    kind = v.window[0]
+    kind = v.fit[0]
     if st.fit == "model":
         return kind in ("alpha1", "alpha2")
     return kind == st.fit
@@ -676,20 +696,20 @@ def _only(statements, name: str, v: Variation):
 
 def _sim_checks(name: str, settings: Settings, runner, v: Variation, only=None) -> dict:
     if v.group == SYSTEM:
-        return fig5.compute(settings, runner, n_boundary=v.n_boundary).checks
+        return fig5.compute(settings, runner, n_boundary=v.system_n).checks
     return FIGURES[name].compute(settings, VariedRunner(runner, v, only)).checks
 
 
 def _fit_checks(name: str, base: dict, settings: Settings, runner, v: Variation) -> dict:
     """The figure's checks with one fit redone over ``v.window`` (jackknife errors)."""
     c = copy.deepcopy(base[name])
-    kind = v.window[0]
+    kind = v.fit[0]
     if kind in ("inset", "inset_dilute"):
         ins = c["inset"]
         pts = ins["points"]
         x = np.array([p["n_phi"] for p in pts])
         q = np.array([p["q"] for p in pts])
-        top = v.window[1]
+        top = v.fit[1]
         sel = np.ones(x.size, bool) if top is None else x <= top
         f = fit_power_law(x[sel], q[sel])
         pre = "" if kind == "inset" else "dilute_"
@@ -698,7 +718,7 @@ def _fit_checks(name: str, base: dict, settings: Settings, runner, v: Variation)
         if kind == "inset_dilute":
             ins["dilute_max_n_phi"] = top
         return c
-    lo, hi = v.window[1], v.window[2]
+    lo, hi = v.fit[1], v.fit[2]
 
     def refit(res, d: dict, keys: tuple):
         st = curve_stats(res, extra_fits={"w": (lo, hi)})
@@ -830,7 +850,7 @@ def run(
     for v in sims:
         if v.group == SYSTEM:
             planned += [
-                fig4.inset_spec(v.n_boundary, phi, settings) for phi in fig4.inset_phis(settings)
+                fig4.inset_spec(v.system_n, phi, settings) for phi in fig4.inset_phis(settings)
             ]
         elif v.group != WARMUP:
             for f in needed[v]:
@@ -1023,7 +1043,7 @@ def write(
     """
     outdir.mkdir(parents=True, exist_ok=True)
     files = []
-    by = {}
+    by: dict[str, list] = {}
     for o in outcomes:
         by.setdefault(o.statement.sid, []).append(o)
     for sid, os_ in by.items():

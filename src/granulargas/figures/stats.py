@@ -158,7 +158,7 @@ def curve_stats(result, extra_fits: dict | None = None) -> CurveStats:
         v[f"alpha_{name}_err_poisson"] = fit.alpha_err
     loo = leave_one_out(result)
     if loo:
-        rows = {k: [] for k in ("alpha1", "alpha2", "kurtosis", "a2", "q")}
+        rows: dict[str, list[float]] = {k: [] for k in ("alpha1", "alpha2", "kurtosis", "a2", "q")}
         rows.update({f"alpha_{name}": [] for name in extra})
         u_rows, y_rows = [], []
         s = result.series

@@ -223,12 +223,12 @@ def rows_alpha_range(checks: dict) -> list:
         if s["heating"] == "boundary":
             vals.append((f"Fig. 5 {key}", s))
     total = len(vals)
-    vals = [(k, st["alpha2"], st["alpha2_err"]) for k, st in vals if _crossover(st)]
-    if not vals:
+    found = [(k, st["alpha2"], st["alpha2_err"]) for k, st in vals if _crossover(st)]
+    if not found:
         return []
-    inside = all(a - 2 * _err(e) < 2.0 and a + 2 * _err(e) > 0.6 for _, a, e in vals)
-    lo = min(vals, key=lambda v: v[1])
-    hi = max(vals, key=lambda v: v[1])
+    inside = all(a - 2 * _err(e) < 2.0 and a + 2 * _err(e) > 0.6 for _, a, e in found)
+    lo = min(found, key=lambda v: v[1])
+    hi = max(found, key=lambda v: v[1])
     spans = lo[1] <= 0.9 and hi[1] >= 1.5
     return [
         _row(
@@ -236,11 +236,11 @@ def rows_alpha_range(checks: dict) -> list:
             "Boundary heating: as dissipation grows the high-velocity "
             "exponent takes any value in 0.7 ≲ α2 < 2",
             "0.7 ≲ α2 < 2",
-            f"{len(vals)} of {total} curves have a crossover (α1 − α2 > 3σ): α2 from "
+            f"{len(found)} of {total} curves have a crossover (α1 − α2 > 3σ): α2 from "
             f"{fmt_pm(lo[1], lo[2])} ({lo[0]}) to {fmt_pm(hi[1], hi[2])} ({hi[0]})",
             "every crossover α2 within 2σ of [0.6, 2), the lowest ≤ 0.9 and the highest ≥ 1.5",
             inside and spans,
-            curves=[{"curve": k, "alpha2": a, "alpha2_err": e} for k, a, e in vals],
+            curves=[{"curve": k, "alpha2": a, "alpha2_err": e} for k, a, e in found],
         )
     ]
 
