@@ -28,6 +28,16 @@ def _context(model: str, p: Param) -> dict:
         return ctx
     heating = p.applies.get("heating", ("none",))[0]
     geometry = p.applies.get("geometry", (None,))[0]
+    if "kicked" in p.applies:  # uniform or boundary heating, or a kick side of the box
+        heating = "uniform"
+    if "kick_wall" in p.applies:  # boundary heating, or a kick side of the box
+        heating = "boundary"
+    if "thermal_wall" in p.applies:  # the circle's thermal wall, or a thermal side
+        ctx.update(heating="boundary", geometry="circle", eta=0.8, wall_kick="thermal")
+    if "inelastic_wall" in p.applies:
+        ctx.update(geometry="box", walls="bottom=inelastic")
+    if geometry == "box":
+        ctx["geometry"] = "box"
     if heating == "uniform" or p.name == "fraction":
         ctx.update(heating="uniform", geometry="periodic", eta=0.8, dt=0.1, n=200)
     elif heating == "boundary":
@@ -51,7 +61,19 @@ def _context(model: str, p: Param) -> dict:
     return ctx
 
 
+#: Valid values of parameters that the generic rules below cannot make up.
+SPECIAL_VALID = {
+    "box": (300.0, 200.0),
+    "band": (5.0, 10.0),
+    "walls": "x=periodic,bottom=thermal,top=elastic",
+}
+#: Invalid values of parameters without a range or of their own kind.
+SPECIAL_INVALID = {"gravity": (float("nan"), 0.0), "walls": "x=no-such-kind"}
+
+
 def _valid(p: Param):
+    if p.name in SPECIAL_VALID:
+        return SPECIAL_VALID[p.name]
     if p.default is not None and p.kind != "choice":
         if p.kind == "pair":
             return (0.3, 0.5)
@@ -70,6 +92,8 @@ def _valid(p: Param):
 
 
 def _invalid(p: Param):
+    if p.name in SPECIAL_INVALID:
+        return SPECIAL_INVALID[p.name]
     if p.kind == "choice":
         return "no-such-choice"
     if p.kind == "pair":

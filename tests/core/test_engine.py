@@ -39,7 +39,7 @@ def test_no_overlap_and_no_escape_over_long_inelastic_runs(geometry, phi):
         dt=0.05 if heating == "uniform" else None,
         kick=0.3,
     )
-    radius, box = e.params.radius, e.params.box
+    radius, box = e.params.radius, e.params.length
     for _ in range(40):
         e.run_until(collision_target=e.counter(L.C_COLLISIONS) + 5000)
         # a tiny tolerance for round-off, relative to the disk size
@@ -162,7 +162,7 @@ def test_dense_systems_are_placed_on_a_melted_lattice(geometry, phi):
     e = _engine(n=300, phi=phi, geometry=geometry)
     assert e.min_gap() > -1e-9  # disks in contact after melting, to round-off
     if geometry == "circle":
-        assert e.max_radius() <= e.params.box - e.params.radius
+        assert e.max_radius() <= e.params.length - e.params.radius
     # melted: the velocities were re-drawn, the temperature is the requested one
     assert e.temperature() == pytest.approx(1.0, rel=1e-12)
     e.run_until(collision_target=10_000)

@@ -33,9 +33,9 @@ def test_same_events_and_state_as_reference(geometry, eta, tc):
     n = 30
     phi = 0.25 if geometry == "periodic" else 0.2
     params = SimulationParams(n=n, phi=phi, eta=eta, geometry=geometry)
-    pos, vel = random_state(n, params.radius, geometry, params.box, seed=7)
+    pos, vel = random_state(n, params.radius, geometry, params.length, seed=7)
     ref = run_reference(
-        pos, vel, params.radius, geometry, params.box, eta=eta, tc=tc, n_events=N_EVENTS
+        pos, vel, params.radius, geometry, params.length, eta=eta, tc=tc, n_events=N_EVENTS
     )
     e = _engine_trace(params, pos, vel, tc, N_EVENTS)
     ev = ref["events"]
@@ -48,7 +48,7 @@ def test_same_events_and_state_as_reference(geometry, eta, tc):
     pos_now = e.positions()
     d = pos_now - ref["positions"]
     if geometry == "periodic":
-        d -= params.box * np.round(d / params.box)
+        d -= params.length * np.round(d / params.length)
     assert np.max(np.abs(d)) < 1e-6
     assert e.acc[L.A_DISSIPATED] == pytest.approx(ref["energy_lost"], rel=1e-8, abs=1e-12)
 
@@ -56,10 +56,10 @@ def test_same_events_and_state_as_reference(geometry, eta, tc):
 def test_tc_model_fires_and_matches_reference():
     n = 30
     params = SimulationParams(n=n, phi=0.3, eta=0.3)
-    pos, vel = random_state(n, params.radius, "periodic", params.box, seed=3)
+    pos, vel = random_state(n, params.radius, "periodic", params.length, seed=3)
     tc = 2.0  # long enough that re-collisions fall inside it
     ref = run_reference(
-        pos, vel, params.radius, "periodic", params.box, eta=0.3, tc=tc, n_events=150
+        pos, vel, params.radius, "periodic", params.length, eta=0.3, tc=tc, n_events=150
     )
     e = _engine_trace(params, pos, vel, tc, 150)
     assert ref["tc_events"] > 0
@@ -73,14 +73,14 @@ def test_boundary_heating_matches_reference_with_the_same_kicks():
     params = SimulationParams(
         n=n, phi=0.2, eta=eta, geometry="circle", heating="boundary", kick=kick
     )
-    pos, vel = random_state(n, params.radius, "circle", params.box, seed=1)
+    pos, vel = random_state(n, params.radius, "circle", params.length, seed=1)
     stream = np.random.default_rng(1)
     ref = run_reference(
         pos,
         vel,
         params.radius,
         "circle",
-        params.box,
+        params.length,
         eta=eta,
         n_events=N_EVENTS,
         wall_kick=lambda i, n_hat: kick * abs(stream.standard_normal()),
@@ -106,7 +106,7 @@ def test_heating_step_shortcut_equals_rebuilding_every_prediction(fraction):
         n=n, phi=0.25, eta=eta, heating="uniform", dt=dt, kick=kick, fraction=fraction
     )
     k_heat = params.heated_per_step
-    pos, vel = random_state(n, params.radius, "periodic", params.box, seed=2)
+    pos, vel = random_state(n, params.radius, "periodic", params.length, seed=2)
     fast = _engine_trace(params, pos, vel, 0.0, n_events)
     plain = Engine.create(
         params.replace(heating="none", dt=None, fraction=1.0, kick=1.0),

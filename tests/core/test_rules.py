@@ -107,14 +107,14 @@ def test_exponential_wall_matches_reference_event_by_event():
         kick=kick,
         wall_kick="exponential",
     )
-    pos, vel = random_state(n, params.radius, "circle", params.box, seed=1)
+    pos, vel = random_state(n, params.radius, "circle", params.length, seed=1)
     stream = np.random.default_rng(1)
     ref = run_reference(
         pos,
         vel,
         params.radius,
         "circle",
-        params.box,
+        params.length,
         eta=eta,
         n_events=150,
         wall_kick=lambda i, n_hat: kick * stream.standard_exponential(),
@@ -144,7 +144,7 @@ def _collisions_one_by_one(params, n_collisions, seed=2):
         assert kind == L.KIND_PAIR
         i, j = int(i), int(j)
         d = e.positions()[i] - e.positions()[j]
-        d -= params.box * np.round(d / params.box)
+        d -= params.length * np.round(d / params.length)
         nrm = d / np.linalg.norm(d)
         before = -float(np.dot(v0[i] - v0[j], nrm))
         after = float(np.dot(e.vel[i] - e.vel[j], nrm))

@@ -1,9 +1,12 @@
 """Cell grid and doubly linked cell lists.
 
-The grid covers the periodic box ``[0, L)^2`` or the circle's bounding square ``[-R, R)^2`` with
-``m x m`` square cells of width at least one disk diameter, so that disks in contact always sit in
-the same or adjacent cells. A disk's cell is changed only by cell-crossing events, never by
-re-deriving it from its (rounded) position, so that cell membership is always consistent.
+The grid covers the periodic box ``[0, L)^2``, the circle's bounding square ``[-R, R)^2`` or the
+box ``[0, W] x [0, H]`` with ``mx x my`` cells (``I_M`` x ``I_MY``) of width and height at least
+one disk diameter, so that disks in contact always sit in the same or adjacent cells. A disk's
+cell is changed only by cell-crossing events, never by re-deriving it from its (rounded)
+position, so that cell membership is always consistent. Each axis is periodic or not on its own
+(``I_PER_X``, ``I_PER_Y``); a disk crossing a periodic edge is wrapped by that axis's extent
+(``F_BOX`` along x, ``F_BOX_Y`` along y).
 """
 
 import numba as nb
@@ -13,11 +16,24 @@ from granulargas._core import layout as L
 
 @nb.njit(cache=True, inline="always")
 def cell_of(x, y, origin, inv_w, m):
+    """Cell of (x, y) on the square m x m grid (the periodic box and the circle)."""
     cx = int((x - origin) * inv_w)
     cy = int((y - origin) * inv_w)
     cx = min(max(cx, 0), m - 1)
     cy = min(max(cy, 0), m - 1)
     return cx + m * cy
+
+
+@nb.njit(cache=True, inline="always")
+def cell_of_xy(x, y, fpar, ipar):
+    """Cell of (x, y) on the grid of any geometry (``mx x my`` cells, per-axis widths)."""
+    mx = ipar[L.I_M]
+    my = ipar[L.I_MY]
+    cx = int((x - fpar[L.F_ORIGIN]) / fpar[L.F_CELL_W])
+    cy = int((y - fpar[L.F_ORIGIN_Y]) / fpar[L.F_CELL_WY])
+    cx = min(max(cx, 0), mx - 1)
+    cy = min(max(cy, 0), my - 1)
+    return cx + mx * cy
 
 
 @nb.njit(cache=True, inline="always")
@@ -45,37 +61,36 @@ def cell_remove(pi, head, i):
 
 @nb.njit(cache=True)
 def move_cell(i, code, pf, pi, head, fpar, ipar):
-    """Put disk i into the cell beyond face ``code``, wrapping its position in the periodic box.
+    """Put disk i into the cell beyond face ``code``, wrapping its position on a periodic axis.
 
     ``code``: 0 = +x, 1 = -x, 2 = +y, 3 = -y (as stored in ``PI_CROSS``).
     """
-    m = ipar[L.I_M]
+    mx = ipar[L.I_M]
+    my = ipar[L.I_MY]
     c = pi[i, L.PI_CELL]
-    cx = c % m
-    cy = c // m
-    box = fpar[L.F_BOX]
-    periodic = ipar[L.I_GEOM] == L.GEOM_PERIODIC
+    cx = c % mx
+    cy = c // mx
     if code == 0:
         cx += 1
-        if cx == m:
+        if cx == mx and ipar[L.I_PER_X] == 1:
             cx = 0
-            pf[i, L.PF_X] -= box
+            pf[i, L.PF_X] -= fpar[L.F_BOX]
     elif code == 1:
         cx -= 1
-        if cx < 0:
-            cx = m - 1
-            pf[i, L.PF_X] += box
+        if cx < 0 and ipar[L.I_PER_X] == 1:
+            cx = mx - 1
+            pf[i, L.PF_X] += fpar[L.F_BOX]
     elif code == 2:
         cy += 1
-        if cy == m:
+        if cy == my and ipar[L.I_PER_Y] == 1:
             cy = 0
-            pf[i, L.PF_Y] -= box
+            pf[i, L.PF_Y] -= fpar[L.F_BOX_Y]
     else:
         cy -= 1
-        if cy < 0:
-            cy = m - 1
-            pf[i, L.PF_Y] += box
-    if not periodic and (cx < 0 or cx >= m or cy < 0 or cy >= m):
+        if cy < 0 and ipar[L.I_PER_Y] == 1:
+            cy = my - 1
+            pf[i, L.PF_Y] += fpar[L.F_BOX_Y]
+    if cx < 0 or cx >= mx or cy < 0 or cy >= my:
         return  # cannot happen: the wall is hit first; kept as a guard against round-off
     cell_remove(pi, head, i)
-    cell_insert(pi, head, i, cx + m * cy)
+    cell_insert(pi, head, i, cx + mx * cy)

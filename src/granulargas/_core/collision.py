@@ -70,3 +70,33 @@ def normal_impulse(dx, dy, dvx, dvy, restitution):
     """
     nx, ny, gn = contact_normal(dx, dy, dvx, dvy)
     return nx, ny, 0.5 * (1.0 + restitution) * gn, gn
+
+
+@nb.njit(cache=True, inline="always")
+def reach_time(d, u, a):
+    """Time until a coordinate on a parabola reaches a plane while moving toward it, or inf.
+
+    All three numbers are measured along the direction toward the plane: ``d`` is the distance
+    still to go (negative: already past it, by round-off), ``u`` the speed toward it and ``a``
+    the acceleration toward it, so the distance left after tau is d - u tau - a tau^2 / 2.
+    Returns the first tau >= 0 at which the plane is reached with a velocity toward it, 0 when
+    the coordinate is on or past the plane and moving toward it, or past it for good. The two
+    roots are taken in the cancellation-free forms: 2 d / (u + s) when moving toward the plane,
+    (s - u) / a (u <= 0, both terms >= 0) after turning round, s = sqrt(u^2 + 2 a d).
+    """
+    if a == 0.0:
+        if u > 0.0:
+            return d / u if d > 0.0 else 0.0
+        return INF
+    disc = u * u + 2.0 * a * d
+    if disc < 0.0:
+        # never gets there (a < 0, d > 0), or stays past the plane throughout (a > 0, d < 0)
+        return INF if d > 0.0 else 0.0
+    s = math.sqrt(disc)
+    if u > 0.0:
+        if d <= 0.0:
+            return 0.0
+        return 2.0 * d / (u + s)
+    if a > 0.0:
+        return (s - u) / a
+    return INF

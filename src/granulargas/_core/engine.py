@@ -25,11 +25,11 @@ import numba as nb
 import numpy as np
 
 from granulargas._core import layout as L
-from granulargas._core.cells import cell_insert, cell_of, move_cell
+from granulargas._core.cells import cell_insert, cell_of, cell_of_xy, move_cell
 from granulargas._core.events import predict, rescan_after_crossing
 from granulargas._core.heap import heap_build, heap_update
 from granulargas._core.interactions import pair_collide
-from granulargas._core.state import advance
+from granulargas._core.state import advance_field, flight
 from granulargas._core.system import (
     heating_step,
     next_heating,
@@ -49,9 +49,14 @@ def build(pf, pi, head, ev_t, heap, hkey, slot, fpar, ipar, acc):
     inv_w = 1.0 / fpar[L.F_CELL_W]
     t = acc[L.A_TIME]
     head[:] = -1
+    box = ipar[L.I_GEOM] == L.GEOM_BOX
     for i in range(n):
         pf[i, L.PF_TLOC] = t
-        cell_insert(pi, head, i, cell_of(pf[i, L.PF_X], pf[i, L.PF_Y], fpar[L.F_ORIGIN], inv_w, m))
+        if box:
+            c = cell_of_xy(pf[i, L.PF_X], pf[i, L.PF_Y], fpar, ipar)
+        else:
+            c = cell_of(pf[i, L.PF_X], pf[i, L.PF_Y], fpar[L.F_ORIGIN], inv_w, m)
+        cell_insert(pi, head, i, c)
     for i in range(n):
         predict(i, pf, pi, head, ev_t, fpar, ipar)
     heap_build(heap, hkey, slot, ev_t)
@@ -60,6 +65,9 @@ def build(pf, pi, head, ev_t, heap, hkey, slot, fpar, ipar, acc):
 @nb.njit(cache=True)
 def positions_at(pf, t, fpar, ipar, out):
     """Positions of all disks at time t, written to ``out`` (the state itself is not touched)."""
+    if ipar[L.I_GEOM] == L.GEOM_BOX:
+        _box_positions_at(pf, t, fpar, ipar, out)
+        return
     periodic = ipar[L.I_GEOM] == L.GEOM_PERIODIC
     box = fpar[L.F_BOX]
     for i in range(pf.shape[0]):
@@ -73,19 +81,57 @@ def positions_at(pf, t, fpar, ipar, out):
         out[i, 1] = y
 
 
+@nb.njit(cache=True)
+def _box_positions_at(pf, t, fpar, ipar, out):
+    """:func:`positions_at` in the box: parabolas under gravity, wrapped on periodic axes."""
+    gx = fpar[L.F_GX]
+    gy = fpar[L.F_GY]
+    w = fpar[L.F_BOX]
+    h = fpar[L.F_BOX_Y]
+    perx = ipar[L.I_PER_X] == 1
+    pery = ipar[L.I_PER_Y] == 1
+    for i in range(pf.shape[0]):
+        x, y, _, _ = flight(
+            pf[i, L.PF_X],
+            pf[i, L.PF_Y],
+            pf[i, L.PF_VX],
+            pf[i, L.PF_VY],
+            t - pf[i, L.PF_TLOC],
+            gx,
+            gy,
+        )
+        if perx:
+            x -= w * math.floor(x / w)
+        if pery:
+            y -= h * math.floor(y / h)
+        out[i, 0] = x
+        out[i, 1] = y
+
+
+@nb.njit(cache=True)
+def velocities_at(pf, t, fpar, out):
+    """Velocities of all disks at time t (they change in flight under gravity)."""
+    gx = fpar[L.F_GX]
+    gy = fpar[L.F_GY]
+    for i in range(pf.shape[0]):
+        dt = t - pf[i, L.PF_TLOC]
+        out[i, 0] = pf[i, L.PF_VX] + gx * dt
+        out[i, 1] = pf[i, L.PF_VY] + gy * dt
+
+
 @nb.njit(cache=True, inline="always")
 def interaction_event(
     i, t, pf, tlast, pi, head, ev_t, heap, hkey, slot, trace, fpar, ipar, acc, cnt, collision_target
 ):
     """Disk i's pair candidate is due at t: collide, or repredict i if the partner moved on."""
     j = pi[i, L.PI_CAND_P]
-    advance(i, t, pf)
+    advance_field(i, t, pf, fpar, ipar)
     if j < 0 or pi[j, L.PI_COUNT] != pi[i, L.PI_CAND_C]:
         cnt[L.C_STALE] += 1
         predict(i, pf, pi, head, ev_t, fpar, ipar)
         heap_update(heap, hkey, slot, ev_t, i)
         return L.S_NONE
-    advance(j, t, pf)
+    advance_field(j, t, pf, fpar, ipar)
     pair_collide(i, j, t, pf, tlast, fpar, ipar, acc, cnt)
     pi[i, L.PI_COUNT] += 1
     pi[j, L.PI_COUNT] += 1
@@ -104,7 +150,7 @@ def interaction_event(
 @nb.njit(cache=True, inline="always")
 def local_event(i, t, pf, pi, head, ev_t, heap, hkey, slot, trace, fpar, ipar, acc, cnt, rng):
     """Disk i hits the wall at t."""
-    advance(i, t, pf)
+    advance_field(i, t, pf, fpar, ipar)
     wall_hit(i, t, pf, pi, fpar, ipar, acc, cnt, rng)
     predict(i, pf, pi, head, ev_t, fpar, ipar)
     heap_update(heap, hkey, slot, ev_t, i)
@@ -117,7 +163,7 @@ def local_event(i, t, pf, pi, head, ev_t, heap, hkey, slot, trace, fpar, ipar, a
 def global_event(i, t, pf, pi, head, ev_t, heap, hkey, slot, fpar, ipar, cnt):
     """Disk i leaves its cell at t: move it to the next cell, scan the cells now adjacent."""
     code = pi[i, L.PI_CROSS]
-    advance(i, t, pf)
+    advance_field(i, t, pf, fpar, ipar)
     move_cell(i, code, pf, pi, head, fpar, ipar)
     cnt[L.C_CROSSINGS] += 1
     rescan_after_crossing(i, code, pf, pi, head, ev_t, fpar, ipar)
@@ -300,8 +346,8 @@ def run_events(
             return L.S_BUDGET
 
 
-def new_tables(n, m):
-    """Allocate the engine's per-disk tables for n disks on an m x m grid."""
+def new_tables(n, m, my=None):
+    """Allocate the engine's per-disk tables for n disks on an m x m (or m x my) grid."""
     pf = np.zeros((n, L.PF_COLS))
     pf[:, L.PF_CAND_T] = np.inf
     pf[:, L.PF_CROSS_T] = np.inf
@@ -310,7 +356,7 @@ def new_tables(n, m):
     pi[:, L.PI_CAND_P] = -1
     pi[:, L.PI_CAND_C] = 0
     pi[:, L.PI_CROSS] = -1
-    return pf, np.full(n, -np.inf), pi, np.full(m * m, -1, dtype=np.int64)
+    return pf, np.full(n, -np.inf), pi, np.full(m * (m if my is None else my), -1, dtype=np.int64)
 
 
-__all__ = ["build", "new_tables", "positions_at", "run_events"]
+__all__ = ["build", "new_tables", "positions_at", "run_events", "velocities_at"]

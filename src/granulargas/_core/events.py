@@ -9,47 +9,65 @@ of cells that has just become adjacent needs scanning, the rest of the old predi
 import numba as nb
 
 from granulargas._core import layout as L
-from granulargas._core.collision import INF
+from granulargas._core.collision import INF, reach_time
 from granulargas._core.interactions import pair_predict
 from granulargas._core.walls import wall_predict
 
 
 @nb.njit(cache=True, inline="always")
-def neighbour_cell(cx, cy, dx, dy, m, periodic, box):
-    """Index of cell (cx+dx, cy+dy) and the image shift of its disks; -1 if off the grid."""
+def neighbour_cell(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy):
+    """Index of cell (cx+dx, cy+dy) and the image shift of its disks; -1 if off the grid.
+
+    ``perx``/``pery``: whether each axis is periodic (extents ``boxx``/``boxy``).
+    """
     nx = cx + dx
     ny = cy + dy
     shx = 0.0
     shy = 0.0
-    if periodic:
+    if perx:
         if nx < 0:
-            nx += m
-            shx = -box
-        elif nx >= m:
-            nx -= m
-            shx = box
-        if ny < 0:
-            ny += m
-            shy = -box
-        elif ny >= m:
-            ny -= m
-            shy = box
-    elif nx < 0 or nx >= m or ny < 0 or ny >= m:
+            nx += mx
+            shx = -boxx
+        elif nx >= mx:
+            nx -= mx
+            shx = boxx
+    elif nx < 0 or nx >= mx:
         return -1, 0.0, 0.0
-    return nx + m * ny, shx, shy
+    if pery:
+        if ny < 0:
+            ny += my
+            shy = -boxy
+        elif ny >= my:
+            ny -= my
+            shy = boxy
+    elif ny < 0 or ny >= my:
+        return -1, 0.0, 0.0
+    return nx + mx * ny, shx, shy
 
 
 @nb.njit(cache=True, inline="always")
-def scan_cell(i, c, shx, shy, t, xi, yi, vxi, vyi, pf, pi, head, diam2, best_t, best_p):
-    """Earliest contact of disk i (at time t) with the disks of cell c, seen through a shift."""
+def scan_cell(
+    i, c, shx, shy, t, xi, yi, vxi, vyi, pf, pi, head, diam2, best_t, best_p, grav, gx, gy
+):
+    """Earliest contact of disk i (at time t) with the disks of cell c, seen through a shift.
+
+    ``grav``: each partner is brought to time t on its parabola under gravity (gx, gy), its
+    velocity too; the relative motion is then straight, so the contact time is unchanged.
+    """
     k = head[c]
     while k >= 0:
         if k != i:
             dtk = t - pf[k, L.PF_TLOC]
             vxk = pf[k, L.PF_VX]
             vyk = pf[k, L.PF_VY]
-            dx = xi - (pf[k, L.PF_X] + vxk * dtk + shx)
-            dy = yi - (pf[k, L.PF_Y] + vyk * dtk + shy)
+            if grav:
+                dx = xi - (pf[k, L.PF_X] + (vxk + 0.5 * gx * dtk) * dtk + shx)
+                dy = yi - (pf[k, L.PF_Y] + (vyk + 0.5 * gy * dtk) * dtk + shy)
+                vxk += gx * dtk
+                vyk += gy * dtk
+            else:
+                dx = xi - (pf[k, L.PF_X] + vxk * dtk + shx)
+                dy = yi - (pf[k, L.PF_Y] + vyk * dtk + shy)
             tc = t + pair_predict(dx, dy, vxi - vxk, vyi - vyk, diam2)
             if tc < best_t:
                 best_t = tc
@@ -67,35 +85,47 @@ def _store_candidate(i, best_t, best_p, pf, pi):
 
 @nb.njit(cache=True, inline="always")
 def predict_crossing(i, t, pf, pi, fpar, ipar):
-    """Next time disk i (at its local time t) leaves its cell, and through which face."""
-    m = ipar[L.I_M]
-    periodic = ipar[L.I_GEOM] == L.GEOM_PERIODIC
+    """Next time disk i (at its local time t) leaves its cell, and through which face.
+
+    Straight flights: the face ahead on each axis. Under gravity (``I_GRAV``) a disk may turn
+    round inside the cell, so both faces of each axis are tried, each with the exact root of
+    its quadratic (:func:`~granulargas._core.collision.reach_time`).
+    """
+    mx = ipar[L.I_M]
+    my = ipar[L.I_MY]
+    perx = ipar[L.I_PER_X] == 1
+    pery = ipar[L.I_PER_Y] == 1
     w = fpar[L.F_CELL_W]
     o = fpar[L.F_ORIGIN]
+    wy = fpar[L.F_CELL_WY]
+    oy = fpar[L.F_ORIGIN_Y]
     c = pi[i, L.PI_CELL]
-    cx = c % m
-    cy = c // m
+    cx = c % mx
+    cy = c // mx
+    if ipar[L.I_GRAV] == 1:
+        _predict_crossing_field(i, t, cx, cy, mx, my, perx, pery, w, o, wy, oy, pf, pi, fpar)
+        return
     vx = pf[i, L.PF_VX]
     vy = pf[i, L.PF_VY]
     tx = INF
     cdx = -1
     if vx > 0.0:
-        if periodic or cx + 1 < m:
+        if perx or cx + 1 < mx:
             tx = (o + (cx + 1) * w - pf[i, L.PF_X]) / vx
             cdx = 0
     elif vx < 0.0:
-        if periodic or cx > 0:
+        if perx or cx > 0:
             tx = (o + cx * w - pf[i, L.PF_X]) / vx
             cdx = 1
     ty = INF
     cdy = -1
     if vy > 0.0:
-        if periodic or cy + 1 < m:
-            ty = (o + (cy + 1) * w - pf[i, L.PF_Y]) / vy
+        if pery or cy + 1 < my:
+            ty = (oy + (cy + 1) * wy - pf[i, L.PF_Y]) / vy
             cdy = 2
     elif vy < 0.0:
-        if periodic or cy > 0:
-            ty = (o + cy * w - pf[i, L.PF_Y]) / vy
+        if pery or cy > 0:
+            ty = (oy + cy * wy - pf[i, L.PF_Y]) / vy
             cdy = 3
     if ty < tx:
         tx = ty
@@ -104,6 +134,41 @@ def predict_crossing(i, t, pf, pi, fpar, ipar):
         tx = 0.0  # round-off put the centre a hair past the face: cross now
     pf[i, L.PF_CROSS_T] = t + tx
     pi[i, L.PI_CROSS] = cdx
+
+
+@nb.njit(cache=True)
+def _predict_crossing_field(i, t, cx, cy, mx, my, perx, pery, w, o, wy, oy, pf, pi, fpar):
+    """:func:`predict_crossing` under gravity: the earliest of the four faces' exact roots."""
+    x = pf[i, L.PF_X]
+    y = pf[i, L.PF_Y]
+    vx = pf[i, L.PF_VX]
+    vy = pf[i, L.PF_VY]
+    gx = fpar[L.F_GX]
+    gy = fpar[L.F_GY]
+    best = INF
+    code = -1
+    if perx or cx + 1 < mx:
+        tau = reach_time(o + (cx + 1) * w - x, vx, gx)
+        if tau < best:
+            best = tau
+            code = 0
+    if perx or cx > 0:
+        tau = reach_time(x - (o + cx * w), -vx, -gx)
+        if tau < best:
+            best = tau
+            code = 1
+    if pery or cy + 1 < my:
+        tau = reach_time(oy + (cy + 1) * wy - y, vy, gy)
+        if tau < best:
+            best = tau
+            code = 2
+    if pery or cy > 0:
+        tau = reach_time(y - (oy + cy * wy), -vy, -gy)
+        if tau < best:
+            best = tau
+            code = 3
+    pf[i, L.PF_CROSS_T] = t + best
+    pi[i, L.PI_CROSS] = code
 
 
 @nb.njit(cache=True, inline="always")
@@ -120,9 +185,15 @@ def event_time(i, pf):
 def predict(i, pf, pi, head, ev_t, fpar, ipar):
     """Recompute every part of disk i's next event from scratch (i must be at its local time)."""
     t = pf[i, L.PF_TLOC]
-    m = ipar[L.I_M]
-    periodic = ipar[L.I_GEOM] == L.GEOM_PERIODIC
-    box = fpar[L.F_BOX]
+    mx = ipar[L.I_M]
+    my = ipar[L.I_MY]
+    perx = ipar[L.I_PER_X] == 1
+    pery = ipar[L.I_PER_Y] == 1
+    boxx = fpar[L.F_BOX]
+    boxy = fpar[L.F_BOX_Y]
+    grav = ipar[L.I_GRAV] == 1
+    gx = fpar[L.F_GX]
+    gy = fpar[L.F_GY]
     r = fpar[L.F_RADIUS]
     diam2 = 4.0 * r * r
     xi = pf[i, L.PF_X]
@@ -130,13 +201,13 @@ def predict(i, pf, pi, head, ev_t, fpar, ipar):
     vxi = pf[i, L.PF_VX]
     vyi = pf[i, L.PF_VY]
     c = pi[i, L.PI_CELL]
-    cx = c % m
-    cy = c // m
+    cx = c % mx
+    cy = c // mx
     best_t = INF
     best_p = -1
     for dy in range(-1, 2):
         for dx in range(-1, 2):
-            nc, shx, shy = neighbour_cell(cx, cy, dx, dy, m, periodic, box)
+            nc, shx, shy = neighbour_cell(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
             if nc >= 0:
                 best_t, best_p = scan_cell(
                     i,
@@ -154,6 +225,9 @@ def predict(i, pf, pi, head, ev_t, fpar, ipar):
                     diam2,
                     best_t,
                     best_p,
+                    grav,
+                    gx,
+                    gy,
                 )
     _store_candidate(i, best_t, best_p, pf, pi)
     predict_crossing(i, t, pf, pi, fpar, ipar)
@@ -174,9 +248,15 @@ def rescan_after_crossing(i, code, pf, pi, head, ev_t, fpar, ipar):
         predict(i, pf, pi, head, ev_t, fpar, ipar)
         return
     t = pf[i, L.PF_TLOC]
-    m = ipar[L.I_M]
-    periodic = ipar[L.I_GEOM] == L.GEOM_PERIODIC
-    box = fpar[L.F_BOX]
+    mx = ipar[L.I_M]
+    my = ipar[L.I_MY]
+    perx = ipar[L.I_PER_X] == 1
+    pery = ipar[L.I_PER_Y] == 1
+    boxx = fpar[L.F_BOX]
+    boxy = fpar[L.F_BOX_Y]
+    grav = ipar[L.I_GRAV] == 1
+    gx = fpar[L.F_GX]
+    gy = fpar[L.F_GY]
     r = fpar[L.F_RADIUS]
     diam2 = 4.0 * r * r
     xi = pf[i, L.PF_X]
@@ -184,8 +264,8 @@ def rescan_after_crossing(i, code, pf, pi, head, ev_t, fpar, ipar):
     vxi = pf[i, L.PF_VX]
     vyi = pf[i, L.PF_VY]
     c = pi[i, L.PI_CELL]
-    cx = c % m
-    cy = c // m
+    cx = c % mx
+    cy = c // mx
     best_t = pf[i, L.PF_CAND_T]
     best_p = p
     for s in range(-1, 2):
@@ -197,7 +277,7 @@ def rescan_after_crossing(i, code, pf, pi, head, ev_t, fpar, ipar):
             dx, dy = s, 1
         else:
             dx, dy = s, -1
-        nc, shx, shy = neighbour_cell(cx, cy, dx, dy, m, periodic, box)
+        nc, shx, shy = neighbour_cell(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
         if nc >= 0:
             best_t, best_p = scan_cell(
                 i,
@@ -215,6 +295,9 @@ def rescan_after_crossing(i, code, pf, pi, head, ev_t, fpar, ipar):
                 diam2,
                 best_t,
                 best_p,
+                grav,
+                gx,
+                gy,
             )
     _store_candidate(i, best_t, best_p, pf, pi)
     predict_crossing(i, t, pf, pi, fpar, ipar)
@@ -229,20 +312,24 @@ def predict_all_before(horizon, pf, pi, head, ev_t, fpar, ipar):
     the next heating step (at ``horizon``) will make these stale too, so only events before it
     matter. That allows two savings over calling :func:`predict` N times: each pair is tested
     once (a half shell of neighbour cells), and cell crossings after the horizon are not
-    scheduled at all. Every disk must be at the current local time.
+    scheduled at all. Every disk must be at the current local time. Straight flights only
+    (uniform heating is refused under gravity).
     """
     n = pf.shape[0]
-    m = ipar[L.I_M]
-    periodic = ipar[L.I_GEOM] == L.GEOM_PERIODIC
-    box = fpar[L.F_BOX]
+    mx = ipar[L.I_M]
+    my = ipar[L.I_MY]
+    perx = ipar[L.I_PER_X] == 1
+    pery = ipar[L.I_PER_Y] == 1
+    boxx = fpar[L.F_BOX]
+    boxy = fpar[L.F_BOX_Y]
     r = fpar[L.F_RADIUS]
     diam2 = 4.0 * r * r
     for i in range(n):
         pf[i, L.PF_CAND_T] = INF
         pi[i, L.PI_CAND_P] = -1
-    for c in range(m * m):
-        cx = c % m
-        cy = c // m
+    for c in range(mx * my):
+        cx = c % mx
+        cy = c // mx
         i = head[c]
         while i >= 0:
             t = pf[i, L.PF_TLOC]
@@ -259,7 +346,7 @@ def predict_all_before(horizon, pf, pi, head, ev_t, fpar, ipar):
                 else:
                     dx = 1 if s == 1 else (1 if s == 2 else (0 if s == 3 else -1))
                     dy = 0 if s == 1 else 1
-                    nc, shx, shy = neighbour_cell(cx, cy, dx, dy, m, periodic, box)
+                    nc, shx, shy = neighbour_cell(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
                     if nc < 0:
                         continue
                     k = head[nc]

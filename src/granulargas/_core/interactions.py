@@ -62,6 +62,11 @@ def pair_collide(i, j, t, pf, tlast, fpar, ipar, acc, cnt):
         box = fpar[L.F_BOX]
         dx -= box * round(dx / box)
         dy -= box * round(dy / box)
+    elif ipar[L.I_GEOM] == L.GEOM_BOX:
+        if ipar[L.I_PER_X] == 1:
+            dx -= fpar[L.F_BOX] * round(dx / fpar[L.F_BOX])
+        if ipar[L.I_PER_Y] == 1:
+            dy -= fpar[L.F_BOX_Y] * round(dy / fpar[L.F_BOX_Y])
     dvx = pf[i, L.PF_VX] - pf[j, L.PF_VX]
     dvy = pf[i, L.PF_VY] - pf[j, L.PF_VY]
     nx, ny, gn = contact_normal(dx, dy, dvx, dvy)

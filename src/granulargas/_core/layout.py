@@ -46,7 +46,21 @@ F_HIST_INVW = 13
 F_PROF_DR = 14  # radial-profile bin width
 F_STALL_RATIO = 15
 F_THRESHOLD = 16  # restitution 'threshold': slower normal approaches are elastic; 0 off
-F_COLS = 17
+# -- box, walls per side, gravity (H3: 28-45) --
+F_BOX_Y = 28  # extent along y: the box's H; periodic: L (= F_BOX), circle: R
+F_CELL_WY = 29  # cell height (F_CELL_W is the width)
+F_ORIGIN_Y = 30  # y of the grid's lower edge (F_ORIGIN is its x)
+F_GX = 31  # gravity (acceleration of every disk)
+F_GY = 32
+F_WALL_ETA = 33  # restitution of the 'inelastic' sides
+F_SIDE_SCALE = 34  # 34-37: velocity scale of side s's rule (kick scale, sqrt(T_w))
+F_VIB_AMP = 38  # vibrating sides: amplitude, angular frequency, phase
+F_VIB_OMEGA = 39
+F_VIB_PHASE = 40
+F_BAND_LO = 41  # velocity sampling band along the profile axis (box)
+F_BAND_HI = 42
+F_PROF_INVW = 43  # 1 / profile bin width along the profile axis (box)
+F_COLS = 48
 
 # ipar: integer parameters
 I_GEOM = 0  # 0 periodic, 1 circle
@@ -58,10 +72,33 @@ I_SAMPLING = 5  # 1 while velocity sampling is on
 I_RING = 6  # 1: sample only the ring; 0: every disk
 I_STALL_BLOCK = 7  # events per stall-detection block
 I_TRACE = 8  # 1: record pair and wall events in the trace buffer
-I_COLS = 9
+# -- box, walls per side, gravity (H3: 16-29) --
+I_PER_X = 16  # 1: the x axis is periodic (periodic geometry: both; circle: neither)
+I_PER_Y = 17
+I_MY = 18  # cells along y (I_M: cells along x)
+I_GRAV = 19  # 1: gravity on (parabolic flights)
+I_SIDE = 20  # 20-23: kind of side s (SIDE_*), s = 0 left, 1 right, 2 bottom, 3 top
+I_SIDE_KICK = 24  # kick sides: the kick distribution (1 half-normal, 2 fixed, 3 exponential)
+I_PROF_AXIS = 25  # box profiles along 0 = x, 1 = y
+I_BAND = 26  # 1: velocity sampling only in the band F_BAND_LO < z <= F_BAND_HI (box)
+I_COLS = 32
 
 GEOM_PERIODIC = 0
 GEOM_CIRCLE = 1
+GEOM_BOX = 2
+
+# the sides of the box, in the order of I_SIDE, F_SIDE_SCALE, A_SIDE_INJ, C_SIDE_HITS
+SIDE_LEFT = 0
+SIDE_RIGHT = 1
+SIDE_BOTTOM = 2
+SIDE_TOP = 3
+# side kinds (I_SIDE + s)
+SIDE_PERIODIC = -1
+SIDE_ELASTIC = 0
+SIDE_INELASTIC = 1
+SIDE_THERMAL = 2
+SIDE_KICK = 3
+SIDE_VIBRATING = 4
 
 # acc: running float sums and clocks
 A_TIME = 0  # global simulated time
@@ -79,7 +116,12 @@ A_HEAT_NEXT = 11  # time of the next uniform-heating step
 A_SAMPLE_NEXT = 12  # time of the next sampling instant
 A_BLOCK_T0 = 13  # stall detection: time at the start of the current block
 A_BLOCK_EMA = 14  # stall detection: moving average of block durations
-A_COLS = 15
+# -- box, walls per side, gravity (H3: 20-37) --
+A_GX = 20  # copies of gravity for the helpers that see only acc (integrate_energy)
+A_GY = 21
+A_SIDE_INJ = 22  # 22-25: energy given by side s (negative: taken)
+A_SIDE_IMP = 26  # 26-29: |normal momentum| given by side s (its pressure)
+A_COLS = 40
 
 # cnt: int64 counters
 C_EVENTS = 0  # processed particle events (all kinds, stale ones included)
@@ -93,7 +135,9 @@ C_HEAT_STEPS = 7
 C_SAMPLES = 8  # sampling instants
 C_BLOCK_EVENTS = 9
 C_TRACE = 10  # entries written to the trace buffer
-C_COLS = 11
+# -- box, walls per side, gravity (H3: 15-29) --
+C_SIDE_HITS = 15  # 15-18: hits on side s
+C_COLS = 32
 
 # kernel exit status
 S_TIME = 0  # reached t_stop

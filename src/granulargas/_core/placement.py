@@ -133,3 +133,83 @@ def min_gap(pos, radius, periodic, box):
                     break
             i = nxt[i]
     return best
+
+
+@nb.njit(cache=True)
+def _fits_box(x, y, pos, grid, gx_n, gy_n, gwx, gwy, perx, pery, w, h, diam2):
+    gx = int(x / gwx)
+    gy = int(y / gwy)
+    for dy in range(-2, 3):
+        for dx in range(-2, 3):
+            cx = gx + dx
+            cy = gy + dy
+            if perx:
+                cx %= gx_n
+            elif cx < 0 or cx >= gx_n:
+                continue
+            if pery:
+                cy %= gy_n
+            elif cy < 0 or cy >= gy_n:
+                continue
+            k = grid[cx + gx_n * cy]
+            if k >= 0:
+                ddx = x - pos[k, 0]
+                ddy = y - pos[k, 1]
+                if perx:
+                    ddx -= w * round(ddx / w)
+                if pery:
+                    ddy -= h * round(ddy / h)
+                if ddx * ddx + ddy * ddy < diam2:
+                    return False
+    return True
+
+
+@nb.njit(cache=True)
+def random_sequential_box(n, radius, w, h, perx, pery, max_attempts, rng, pos):
+    """:func:`random_sequential` in the box [0, W] x [0, H]: on a periodic axis anywhere in
+    [0, extent), on an axis with walls within [r, extent - r]; returns how many were placed."""
+    diam2 = (2.0 * radius * (1.0 + 1e-9)) ** 2
+    cw = math.sqrt(2.0) * radius
+    gx_n = max(1, math.ceil(w / cw))
+    gy_n = max(1, math.ceil(h / cw))
+    if perx and gx_n < 5:
+        gx_n = 5
+    if pery and gy_n < 5:
+        gy_n = 5
+    gwx = w / gx_n
+    gwy = h / gy_n
+    grid = np.full(gx_n * gy_n, -1, dtype=np.int64)
+    m = radius * (1.0 + 1e-9)
+    placed = 0
+    attempts = 0
+    while placed < n and attempts < max_attempts:
+        attempts += 1
+        x = rng.random() * w if perx else m + rng.random() * (w - 2.0 * m)
+        y = rng.random() * h if pery else m + rng.random() * (h - 2.0 * m)
+        if _fits_box(x, y, pos, grid, gx_n, gy_n, gwx, gwy, perx, pery, w, h, diam2):
+            pos[placed, 0] = x
+            pos[placed, 1] = y
+            cx = min(int(x / gwx), gx_n - 1)
+            cy = min(int(y / gwy), gy_n - 1)
+            grid[cx + gx_n * cy] = placed
+            placed += 1
+    return placed
+
+
+@nb.njit(cache=True)
+def min_gap_box(pos, radius, w, h, perx, pery):
+    """Smallest surface gap between two disks in the box (all pairs: O(N^2), for checks)."""
+    n = pos.shape[0]
+    best = np.inf
+    for i in range(n):
+        for j in range(i + 1, n):
+            ddx = pos[i, 0] - pos[j, 0]
+            ddy = pos[i, 1] - pos[j, 1]
+            if perx:
+                ddx -= w * round(ddx / w)
+            if pery:
+                ddy -= h * round(ddy / h)
+            d = math.sqrt(ddx * ddx + ddy * ddy) - 2.0 * radius
+            if d < best:
+                best = d
+    return best

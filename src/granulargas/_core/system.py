@@ -105,10 +105,72 @@ def sample(t, pf, buf, hist, moments, prof, fpar, ipar):
     accumulate_rows(buf, count, 0.0, 0.0, hist, fpar[L.F_HIST_LO], fpar[L.F_HIST_INVW], moments)
 
 
+@nb.njit(cache=True)
+def sample_box(t, pf, buf, hist, moments, prof, fpar, ipar):
+    """:func:`sample` in the box: velocities and positions at t on the parabolas, the profile
+    along the axis ``I_PROF_AXIS`` and, with ``I_BAND``, velocities only from the band
+    ``F_BAND_LO < z <= F_BAND_HI`` of that axis.
+
+    ``prof`` (bins, 5) collects per bin of width 1 / ``F_PROF_INVW`` from z = 0: count,
+    sum vx^2, sum vy^2, sum vx, sum vy (c.o.m.-frame velocities).
+    """
+    n = pf.shape[0]
+    gx = fpar[L.F_GX]
+    gy = fpar[L.F_GY]
+    cx = 0.0
+    cy = 0.0
+    for i in range(n):
+        dt = t - pf[i, L.PF_TLOC]
+        vx = pf[i, L.PF_VX] + gx * dt
+        vy = pf[i, L.PF_VY] + gy * dt
+        buf[i, 0] = vx
+        buf[i, 1] = vy
+        cx += vx
+        cy += vy
+    cx /= n
+    cy /= n
+    axis = ipar[L.I_PROF_AXIS]
+    ext = fpar[L.F_BOX] if axis == 0 else fpar[L.F_BOX_Y]
+    per = ipar[L.I_PER_X] == 1 if axis == 0 else ipar[L.I_PER_Y] == 1
+    g = gx if axis == 0 else gy
+    band = ipar[L.I_BAND] == 1
+    lo = fpar[L.F_BAND_LO]
+    hi = fpar[L.F_BAND_HI]
+    nprof = prof.shape[0]
+    inv = fpar[L.F_PROF_INVW]
+    count = 0
+    for i in range(n):
+        vx = buf[i, 0] - cx
+        vy = buf[i, 1] - cy
+        dt = t - pf[i, L.PF_TLOC]
+        if axis == 0:
+            z = pf[i, L.PF_X] + (pf[i, L.PF_VX] + 0.5 * g * dt) * dt
+        else:
+            z = pf[i, L.PF_Y] + (pf[i, L.PF_VY] + 0.5 * g * dt) * dt
+        if per:
+            z -= ext * math.floor(z / ext)
+        if nprof > 0:
+            k = min(max(int(z * inv), 0), nprof - 1)
+            prof[k, 0] += 1.0
+            prof[k, 1] += vx * vx
+            prof[k, 2] += vy * vy
+            prof[k, 3] += vx
+            prof[k, 4] += vy
+        if band and not (lo < z <= hi):
+            continue
+        buf[count, 0] = vx
+        buf[count, 1] = vy
+        count += 1
+    accumulate_rows(buf, count, 0.0, 0.0, hist, fpar[L.F_HIST_LO], fpar[L.F_HIST_INVW], moments)
+
+
 @nb.njit(cache=True, inline="always")
 def sampling_instant(t, pf, buf, hist, moments, prof, fpar, ipar, acc, cnt):
     """A sampling instant at time t: sample, count it, set the clock on."""
-    sample(t, pf, buf, hist, moments, prof, fpar, ipar)
+    if ipar[L.I_GEOM] == L.GEOM_BOX:
+        sample_box(t, pf, buf, hist, moments, prof, fpar, ipar)
+    else:
+        sample(t, pf, buf, hist, moments, prof, fpar, ipar)
     cnt[L.C_SAMPLES] += 1
     acc[L.A_SAMPLE_NEXT] = t + fpar[L.F_SAMPLE_DT]
 

@@ -1,4 +1,4 @@
-"""Locals: the container's wall, its predictor and its executor (DynamO's "locals").
+"""Locals: the container's walls, their predictor and executor (DynamO's "locals").
 
 Today's wall: the circle of radius R (disk centres stay within R - r), specular, with an
 optional inward kick (``I_WALL_KICK``: 0 elastic, 1 half-normal, 2 fixed, 3 exponential), or a
@@ -9,6 +9,20 @@ event, and knows nothing else about walls. A box whose sides are walls of their 
 earliest side and stores which one it is in a per-disk column; :func:`wall_hit` takes the
 side's normal and hands the velocity to that side's rule, of which :func:`wall_rule` is
 today's only one.
+
+The box (``GEOM_BOX``, ``[0, W] x [0, H]``, disk centres within ``[r, W - r] x [r, H - r]``):
+each side s (0 left, 1 right, 2 bottom, 3 top) has its kind in ``ipar[I_SIDE + s]``:
+periodic (-1, no wall: the cell grid wraps), elastic, inelastic (restitution ``F_WALL_ETA``),
+thermal (at ``F_SIDE_SCALE + s`` = sqrt(T_w)), kick (elastic plus an inward kick of the
+distribution ``I_SIDE_KICK`` and scale ``F_SIDE_SCALE + s``), vibrating. The predictor
+:func:`box_wall_time` takes the earliest side, each from the exact root of its quadratic under
+gravity (:func:`~granulargas._core.collision.reach_time`); the executor
+:func:`box_wall_hit` finds the side again as the one whose contact plane the disk is on (no
+per-disk column is needed), puts the centre exactly on that plane (so that round-off never
+lets a disk sink into a wall nor predicts the hit just done again), and applies the side's
+rule. A disk at rest on an elastic or inelastic floor under gravity is hit again at once,
+for ever: that is inelastic collapse at a wall, and the stall check reports it; thermal, kick
+and vibrating floors give it speed and keep it alive.
 """
 
 import math
@@ -16,7 +30,7 @@ import math
 import numba as nb
 
 from granulargas._core import layout as L
-from granulargas._core.collision import INF, wall_contact_time
+from granulargas._core.collision import INF, reach_time, wall_contact_time
 from granulargas._core.heating import wall_kick_speed
 from granulargas._core.state import integrate_energy
 
@@ -28,7 +42,118 @@ def wall_predict(t, x, y, vx, vy, fpar, ipar):
     if ipar[L.I_GEOM] == L.GEOM_CIRCLE:
         rw = fpar[L.F_BOX] - fpar[L.F_RADIUS]
         return t + wall_contact_time(x, y, vx, vy, rw * rw)
+    if ipar[L.I_GEOM] == L.GEOM_BOX:
+        return t + box_wall_time(x, y, vx, vy, fpar, ipar)
     return INF
+
+
+@nb.njit(cache=True, inline="always")
+def side_gap(s, x, y, fpar):
+    """Distance of a centre at (x, y) from side s's contact plane (negative: beyond it)."""
+    r = fpar[L.F_RADIUS]
+    if s == L.SIDE_LEFT:
+        return x - r
+    if s == L.SIDE_RIGHT:
+        return fpar[L.F_BOX] - r - x
+    if s == L.SIDE_BOTTOM:
+        return y - r
+    return fpar[L.F_BOX_Y] - r - y
+
+
+@nb.njit(cache=True, inline="always")
+def side_normal(s):
+    """Outward unit normal of side s."""
+    if s == L.SIDE_LEFT:
+        return -1.0, 0.0
+    if s == L.SIDE_RIGHT:
+        return 1.0, 0.0
+    if s == L.SIDE_BOTTOM:
+        return 0.0, -1.0
+    return 0.0, 1.0
+
+
+@nb.njit(cache=True)
+def box_wall_time(x, y, vx, vy, fpar, ipar):
+    """Time until a disk at (x, y) with velocity (vx, vy) reaches the first wall side of the box
+    (under gravity ``F_GX``, ``F_GY``; 0 without), inf if none lies ahead."""
+    gx = fpar[L.F_GX]
+    gy = fpar[L.F_GY]
+    best = INF
+    for s in range(4):
+        if ipar[L.I_SIDE + s] < 0:
+            continue
+        nx, ny = side_normal(s)
+        tau = reach_time(side_gap(s, x, y, fpar), vx * nx + vy * ny, gx * nx + gy * ny)
+        if tau < best:
+            best = tau
+    return best
+
+
+@nb.njit(cache=True)
+def box_wall_hit(i, t, pf, pi, fpar, ipar, acc, cnt, rng):
+    """Execute disk i's wall hit at time t in the box (i already advanced to t)."""
+    x = pf[i, L.PF_X]
+    y = pf[i, L.PF_Y]
+    s = -1
+    best = INF
+    for k in range(4):
+        if ipar[L.I_SIDE + k] < 0:
+            continue
+        d = side_gap(k, x, y, fpar)
+        if d < best:
+            best = d
+            s = k
+    if s < 0:
+        return
+    r = fpar[L.F_RADIUS]
+    # on the contact plane exactly: the next prediction starts from a gap of 0
+    if s == L.SIDE_LEFT:
+        pf[i, L.PF_X] = r
+    elif s == L.SIDE_RIGHT:
+        pf[i, L.PF_X] = fpar[L.F_BOX] - r
+    elif s == L.SIDE_BOTTOM:
+        pf[i, L.PF_Y] = r
+    else:
+        pf[i, L.PF_Y] = fpar[L.F_BOX_Y] - r
+    nx, ny = side_normal(s)
+    vx = pf[i, L.PF_VX]
+    vy = pf[i, L.PF_VY]
+    vn = vx * nx + vy * ny
+    an = fpar[L.F_GX] * nx + fpar[L.F_GY] * ny
+    # moving into the wall, or at rest on it and pushed into it by gravity
+    if not (vn > 0.0 or (vn == 0.0 and an > 0.0)):
+        return
+    integrate_energy(acc, t, pf.shape[0])
+    kind = ipar[L.I_SIDE + s]
+    scale = fpar[L.F_SIDE_SCALE + s]
+    if kind == L.SIDE_INELASTIC:
+        dvn = -(1.0 + fpar[L.F_WALL_ETA]) * vn
+        nvx = vx + dvn * nx
+        nvy = vy + dvn * ny
+    elif kind == L.SIDE_THERMAL:
+        nvx, nvy, dvn = wall_rule(vx, vy, nx, ny, vn, 4, scale, rng)
+    elif kind == L.SIDE_KICK:
+        nvx, nvy, dvn = wall_rule(vx, vy, nx, ny, vn, ipar[L.I_SIDE_KICK], scale, rng)
+    else:
+        nvx, nvy, dvn = wall_rule(vx, vy, nx, ny, vn, 0, 0.0, rng)
+    de = 0.5 * (nvx * nvx + nvy * nvy - vx * vx - vy * vy)
+    acc[L.A_KE] += de
+    if kind == L.SIDE_INELASTIC:
+        acc[L.A_DISSIPATED] -= de
+    else:
+        acc[L.A_INJECTED] += de
+    acc[L.A_PX] += nvx - vx
+    acc[L.A_PY] += nvy - vy
+    acc[L.A_WALL_IMPULSE] -= dvn
+    acc[L.A_SIDE_INJ + s] += de
+    acc[L.A_SIDE_IMP + s] -= dvn
+    pf[i, L.PF_VX] = nvx
+    pf[i, L.PF_VY] = nvy
+    pi[i, L.PI_COUNT] += 1
+    cnt[L.C_WALL] += 1
+    cnt[L.C_SIDE_HITS + s] += 1
+    if kind == L.SIDE_THERMAL or kind == L.SIDE_KICK:
+        cnt[L.C_KICKS] += 1
 
 
 @nb.njit(cache=True, inline="always")
@@ -56,8 +181,12 @@ def wall_rule(vx, vy, nx, ny, vn, kind, scale, rng):
 def wall_hit(i, t, pf, pi, fpar, ipar, acc, cnt, rng):
     """Execute disk i's wall hit at time t (i already advanced to t).
 
-    A disk found moving inward (round-off at a grazing hit) is left as it is.
+    A disk found moving inward (round-off at a grazing hit) is left as it is. The box has its
+    own executor, :func:`box_wall_hit`.
     """
+    if ipar[L.I_GEOM] == L.GEOM_BOX:
+        box_wall_hit(i, t, pf, pi, fpar, ipar, acc, cnt, rng)
+        return
     x = pf[i, L.PF_X]
     y = pf[i, L.PF_Y]
     inv = 1.0 / math.sqrt(x * x + y * y)

@@ -30,8 +30,87 @@ __all__ = ["KINDS", "Param", "declared", "markdown_table", "param", "params_of"]
 #:
 #: ``int`` and ``float`` (with a range), ``choice`` (one of ``choices``), ``pair`` (two floats,
 #: written ``"A,B"`` on the command line or ``[A, B]`` in TOML), ``auto_float`` (the word
-#: ``"auto"`` or a float in the range).
-KINDS = ("int", "float", "choice", "pair", "auto_float")
+#: ``"auto"`` or a float in the range), ``walls`` (a kind from ``choices`` for each side of a
+#: box: ``"x=periodic,bottom=thermal,top=elastic"`` on the command line, a table
+#: ``{x = "periodic", bottom = "thermal"}`` in TOML; held as the canonical text, see
+#: :func:`canonical_walls`).
+KINDS = ("int", "float", "choice", "pair", "auto_float", "walls")
+
+#: The keys of a ``walls`` value: the two sides of an axis together (x: left and right,
+#: y: bottom and top) or one side.
+WALL_KEYS = {"x": ("left", "right"), "y": ("bottom", "top")}
+WALL_SIDES = ("left", "right", "bottom", "top")
+
+
+def canonical_walls(name: str, value, kinds: tuple) -> str:
+    """The canonical text of a ``walls`` value, every side given (missing sides: elastic).
+
+    ``value`` is a mapping or its text ``"key=kind,key=kind"``; keys are ``x``/``y`` (both
+    sides of the axis) or ``left``/``right``/``bottom``/``top``. ``periodic`` is a property of
+    an axis, so it is given with ``x`` or ``y`` only. The result names an axis whose two sides
+    are alike once (``x=periodic``) and each side otherwise, in the order x, y.
+
+    Raises
+    ------
+    ParameterError
+        Naming the parameter, for an unknown key or kind, a side given twice, or a lone
+        periodic side.
+    """
+    allowed = f"keys x, y, left, right, bottom, top with kinds {', '.join(kinds)}"
+    if isinstance(value, str):
+        items = []
+        for part in value.replace(";", ",").split(","):
+            part = part.strip()
+            if not part:
+                continue
+            key, sep, kind = part.partition("=")
+            if not sep:
+                raise ParameterError(f"{name} must be {allowed} (key=kind,...), got {value!r}")
+            items.append((key.strip(), kind.strip().strip('"').strip("'")))
+    elif isinstance(value, Mapping):
+        items = [(str(k), v) for k, v in value.items()]
+    else:
+        raise ParameterError(f"{name} must be {allowed}, got {value!r}")
+    sides: dict[str, str] = {}
+    for key, kind in items:
+        if not isinstance(kind, str) or kind not in kinds:
+            raise ParameterError(
+                f"{name}: side kind must be one of {', '.join(kinds)}, got {kind!r}"
+            )
+        targets: tuple[str, ...]
+        if key in WALL_KEYS:
+            targets = WALL_KEYS[key]
+        elif key in WALL_SIDES:
+            if kind == "periodic":
+                raise ParameterError(
+                    f"{name}: periodic is a pair of sides, give it with x or y, got {key}=periodic"
+                )
+            targets = (key,)
+        else:
+            raise ParameterError(f"{name}: unknown side {key!r} ({allowed})")
+        for side in targets:
+            if side in sides:
+                raise ParameterError(f"{name}: side {side} given twice in {value!r}")
+            sides[side] = kind
+    parts = []
+    for axis, (a, b) in WALL_KEYS.items():
+        ka, kb = sides.get(a, "elastic"), sides.get(b, "elastic")
+        if ka == kb == "periodic":
+            parts.append(f"{axis}=periodic")
+        else:
+            parts += [f"{a}={ka}", f"{b}={kb}"]
+    return ",".join(parts)
+
+
+def walls_sides(text: str) -> dict[str, str]:
+    """The kind of each side, ``{"left": ..., "right": ..., "bottom": ..., "top": ...}``, of a
+    canonical ``walls`` text."""
+    out = {}
+    for part in text.split(","):
+        key, _, kind = part.partition("=")
+        for side in WALL_KEYS.get(key, (key,)):
+            out[side] = kind
+    return out
 
 
 def _num(x: float | None) -> str:
@@ -85,8 +164,8 @@ class Param:
     def __post_init__(self):
         if self.kind not in KINDS:
             raise TypeError(f"parameter {self.name}: kind must be one of {KINDS}")
-        if (self.kind == "choice") != bool(self.choices):
-            raise TypeError(f"parameter {self.name}: choices go with kind='choice' only")
+        if (self.kind in ("choice", "walls")) != bool(self.choices):
+            raise TypeError(f"parameter {self.name}: choices go with kind='choice' or 'walls'")
 
     # -- text ---------------------------------------------------------------------------------
     @property
@@ -98,6 +177,12 @@ class Param:
         """The allowed values in words, as the error messages and the docs give them."""
         if self.kind == "choice":
             return "one of " + ", ".join(repr(c) for c in self.choices)
+        if self.kind == "walls":
+            return (
+                "side=kind pairs (sides x, y, left, right, bottom, top; kinds "
+                + ", ".join(self.choices)
+                + ")"
+            )
         left = "(" if self.lo_open else "["
         right = ")" if self.hi_open else "]"
         lo, hi = self.lo, self.hi
@@ -181,6 +266,8 @@ class Param:
             return value
         if self.kind == "auto_float":
             return "auto" if value == "auto" else self._number(value, False)
+        if self.kind == "walls":
+            return canonical_walls(self.name, value, self.choices)
         # pair
         if isinstance(value, str) or not hasattr(value, "__len__") or len(value) != 2:
             raise self._fail(value)
@@ -195,7 +282,7 @@ class Param:
         if not isinstance(value, str):
             return tuple(value) if self.kind == "pair" and isinstance(value, list) else value
         text = value.strip()
-        if self.kind == "choice":
+        if self.kind in ("choice", "walls"):
             return text
         if self.kind == "auto_float" and text == "auto":
             return "auto"
@@ -240,6 +327,7 @@ _DOC_TYPES = {
     "float": "float",
     "pair": "tuple of float",
     "auto_float": "'auto' or float",
+    "walls": "str or dict",
 }
 
 

@@ -14,8 +14,13 @@ import numpy as np
 
 from granulargas._core import engine as _eng
 from granulargas._core import layout as L
-from granulargas._core.placement import min_gap, random_sequential
-from granulargas.api.params import WALL_KICK_CODES, SimulationParams
+from granulargas._core.placement import (
+    min_gap,
+    min_gap_box,
+    random_sequential,
+    random_sequential_box,
+)
+from granulargas.api.params import SIDE_CODES, SIDES, WALL_KICK_CODES, SimulationParams
 from granulargas.errors import InfeasibleRunError, ParameterError, StallError
 
 
@@ -33,19 +38,43 @@ def _grid(params: SimulationParams) -> tuple[int, float, float]:
     """Cells per side, cell width and grid origin for the geometry."""
     r = params.radius
     if params.geometry == "periodic":
-        side, origin = params.box, 0.0
+        side, origin = params.length, 0.0
     else:
-        side, origin = 2.0 * params.box, -params.box
+        side, origin = 2.0 * params.length, -params.length
     m = int(side / (2.0 * r * (1.0 + 1e-9)))
     # At low density cells of one diameter are mostly empty and crossings dominate; cap the
     # number of cells near 2 N (the benchmark's optimum), which keeps scans short as well.
     m = max(1, min(m, int(math.sqrt(2.0 * params.n)) + 1))
     if params.geometry == "periodic" and m < 3:
         raise ParameterError(
-            f"periodic box too small for its cell list: L = {params.box:.3g} r, need L >= 6 r; "
+            f"periodic box too small for its cell list: L = {params.length:.3g} r, need L >= 6 r; "
             f"increase n (now {params.n}) or decrease phi (now {params.phi})"
         )
     return m, side / m, origin
+
+
+def _grid_box(params: SimulationParams) -> tuple[int, int, float, float]:
+    """Cells along x and y and their width and height for the box (origin at its corner).
+
+    Cells are at least one diameter wide each way, no more than about 2 N in all (as
+    :func:`_grid`), and at least 3 along a periodic axis (the neighbour scan must not see a
+    cell twice through the wrap).
+    """
+    r, n = params.radius, params.n
+    w, h = params.length, params.height
+    mx = max(1, int(w / (2.0 * r * (1.0 + 1e-9))))
+    my = max(1, int(h / (2.0 * r * (1.0 + 1e-9))))
+    cap = 2.0 * n + 1.0
+    if mx * my > cap:
+        f = math.sqrt(cap / (mx * my))
+        mx = max(1, int(mx * f))
+        my = max(1, int(my * f))
+    sides = params.sides
+    if sides["left"] == "periodic":
+        mx = max(mx, 3)
+    if sides["bottom"] == "periodic":
+        my = max(my, 3)
+    return mx, my, w / mx, h / my
 
 
 MELT_COLLISIONS_PER_DISK = 20
@@ -61,16 +90,35 @@ def place_disks(params: SimulationParams, rng: np.random.Generator) -> np.ndarra
     periodic = params.geometry == "periodic"
     r = params.radius
     pos = np.zeros((params.n, 2))
-    placed = random_sequential(params.n, r, periodic, params.box, 200 * params.n + 10_000, rng, pos)
+    attempts = 200 * params.n + 10_000
+    if params.geometry == "box":
+        perx, pery = (params.sides[s] == "periodic" for s in ("left", "bottom"))
+        w, h = params.length, params.height
+        placed = random_sequential_box(params.n, r, w, h, perx, pery, attempts, rng, pos)
+    else:
+        placed = random_sequential(params.n, r, periodic, params.length, attempts, rng, pos)
     if placed == params.n:
         return pos
-    lattice = _lattice(params, rng)
+    lattice = _lattice_box(params, rng) if params.geometry == "box" else _lattice(params, rng)
     if lattice is None:
         raise InfeasibleRunError(
             f"phi={params.phi} cannot be placed for n={params.n} in the {params.geometry} "
             "geometry (random placement and the lattice fallback both failed); use a smaller phi"
         )
     melt = params.replace(eta=1.0, heating="none", tc=0.0, temperature=1.0)
+    if params.geometry == "box":
+        # melt in a box of the same shape, without gravity, between elastic walls
+        walls = {s: "elastic" if k != "periodic" else "periodic" for s, k in params.sides.items()}
+        melt = melt.replace(
+            gravity=(0.0, 0.0),
+            walls=",".join(f"{s}={k}" for s, k in walls.items() if k != "periodic")
+            + "".join(
+                f",{a}=periodic"
+                for a, s in (("x", "left"), ("y", "bottom"))
+                if walls[s] == "periodic"
+            ),
+            band=None,
+        )
     engine = Engine.create(melt, rng, positions=lattice)
     engine.run_until(collision_target=MELT_COLLISIONS_PER_DISK * params.n // 2)
     return engine.positions()
@@ -79,7 +127,7 @@ def place_disks(params: SimulationParams, rng: np.random.Generator) -> np.ndarra
 def _lattice(params: SimulationParams, rng: np.random.Generator) -> np.ndarray | None:
     """A jittered triangular lattice with the largest spacing that still holds n disks."""
     periodic = params.geometry == "periodic"
-    r, box, n = params.radius, params.box, params.n
+    r, box, n = params.radius, params.length, params.n
 
     def sites(a: float) -> np.ndarray:
         if periodic:
@@ -124,6 +172,40 @@ def _lattice(params: SimulationParams, rng: np.random.Generator) -> np.ndarray |
             trial %= box
         pts = trial
     if min_gap(pts, r, periodic, box) <= 0:
+        return None
+    return pts
+
+
+def _lattice_box(params: SimulationParams, rng: np.random.Generator) -> np.ndarray | None:
+    """A jittered square lattice with the largest spacing that still holds n disks in the box."""
+    r, n = params.radius, params.n
+    w, h = params.length, params.height
+    perx, pery = (params.sides[s] == "periodic" for s in ("left", "bottom"))
+
+    def sites(a: float) -> np.ndarray:
+        # along a periodic axis: extent / a sites at spacing >= a; between walls: the
+        # centres' range [r, extent - r] holds floor(range / a) + 1
+        nx = int(w / a) if perx else int((w - 2 * r) / a) + 1
+        ny = int(h / a) if pery else int((h - 2 * r) / a) + 1
+        if nx < 1 or ny < 1:
+            return np.zeros((0, 2))
+        xs = (np.arange(nx) + 0.5) * (w / nx) if perx else r + np.arange(nx) * a
+        ys = (np.arange(ny) + 0.5) * (h / ny) if pery else r + np.arange(ny) * a
+        gx, gy = np.meshgrid(xs, ys)
+        return np.column_stack((gx.ravel(), gy.ravel()))
+
+    lo, hi = 2 * r * (1 + 1e-7), max(w, h)
+    if len(sites(lo)) < n:
+        return None
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if len(sites(mid)) >= n:
+            lo = mid
+        else:
+            hi = mid
+    pts = sites(lo)
+    pts = pts[rng.permutation(len(pts))[:n]]
+    if min_gap_box(pts, r, w, h, perx, pery) <= 0:
         return None
     return pts
 
@@ -215,13 +297,18 @@ class Engine:
     ) -> Engine:
         """A new engine with random (or given) positions and a Maxwellian at ``temperature``."""
         n = params.n
-        m, w, origin = _grid(params)
+        if params.geometry == "box":
+            m, my, w, wy = _grid_box(params)
+            origin = origin_y = 0.0
+        else:
+            m, w, origin = _grid(params)
+            my, wy, origin_y = m, w, origin
         if positions is None:
             positions = place_disks(params, rng)
             # Number the disks along the cell grid (row by row, serpentine) so that neighbours
             # in space are neighbours in memory: the neighbour scans then hit the cache.
             cx = ((positions[:, 0] - origin) / w).astype(np.int64)
-            cy = ((positions[:, 1] - origin) / w).astype(np.int64)
+            cy = ((positions[:, 1] - origin_y) / wy).astype(np.int64)
             cx = np.where(cy % 2 == 1, m - 1 - cx, cx)
             positions = positions[np.lexsort((cx, cy))]
         else:
@@ -235,7 +322,7 @@ class Engine:
             velocities = np.array(velocities, dtype=np.float64)
             if velocities.shape != (n, 2):
                 raise ParameterError(f"velocities must have shape ({n}, 2), got {velocities.shape}")
-        pf, tlast, pi, head = _eng.new_tables(n, m)
+        pf, tlast, pi, head = _eng.new_tables(n, m, my)
         pf[:, L.PF_X : L.PF_Y + 1] = positions
         pf[:, L.PF_VX : L.PF_VY + 1] = velocities
         arrays = dict(
@@ -259,7 +346,7 @@ class Engine:
         )
         fp, ip = arrays["fpar"], arrays["ipar"]
         p = params
-        fp[L.F_BOX] = p.box
+        fp[L.F_BOX] = p.length
         fp[L.F_RADIUS] = p.radius
         fp[L.F_CELL_W] = w
         fp[L.F_ORIGIN] = origin
@@ -277,11 +364,20 @@ class Engine:
         fp[L.F_RING_IN2] = p.ring[0] ** 2
         fp[L.F_RING_OUT2] = p.ring[1] ** 2
         fp[L.F_HIST_INVW] = 1.0
-        fp[L.F_PROF_DR] = p.box / p.profile_bins
+        fp[L.F_PROF_DR] = p.length / p.profile_bins
         fp[L.F_STALL_RATIO] = p.stall_ratio
         fp[L.F_SAMPLE_DT] = np.inf
-        ip[L.I_GEOM] = L.GEOM_PERIODIC if p.geometry == "periodic" else L.GEOM_CIRCLE
+        ip[L.I_GEOM] = {"periodic": L.GEOM_PERIODIC, "circle": L.GEOM_CIRCLE, "box": L.GEOM_BOX}[
+            p.geometry
+        ]
         ip[L.I_M] = m
+        ip[L.I_MY] = my
+        fp[L.F_BOX_Y] = p.height
+        fp[L.F_CELL_WY] = wy
+        fp[L.F_ORIGIN_Y] = origin_y
+        ip[L.I_PER_X] = ip[L.I_PER_Y] = 1 if p.geometry == "periodic" else 0
+        if p.geometry == "box":
+            _box_tables(p, fp, ip, arrays["acc"])
         if p.heating == "uniform":
             ip[L.I_HEAT] = 1 if p.fraction >= 1.0 else 2
             ip[L.I_HEAT_K] = n if p.fraction >= 1.0 else p.heated_per_step
@@ -382,15 +478,17 @@ class Engine:
                 return status
 
     def reset_energy_sums(self) -> None:
-        """Restart the measurement window: energy integral, virial and wall impulse."""
+        """Restart the measurement window: energy integral, virial and wall impulses."""
         acc = self.acc
-        acc[L.A_KE] = 0.5 * float(np.sum(self.vel**2))
-        acc[L.A_PX], acc[L.A_PY] = self.vel.sum(axis=0)
+        vel = self.velocities()
+        acc[L.A_KE] = 0.5 * float(np.sum(vel**2))
+        acc[L.A_PX], acc[L.A_PY] = vel.sum(axis=0)
         acc[L.A_KE_INT] = 0.0
         acc[L.A_T_KE] = acc[L.A_TIME]
         acc[L.A_MEAS_T0] = acc[L.A_TIME]
         acc[L.A_VIRIAL] = 0.0
         acc[L.A_WALL_IMPULSE] = 0.0
+        acc[L.A_SIDE_IMP : L.A_SIDE_IMP + 4] = 0.0
 
     # -- observables -------------------------------------------------------------------------
     @property
@@ -410,8 +508,26 @@ class Engine:
         _eng.positions_at(self.pf, self.time, self.fpar, self.ipar, out)
         return out
 
+    def velocities(self) -> np.ndarray:
+        """Velocities of all disks at the current time (under gravity they change in flight;
+        :attr:`vel` holds each at its disk's local time)."""
+        if self.ipar[L.I_GRAV] == 0:
+            return self.vel.copy()
+        out = np.empty_like(self.vel)
+        _eng.velocities_at(self.pf, self.time, self.fpar, out)
+        return out
+
+    def potential_energy(self) -> float:
+        """Potential energy in the field, -sum g . r (positions now; 0 without gravity)."""
+        gx, gy = float(self.fpar[L.F_GX]), float(self.fpar[L.F_GY])
+        if gx == 0.0 and gy == 0.0:
+            return 0.0
+        pos = self.positions()
+        return -float(gx * pos[:, 0].sum() + gy * pos[:, 1].sum())
+
     def kinetic_energy(self, com_frame: bool = True) -> float:
-        v = self.vel - self.vel.mean(axis=0) if com_frame else self.vel
+        vel = self.velocities()
+        v = vel - vel.mean(axis=0) if com_frame else vel
         return 0.5 * float(np.sum(v**2))
 
     def temperature(self) -> float:
@@ -431,12 +547,23 @@ class Engine:
 
     def min_gap(self) -> float:
         """Smallest surface gap between two disks now (negative means overlap)."""
+        if self.params.geometry == "box":
+            return float(
+                min_gap_box(
+                    self.positions(),
+                    self.params.radius,
+                    self.params.length,
+                    self.params.height,
+                    bool(self.ipar[L.I_PER_X]),
+                    bool(self.ipar[L.I_PER_Y]),
+                )
+            )
         return float(
             min_gap(
                 self.positions(),
                 self.params.radius,
                 self.params.geometry == "periodic",
-                self.params.box,
+                self.params.length,
             )
         )
 
@@ -489,18 +616,62 @@ class Engine:
         self.fpar[L.F_SAMPLE_DT] = sample_dt
         if self.params.geometry == "circle":
             self.prof = np.zeros((self.params.profile_bins, 2))
+        elif self.params.geometry == "box":
+            self.prof = np.zeros((self.params.profile_bins, 5))
         self.ipar[L.I_SAMPLING] = 1
         self.acc[L.A_SAMPLE_NEXT] = self.time + sample_dt if first is None else first
 
 
+def _box_tables(p: SimulationParams, fp: np.ndarray, ip: np.ndarray, acc: np.ndarray) -> None:
+    """The box's sides, gravity, profile axis and band in the kernel's parameter tables."""
+    sides = p.sides
+    ip[L.I_PER_X] = 1 if sides["left"] == "periodic" else 0
+    ip[L.I_PER_Y] = 1 if sides["bottom"] == "periodic" else 0
+    ip[L.I_SIDE_KICK] = WALL_KICK_CODES.get(p.wall_kick, 1)
+    for k, name in enumerate(SIDES):
+        kind = sides[name]
+        ip[L.I_SIDE + k] = SIDE_CODES[kind]
+        fp[L.F_SIDE_SCALE + k] = math.sqrt(p.wall_temperature) if kind == "thermal" else p.kick
+    fp[L.F_WALL_ETA] = p.wall_eta
+    gx, gy = p.gravity
+    fp[L.F_GX], fp[L.F_GY] = gx, gy
+    acc[L.A_GX], acc[L.A_GY] = gx, gy
+    ip[L.I_GRAV] = 1 if (gx != 0.0 or gy != 0.0) else 0
+    ip[L.I_PROF_AXIS] = 0 if p.axis == "x" else 1
+    extent = p.length if p.axis == "x" else p.height
+    fp[L.F_PROF_INVW] = p.profile_bins / extent
+    if p.band is not None:
+        ip[L.I_BAND] = 1
+        fp[L.F_BAND_LO], fp[L.F_BAND_HI] = p.band
+
+
 def _check_inside(params: SimulationParams, positions: np.ndarray) -> None:
+    if params.geometry == "box":
+        sides = params.sides
+        r, w, h = params.radius, params.length, params.height
+        for axis, extent, side in ((0, w, "left"), (1, h, "bottom")):
+            z = positions[:, axis]
+            if sides[side] == "periodic":
+                ok = np.all((z >= 0) & (z < extent))
+                where = f"[0, {extent:.6g})"
+            else:
+                ok = np.all((z >= r) & (z <= extent - r))
+                where = f"[r, {extent - r:.6g}]"
+            if not ok:
+                raise ParameterError(f"positions: {'xy'[axis]} must lie in {where}")
+        gap = min_gap_box(
+            positions, r, w, h, sides["left"] == "periodic", sides["bottom"] == "periodic"
+        )
+        if gap < -1e-9 * r:
+            raise ParameterError(f"positions: disks overlap (smallest gap {gap:.3g})")
+        return
     if params.geometry == "circle":
         rmax = float(np.max(np.hypot(positions[:, 0], positions[:, 1])))
-        if rmax > params.box - params.radius:
+        if rmax > params.length - params.radius:
             raise ParameterError(f"positions: a disk centre lies at r = {rmax:.6g} > R - r")
-    elif np.any(positions < 0) or np.any(positions >= params.box):
-        raise ParameterError(f"positions must lie in [0, L) with L = {params.box:.6g}")
-    gap = min_gap(positions, params.radius, params.geometry == "periodic", params.box)
+    elif np.any(positions < 0) or np.any(positions >= params.length):
+        raise ParameterError(f"positions must lie in [0, L) with L = {params.length:.6g}")
+    gap = min_gap(positions, params.radius, params.geometry == "periodic", params.length)
     if gap < -1e-9 * params.radius:  # contacts to round-off are fine, overlaps are not
         raise ParameterError(f"positions: disks overlap (smallest gap {gap:.3g})")
 
@@ -521,4 +692,11 @@ def warm_up_compiler() -> float:
         e.start_sampling(5.0, 10, 0.1)
         e.advance(collision_target=5, event_budget=1000)
         e.positions()
+    p = SimulationParams(
+        n=16, geometry="box", box=(12.0, 12.0), walls="x=periodic,bottom=thermal", gravity=(0, -1)
+    )
+    e = Engine.create(p, np.random.default_rng(0))
+    e.start_sampling(5.0, 10, 0.1)
+    e.advance(collision_target=5, event_budget=1000)
+    e.positions()
     return time.perf_counter() - start

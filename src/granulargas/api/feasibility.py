@@ -58,7 +58,7 @@ def simulation_memory(params) -> int:
     sqrt(2) r (``_core.placement``) while only the positions exist.
     """
     n, r = params.n, params.radius
-    side = params.box if params.geometry == "periodic" else 2.0 * params.box
+    side = params.length if params.geometry == "periodic" else 2.0 * params.length
     cells = min(int(side / (2.0 * r)), int(math.sqrt(2.0 * n)) + 1) ** 2
     running = (
         n * (ENGINE_BYTES_PER_DISK + STATE_BYTES_PER_DISK)

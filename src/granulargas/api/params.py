@@ -7,15 +7,24 @@ import math
 from dataclasses import dataclass
 from typing import ClassVar
 
-from granulargas.api.declare import Param, check_fields, declared, param
+from granulargas.api.declare import Param, check_fields, declared, param, walls_sides
 from granulargas.errors import ParameterError
 
-GEOMETRIES = ("periodic", "circle")
+GEOMETRIES = ("periodic", "circle", "box")
 HEATINGS = ("none", "uniform", "boundary")
 WALL_KICKS = ("halfnormal", "fixed", "exponential", "thermal")
 #: The engine's code of each wall rule (``_core.layout.I_WALL_KICK``; 0 is the elastic wall).
 WALL_KICK_CODES = {"halfnormal": 1, "fixed": 2, "exponential": 3, "thermal": 4}
 RESTITUTIONS = ("constant", "threshold")
+#: The kinds of a side of the box (``walls``); "periodic" only as a pair (``x`` or ``y``).
+SIDE_KINDS = ("periodic", "elastic", "inelastic", "thermal", "kick")
+#: The engine's code of each side kind (``_core.layout.SIDE_*``).
+SIDE_CODES = {"periodic": -1, "elastic": 0, "inelastic": 1, "thermal": 2, "kick": 3, "vibrating": 4}
+#: The sides of the box in the engine's order (``_core.layout.SIDE_LEFT`` ...).
+SIDES = ("left", "right", "bottom", "top")
+#: Side kinds that give the gas energy (a box with one is driven, like heating != 'none').
+DRIVING_SIDES = ("thermal", "kick", "vibrating")
+PROFILE_AXES = ("auto", "x", "y")
 #: Largest area fraction accepted at all (hexagonal close packing is pi / sqrt(12) = 0.9069).
 PHI_MAX = 0.85
 #: The ways to give the length of the sampling phase; at most one may be given.
@@ -58,7 +67,8 @@ class SimulationParams:
     geometry: str = param(
         "periodic",
         "choice",
-        "Periodic square box, or circle of radius box_radius.",
+        "Periodic square box, circle of radius box_radius, or a W x H box whose sides are "
+        "chosen one by one (walls).",
         choices=GEOMETRIES,
     )
     heating: str = param(
@@ -87,7 +97,7 @@ class SimulationParams:
         hi=1e100,
         lo_open=True,
         unit="velocity",
-        applies={"heating": ("uniform", "boundary")},
+        applies={"kicked": (True,)},
     )
     fraction: float = param(
         1.0,
@@ -106,19 +116,20 @@ class SimulationParams:
         "inward kick |N(0, kick^2)|, exactly kick, or exponential of mean "
         "kick; or 'thermal': the outgoing velocity drawn afresh at "
         "wall_temperature (normal speed from the flux-weighted Maxwellian, "
-        "tangential N(0, T_w)).",
+        "tangential N(0, T_w)); also the kick of the box's kick sides.",
         choices=WALL_KICKS,
-        applies={"heating": ("boundary",)},
+        applies={"kick_wall": (True,)},
     )
     wall_temperature: float = param(
         1.0,
         "float",
-        "Temperature T_w of the thermal wall (wall_kick='thermal').",
+        "Temperature T_w of the thermal wall (wall_kick='thermal'), and of every thermal "
+        "side of the box.",
         lo=0.0,
         hi=1e200,
         lo_open=True,
         unit="energy",
-        applies={"wall_kick": ("thermal",)},
+        applies={"thermal_wall": (True,)},
     )
     ring: tuple = param(
         (0.4, 0.6),
@@ -137,6 +148,60 @@ class SimulationParams:
         lo_open=True,
         unit="length",
         applies={"geometry": ("circle",)},
+    )
+    box: tuple | None = param(
+        None,
+        "pair",
+        "Box sides W,H in disk radii (geometry='box'); phi then follows from n and is not given.",
+        lo=0.0,
+        lo_open=True,
+        none_means="a square of the area n pi r^2 / phi",
+        unit="length",
+        applies={"geometry": ("box",)},
+    )
+    walls: str | None = param(
+        None,
+        "walls",
+        "Kind of each side of the box: x/y for both sides of an axis (periodic only so), "
+        "left/right/bottom/top for one; sides left out are elastic. thermal sides are at "
+        "wall_temperature, inelastic ones have restitution wall_eta, kick sides kick as "
+        "wall_kick and kick say.",
+        choices=SIDE_KINDS,
+        none_means="elastic on every side",
+        applies={"geometry": ("box",)},
+    )
+    gravity: tuple = param(
+        (0.0, 0.0),
+        "pair",
+        "Gravity GX,GY: the acceleration of every disk (geometry='box').",
+        unit="length/time^2",
+        applies={"geometry": ("box",)},
+    )
+    wall_eta: float = param(
+        0.9,
+        "float",
+        "Normal restitution of the box's inelastic sides.",
+        lo=0.0,
+        hi=1.0,
+        applies={"inelastic_wall": (True,)},
+    )
+    profile_axis: str = param(
+        "auto",
+        "choice",
+        "Axis of the box's profiles (number density, temperatures per bin) and of band: "
+        "'auto' is the axis gravity mostly points along, y without gravity.",
+        choices=PROFILE_AXES,
+        applies={"geometry": ("box",)},
+    )
+    band: tuple | None = param(
+        None,
+        "pair",
+        "Band Z0,Z1 of the profile axis (coordinates from the box's lower-left corner) in "
+        "which the box's velocities are sampled, Z0 < z <= Z1.",
+        lo=0.0,
+        none_means="every disk",
+        unit="length",
+        applies={"geometry": ("box",)},
     )
     temperature: float = param(
         1.0,
@@ -246,9 +311,10 @@ class SimulationParams:
     profile_bins: int = param(
         20,
         "int",
-        "Radial bins of the area-fraction and temperature profiles.",
+        "Bins of the area-fraction and temperature profiles: radial (circle), along "
+        "profile_axis (box).",
         lo=1,
-        applies={"geometry": ("circle",)},
+        applies={"geometry": ("circle", "box")},
     )
     snapshots: int = param(
         1,
@@ -268,6 +334,8 @@ class SimulationParams:
 
     def __post_init__(self):
         check_fields(self)
+        if self.geometry == "box":
+            self._check_box()
         if self.heating != "none" and self.eta == 1.0 and self.wall_kick != "thermal":
             raise ParameterError(
                 "heating with eta = 1 has no steady state (the energy grows without bound): "
@@ -299,35 +367,142 @@ class SimulationParams:
                 f"ring inner radius must be < R - r = {self.box_radius - self.radius:.6g} "
                 f"(no disk centre lies beyond it), got {r_in}"
             )
-        if self.geometry == "periodic" and self.box < 6.0 * self.radius * (1.0 + 1e-9):
+        if self.geometry == "periodic" and self.length < 6.0 * self.radius * (1.0 + 1e-9):
             raise ParameterError(
-                f"periodic box too small for its cell list: L = {self.box:.3g} r, need "
+                f"periodic box too small for its cell list: L = {self.length:.3g} r, need "
                 f"L >= 6 r; increase n (now {self.n}) or decrease phi (now {self.phi})"
             )
         lengths = [k for k in RUN_LENGTHS if getattr(self, k) is not None]
         if len(lengths) > 1:
             raise ParameterError(f"give at most one run length, got {', '.join(lengths)}")
 
+    def _check_box(self) -> None:
+        """The box's own consistency; sets phi from n and box when box is given."""
+        phi_default = type(self).PARAMS["phi"].default
+        if self.box is not None:
+            w, h = self.box
+            phi = self.n * math.pi / (w * h)
+            if self.phi != phi_default and not math.isclose(self.phi, phi, rel_tol=1e-12):
+                raise ParameterError(
+                    f"phi follows from n and box (here {phi:.6g}): give box or phi, not both "
+                    f"(got phi={self.phi})"
+                )
+            if not phi <= PHI_MAX:
+                raise ParameterError(
+                    f"box={self.box} holds n={self.n} disks at phi = {phi:.4g} > {PHI_MAX}: "
+                    "make the box larger or n smaller"
+                )
+            object.__setattr__(self, "phi", phi)
+        sides = self.sides
+        for axis, (a, b), extent in (
+            ("x", ("left", "right"), self.length),
+            ("y", ("bottom", "top"), self.height),
+        ):
+            need = 6.0 if sides[a] == "periodic" else 2.0
+            if extent < need * self.radius * (1.0 + 1e-9):
+                raise ParameterError(
+                    f"box too small along {axis}: {extent:.4g} r, need >= {need:g} r with "
+                    f"{'a periodic' if need == 6.0 else 'wall'} sides {a}/{b}"
+                )
+        kinds = set(sides.values())
+        if (
+            self.eta == 1.0
+            and kinds & {"kick", "vibrating"}
+            and not kinds & {"inelastic", "thermal"}
+        ):
+            raise ParameterError(
+                "kick sides with eta = 1 and no inelastic or thermal side have no steady state "
+                "(the energy grows without bound): give eta in [0, 1), an inelastic or a "
+                "thermal side"
+            )
+        if self.band is not None:
+            z0, z1 = self.band
+            extent = self.length if self.axis == "x" else self.height
+            if not z0 < z1 <= extent:
+                raise ParameterError(
+                    f"band must satisfy 0 <= z0 < z1 <= {extent:.6g} (the box along "
+                    f"{self.axis}), got {self.band}"
+                )
+
     # -- derived geometry ---------------------------------------------------------------------
     @property
     def radius(self) -> float:
         """Disk radius r that gives the requested area fraction."""
-        if self.geometry == "periodic":
-            return 1.0  # length unit of the periodic box
+        if self.geometry in ("periodic", "box"):
+            return 1.0  # length unit of the periodic box and of the box
         return self.box_radius * math.sqrt(self.phi / self.n)
 
     @property
-    def box(self) -> float:
-        """Side L of the periodic box, or radius R of the circle."""
+    def length(self) -> float:
+        """Side L of the periodic box, radius R of the circle, or width W of the box."""
         if self.geometry == "periodic":
+            return math.sqrt(self.n * math.pi / self.phi) * self.radius
+        if self.geometry == "box":
+            if self.box is not None:
+                return float(self.box[0])
             return math.sqrt(self.n * math.pi / self.phi) * self.radius
         return self.box_radius
 
     @property
+    def height(self) -> float:
+        """Height H of the box (the periodic box: L, the circle: R)."""
+        if self.geometry == "box" and self.box is not None:
+            return float(self.box[1])
+        return self.length
+
+    @property
     def box_area(self) -> float:
         if self.geometry == "periodic":
-            return self.box**2
+            return self.length**2
+        if self.geometry == "box":
+            return self.length * self.height
         return math.pi * self.box_radius**2
+
+    # -- the box's sides ------------------------------------------------------------------------
+    @property
+    def sides(self) -> dict[str, str]:
+        """Kind of each side of the box, by name (left, right, bottom, top); {} elsewhere."""
+        if self.geometry != "box":
+            return {}
+        if self.walls is None:
+            return dict.fromkeys(SIDES, "elastic")
+        return walls_sides(self.walls)
+
+    @property
+    def axis(self) -> str:
+        """The box's profile axis, 'x' or 'y' (``profile_axis`` with 'auto' resolved)."""
+        if self.profile_axis != "auto":
+            return self.profile_axis
+        gx, gy = self.gravity
+        return "x" if abs(gx) > abs(gy) else "y"
+
+    @property
+    def driven(self) -> bool:
+        """Whether energy is put in: heating, or a thermal, kick or vibrating side of the box."""
+        return self.heating != "none" or bool(set(self.sides.values()) & set(DRIVING_SIDES))
+
+    @property
+    def kicked(self) -> bool:
+        """Whether ``kick`` has an effect: uniform or boundary heating, or a kick side."""
+        return self.heating in ("uniform", "boundary") or "kick" in self.sides.values()
+
+    @property
+    def kick_wall(self) -> bool:
+        """Whether ``wall_kick`` has an effect: boundary heating, or a kick side of the box."""
+        return self.heating == "boundary" or "kick" in self.sides.values()
+
+    @property
+    def thermal_wall(self) -> bool:
+        """Whether ``wall_temperature`` has an effect: the circle's thermal wall, or a thermal
+        side of the box."""
+        return (
+            self.heating == "boundary" and self.wall_kick == "thermal"
+        ) or "thermal" in self.sides.values()
+
+    @property
+    def inelastic_wall(self) -> bool:
+        """Whether ``wall_eta`` has an effect: an inelastic side of the box."""
+        return "inelastic" in self.sides.values()
 
     @property
     def heated_per_step(self) -> int:
@@ -342,14 +517,27 @@ class SimulationParams:
         out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.init}
         out["ring"] = list(self.ring)
         out["radius"] = self.radius
-        out["box"] = self.box
+        # "box": the side L (periodic) or radius R (circle) as always; the box's W, H
+        out["box"] = [self.length, self.height] if self.geometry == "box" else self.length
         out["box_area"] = self.box_area
+        out["gravity"] = list(self.gravity)
+        if self.band is not None:
+            out["band"] = list(self.band)
+        if self.geometry == "box":
+            out["box_given"] = self.box is not None  # else W = H follow from phi
         return out
 
     @classmethod
     def from_dict(cls, data: dict) -> SimulationParams:
         """Rebuild from :meth:`to_dict`'s output (derived geometry keys are ignored)."""
-        unknown = set(data) - set(cls.PARAMS) - {"radius", "box", "box_area"}
+        unknown = set(data) - set(cls.PARAMS) - {"radius", "box", "box_area", "box_given"}
         if unknown:
             raise ParameterError(f"unknown parameter(s): {', '.join(sorted(unknown))}")
+        data = dict(data)
+        # to_dict writes phi and box both, one derived from the other
+        if data.get("geometry") == "box" and data.pop("box_given", True):
+            data.pop("phi", None)
+        else:
+            data.pop("box", None)
+            data.pop("box_given", None)
         return cls(**{k: cls.PARAMS[k].convert(v) for k, v in data.items() if k in cls.PARAMS})

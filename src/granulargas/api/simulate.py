@@ -44,7 +44,7 @@ from granulargas._version import __version__
 from granulargas.api.engine import Engine, enskog_collision_rate, warm_up_compiler
 from granulargas.api.feasibility import check_simulation
 from granulargas.api.histogram import VelocityHistogram
-from granulargas.api.params import SimulationParams
+from granulargas.api.params import SIDES, SimulationParams
 from granulargas.api.result import Result
 from granulargas.errors import Interrupted, ParameterError
 
@@ -119,7 +119,10 @@ class Driver:
 def _cluster_fraction(engine: Engine, positions: np.ndarray) -> float:
     counts = np.empty(engine.n, dtype=np.int64)
     p = engine.params
-    neighbour_counts(positions, CLUSTER_CUTOFF * p.radius, p.geometry == "periodic", p.box, counts)
+    # the box: as an open region inside [-B, B]^2 (a cluster across a periodic edge counts
+    # as two)
+    extent = max(p.length, p.height) if p.geometry == "box" else p.length
+    neighbour_counts(positions, CLUSTER_CUTOFF * p.radius, p.geometry == "periodic", extent, counts)
     return float(np.mean(counts >= CLUSTER_NEIGHBOURS))
 
 
@@ -151,6 +154,8 @@ class Simulation:
         self.driver.next_series = 0
         for key in ("time", "collisions", "kinetic_energy", "cluster_fraction", "sampling"):
             self.driver.series[key] = []
+        if params.geometry == "box":
+            self.driver.series["potential_energy"] = []
         self._begin_warmup()
 
     # -- state as data -----------------------------------------------------------------------
@@ -211,7 +216,7 @@ class Simulation:
 
     def _begin_warmup(self) -> None:
         p, d = self.params, self.driver
-        if (p.warmup == "auto" and p.heating == "none") or p.warmup == 0.0:
+        if (p.warmup == "auto" and not p.driven) or p.warmup == 0.0:
             self._begin_sampling()
             return
         d.phase = "warmup"
@@ -247,7 +252,13 @@ class Simulation:
         d.phase = "sampling"
         d.warmup_time = e.time
         d.warmup_collisions = e.counter(L.C_COLLISIONS)
-        vel = e.vel - e.vel.mean(axis=0)
+        vel = e.velocities()
+        vel = vel - vel.mean(axis=0)
+        if p.geometry == "box" and p.band is not None:
+            z = e.positions()[:, 0 if p.axis == "x" else 1]
+            inside = (z > p.band[0]) & (z <= p.band[1])
+            if inside.sum() >= 2:
+                vel = vel[inside]
         if p.heating == "boundary":
             r = np.hypot(*e.positions().T)
             inside = (r > p.ring[0]) & (r <= p.ring[1])
@@ -323,6 +334,8 @@ class Simulation:
         s["collisions"].append(e.counter(L.C_COLLISIONS))
         s["kinetic_energy"].append(e.kinetic_energy())
         s["cluster_fraction"].append(_cluster_fraction(e, pos))
+        if "potential_energy" in s:
+            s["potential_energy"].append(e.potential_energy())
         s["sampling"].append(1 if d.phase == "sampling" else 0)
         if len(s["time"]) >= SERIES_MAX:  # keep memory bounded: halve the resolution
             for key in s:
@@ -333,7 +346,7 @@ class Simulation:
         d, e = self.driver, self.engine
         d.snapshots["time"].append(e.time)
         d.snapshots["positions"].append(e.positions())
-        d.snapshots["velocities"].append(e.vel.copy())
+        d.snapshots["velocities"].append(e.velocities())
         d.snap_index += 1
 
     def step(self, event_budget: int = 2_000_000) -> bool:
@@ -401,7 +414,7 @@ class Simulation:
         kicks_s = int(cnt[L.C_KICKS] - start[L.C_KICKS])
         t_mean = e.mean_temperature()
         area = p.box_area
-        scalars = {
+        scalars: dict[str, Any] = {
             "collisions": int(cnt[L.C_COLLISIONS]),
             "wall_collisions": int(cnt[L.C_WALL]),
             "cell_crossings": int(cnt[L.C_CROSSINGS]),
@@ -430,7 +443,7 @@ class Simulation:
                 int(cnt[L.C_COLLISIONS]) / e.kernel_seconds if e.kernel_seconds > 0 else math.nan
             ),
         }
-        if p.heating != "none":
+        if p.driven:
             q_pair = kicks_s / coll_s if coll_s > 0 else math.inf
             scalars["q"] = 0.5 * q_pair
             scalars["q_pair"] = q_pair
@@ -444,9 +457,11 @@ class Simulation:
             scalars["compressibility"] = (
                 pressure * area / (p.n * t_mean) if t_mean > 0 else math.nan
             )
+        elif p.geometry == "box":
+            scalars.update(_box_scalars(p, e, start, span, coll_s))
         else:
             scalars["pressure"] = (
-                e.acc[L.A_WALL_IMPULSE] / (2 * math.pi * p.box * span) if span > 0 else math.nan
+                e.acc[L.A_WALL_IMPULSE] / (2 * math.pi * p.length * span) if span > 0 else math.nan
             )
         hist = None
         if d.phase in ("sampling", "done"):
@@ -460,7 +475,7 @@ class Simulation:
             )
         profiles = {}
         if e.prof.shape[0] > 0 and hist is not None and hist.frames > 0:
-            edges = np.linspace(0.0, p.box, p.profile_bins + 1)
+            edges = np.linspace(0.0, p.length, p.profile_bins + 1)
             counts = e.prof[:, 0]
             ring_area = np.pi * np.diff(edges**2)
             with np.errstate(invalid="ignore", divide="ignore"):
@@ -470,6 +485,15 @@ class Simulation:
                     "area_fraction": counts * np.pi * p.radius**2 / (hist.frames * ring_area),
                     "temperature": 0.5 * e.prof[:, 1] / counts,
                 }
+        if p.geometry == "box" and e.prof.shape[0] > 0 and hist is not None and hist.frames > 0:
+            profiles = _box_profiles(p, e.prof, hist.frames)
+            scalars["profile_axis"] = p.axis
+            scalars["profile_centres"] = profiles["centres"].tolist()
+            scalars["profile_number_density"] = profiles["number_density"].tolist()
+            scalars["profile_area_fraction"] = profiles["area_fraction"].tolist()
+            scalars["profile_temperature"] = profiles["temperature"].tolist()
+            scalars["profile_temperature_x"] = profiles["temperature_x"].tolist()
+            scalars["profile_temperature_y"] = profiles["temperature_y"].tolist()
         series = {k: np.asarray(v) for k, v in d.series.items()}
         snaps = {}
         if d.snapshots.get("time"):
@@ -493,12 +517,72 @@ class Simulation:
             profiles=profiles,
             state={
                 "positions": e.positions(),
-                "velocities": e.vel.copy(),
+                "velocities": e.velocities(),
                 "time": np.array(e.time),
             },
             snapshots=snaps,
             meta=meta,
         )
+
+
+def _box_scalars(p: SimulationParams, e: Engine, start: list, span: float, coll_s: int) -> dict:
+    """The box's numbers per side: hits, energy given, pressure (normal momentum given per
+    unit length and time, over the sampling phase), and q per wall kind."""
+    out: dict = {}
+    lengths = {"left": p.height, "right": p.height, "bottom": p.length, "top": p.length}
+    impulse = 0.0
+    wall_length = 0.0
+    per_kind: dict[str, int] = {}
+    for k, side in enumerate(SIDES):
+        kind = p.sides[side]
+        if kind == "periodic":
+            continue
+        hits_s = int(e.cnt[L.C_SIDE_HITS + k] - start[L.C_SIDE_HITS + k])
+        out[f"wall_{side}_kind"] = kind
+        out[f"wall_{side}_hits"] = int(e.cnt[L.C_SIDE_HITS + k])
+        out[f"wall_{side}_energy"] = float(e.acc[L.A_SIDE_INJ + k])
+        imp = float(e.acc[L.A_SIDE_IMP + k])
+        out[f"wall_{side}_pressure"] = imp / (lengths[side] * span) if span > 0 else math.nan
+        impulse += imp
+        wall_length += lengths[side]
+        per_kind[kind] = per_kind.get(kind, 0) + hits_s
+    out["pressure"] = impulse / (wall_length * span) if span > 0 and wall_length > 0 else math.nan
+    for kind, hits_s in per_kind.items():
+        # q of the paper: energy-giving events per two pair collisions, here one wall kind's hits
+        out[f"q_{kind}"] = 0.5 * hits_s / coll_s if coll_s > 0 else math.inf
+    out["potential_energy_final"] = e.potential_energy()
+    return out
+
+
+def _box_profiles(p: SimulationParams, prof: np.ndarray, frames: int) -> dict:
+    """Profiles along the box's axis from the sampling sums ``prof`` (bins, 5) over ``frames``.
+
+    ``number_density``: disks per unit area per bin, time-averaged over the sampling instants;
+    ``temperature_x``/``_y``: <v_x^2>, <v_y^2> of the disks in the bin (c.o.m. frame of the
+    whole gas; the local mean flow, which a steady box has none of, is not subtracted, its
+    sums are in ``sum_vx``/``sum_vy``); ``temperature``: their mean, m <v^2> / 2.
+    """
+    extent = p.length if p.axis == "x" else p.height
+    across = p.height if p.axis == "x" else p.length
+    edges = np.linspace(0.0, extent, p.profile_bins + 1)
+    counts = prof[:, 0].copy()
+    area = np.diff(edges) * across
+    with np.errstate(invalid="ignore", divide="ignore"):
+        tx = prof[:, 1] / counts
+        ty = prof[:, 2] / counts
+        density = counts / (frames * area)
+        return {
+            "edges": edges,
+            "centres": 0.5 * (edges[1:] + edges[:-1]),
+            "counts": counts,
+            "number_density": density,
+            "area_fraction": density * np.pi * p.radius**2,
+            "temperature_x": tx,
+            "temperature_y": ty,
+            "temperature": 0.5 * (tx + ty),
+            "sum_vx": prof[:, 3].copy(),
+            "sum_vy": prof[:, 4].copy(),
+        }
 
 
 @contextmanager

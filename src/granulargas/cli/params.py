@@ -36,6 +36,8 @@ def _metavar(p: Param) -> str | None:
         return "A,B"
     if p.kind == "auto_float":
         return "auto|FLOAT"
+    if p.kind == "walls":
+        return "SIDE=KIND,..."
     return None
 
 
