@@ -46,28 +46,41 @@ def neighbour_cell(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy):
 
 
 @nb.njit(cache=True, inline="always")
-def scan_cell(
-    i, c, shx, shy, t, xi, yi, vxi, vyi, pf, pi, head, diam2, best_t, best_p, grav, gx, gy
-):
-    """Earliest contact of disk i (at time t) with the disks of cell c, seen through a shift.
-
-    ``grav``: each partner is brought to time t on its parabola under gravity (gx, gy), its
-    velocity too; the relative motion is then straight, so the contact time is unchanged.
-    """
+def scan_cell(i, c, shx, shy, t, xi, yi, vxi, vyi, pf, pi, head, diam2, best_t, best_p):
+    """Earliest contact of disk i (at time t) with the disks of cell c, seen through a shift."""
     k = head[c]
     while k >= 0:
         if k != i:
             dtk = t - pf[k, L.PF_TLOC]
             vxk = pf[k, L.PF_VX]
             vyk = pf[k, L.PF_VY]
-            if grav:
-                dx = xi - (pf[k, L.PF_X] + (vxk + 0.5 * gx * dtk) * dtk + shx)
-                dy = yi - (pf[k, L.PF_Y] + (vyk + 0.5 * gy * dtk) * dtk + shy)
-                vxk += gx * dtk
-                vyk += gy * dtk
-            else:
-                dx = xi - (pf[k, L.PF_X] + vxk * dtk + shx)
-                dy = yi - (pf[k, L.PF_Y] + vyk * dtk + shy)
+            dx = xi - (pf[k, L.PF_X] + vxk * dtk + shx)
+            dy = yi - (pf[k, L.PF_Y] + vyk * dtk + shy)
+            tc = t + pair_predict(dx, dy, vxi - vxk, vyi - vyk, diam2)
+            if tc < best_t:
+                best_t = tc
+                best_p = k
+        k = pi[k, L.PI_NEXT]
+    return best_t, best_p
+
+
+@nb.njit(cache=True, inline="always")
+def scan_cell_field(
+    i, c, shx, shy, t, xi, yi, vxi, vyi, pf, pi, head, diam2, best_t, best_p, gx, gy
+):
+    """:func:`scan_cell` under gravity (gx, gy): each partner is brought to time t on its
+    parabola, its velocity too; the relative motion is then straight, so the contact time
+    is that of :func:`scan_cell`."""
+    k = head[c]
+    while k >= 0:
+        if k != i:
+            dtk = t - pf[k, L.PF_TLOC]
+            vxk = pf[k, L.PF_VX]
+            vyk = pf[k, L.PF_VY]
+            dx = xi - (pf[k, L.PF_X] + (vxk + 0.5 * gx * dtk) * dtk + shx)
+            dy = yi - (pf[k, L.PF_Y] + (vyk + 0.5 * gy * dtk) * dtk + shy)
+            vxk += gx * dtk
+            vyk += gy * dtk
             tc = t + pair_predict(dx, dy, vxi - vxk, vyi - vyk, diam2)
             if tc < best_t:
                 best_t = tc
@@ -183,7 +196,14 @@ def event_time(i, pf):
 
 @nb.njit(cache=True)
 def predict(i, pf, pi, head, ev_t, fpar, ipar):
-    """Recompute every part of disk i's next event from scratch (i must be at its local time)."""
+    """Recompute every part of disk i's next event from scratch (i must be at its local time).
+
+    Under gravity :func:`predict_field` does it (a separate compiled variant, so that the
+    straight-flight path pays one branch per call, not one per neighbour).
+    """
+    if ipar[L.I_GRAV] == 1:
+        predict_field(i, pf, pi, head, ev_t, fpar, ipar)
+        return
     t = pf[i, L.PF_TLOC]
     mx = ipar[L.I_M]
     my = ipar[L.I_MY]
@@ -191,9 +211,6 @@ def predict(i, pf, pi, head, ev_t, fpar, ipar):
     pery = ipar[L.I_PER_Y] == 1
     boxx = fpar[L.F_BOX]
     boxy = fpar[L.F_BOX_Y]
-    grav = ipar[L.I_GRAV] == 1
-    gx = fpar[L.F_GX]
-    gy = fpar[L.F_GY]
     r = fpar[L.F_RADIUS]
     diam2 = 4.0 * r * r
     xi = pf[i, L.PF_X]
@@ -225,9 +242,6 @@ def predict(i, pf, pi, head, ev_t, fpar, ipar):
                     diam2,
                     best_t,
                     best_p,
-                    grav,
-                    gx,
-                    gy,
                 )
     _store_candidate(i, best_t, best_p, pf, pi)
     predict_crossing(i, t, pf, pi, fpar, ipar)
@@ -243,6 +257,9 @@ def rescan_after_crossing(i, code, pf, pi, head, ev_t, fpar, ipar):
     candidate went stale (its partner changed velocity), in which case the full prediction is
     redone: the stale candidate may have hidden the true next contact among the old cells.
     """
+    if ipar[L.I_GRAV] == 1:
+        rescan_after_crossing_field(i, code, pf, pi, head, ev_t, fpar, ipar)
+        return
     p = pi[i, L.PI_CAND_P]
     if p >= 0 and pi[p, L.PI_COUNT] != pi[i, L.PI_CAND_C]:
         predict(i, pf, pi, head, ev_t, fpar, ipar)
@@ -254,9 +271,6 @@ def rescan_after_crossing(i, code, pf, pi, head, ev_t, fpar, ipar):
     pery = ipar[L.I_PER_Y] == 1
     boxx = fpar[L.F_BOX]
     boxy = fpar[L.F_BOX_Y]
-    grav = ipar[L.I_GRAV] == 1
-    gx = fpar[L.F_GX]
-    gy = fpar[L.F_GY]
     r = fpar[L.F_RADIUS]
     diam2 = 4.0 * r * r
     xi = pf[i, L.PF_X]
@@ -295,7 +309,118 @@ def rescan_after_crossing(i, code, pf, pi, head, ev_t, fpar, ipar):
                 diam2,
                 best_t,
                 best_p,
-                grav,
+            )
+    _store_candidate(i, best_t, best_p, pf, pi)
+    predict_crossing(i, t, pf, pi, fpar, ipar)
+    ev_t[i] = event_time(i, pf)
+
+
+@nb.njit(cache=True)
+def predict_field(i, pf, pi, head, ev_t, fpar, ipar):
+    """:func:`predict` under gravity: partners brought to time t on their parabolas."""
+    t = pf[i, L.PF_TLOC]
+    mx = ipar[L.I_M]
+    my = ipar[L.I_MY]
+    perx = ipar[L.I_PER_X] == 1
+    pery = ipar[L.I_PER_Y] == 1
+    boxx = fpar[L.F_BOX]
+    boxy = fpar[L.F_BOX_Y]
+    gx = fpar[L.F_GX]
+    gy = fpar[L.F_GY]
+    r = fpar[L.F_RADIUS]
+    diam2 = 4.0 * r * r
+    xi = pf[i, L.PF_X]
+    yi = pf[i, L.PF_Y]
+    vxi = pf[i, L.PF_VX]
+    vyi = pf[i, L.PF_VY]
+    c = pi[i, L.PI_CELL]
+    cx = c % mx
+    cy = c // mx
+    best_t = INF
+    best_p = -1
+    for dy in range(-1, 2):
+        for dx in range(-1, 2):
+            nc, shx, shy = neighbour_cell(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
+            if nc >= 0:
+                best_t, best_p = scan_cell_field(
+                    i,
+                    nc,
+                    shx,
+                    shy,
+                    t,
+                    xi,
+                    yi,
+                    vxi,
+                    vyi,
+                    pf,
+                    pi,
+                    head,
+                    diam2,
+                    best_t,
+                    best_p,
+                    gx,
+                    gy,
+                )
+    _store_candidate(i, best_t, best_p, pf, pi)
+    predict_crossing(i, t, pf, pi, fpar, ipar)
+    pf[i, L.PF_WALL_T] = wall_predict(t, xi, yi, vxi, vyi, fpar, ipar)
+    ev_t[i] = event_time(i, pf)
+
+
+@nb.njit(cache=True)
+def rescan_after_crossing_field(i, code, pf, pi, head, ev_t, fpar, ipar):
+    """:func:`rescan_after_crossing` under gravity."""
+    p = pi[i, L.PI_CAND_P]
+    if p >= 0 and pi[p, L.PI_COUNT] != pi[i, L.PI_CAND_C]:
+        predict_field(i, pf, pi, head, ev_t, fpar, ipar)
+        return
+    t = pf[i, L.PF_TLOC]
+    mx = ipar[L.I_M]
+    my = ipar[L.I_MY]
+    perx = ipar[L.I_PER_X] == 1
+    pery = ipar[L.I_PER_Y] == 1
+    boxx = fpar[L.F_BOX]
+    boxy = fpar[L.F_BOX_Y]
+    gx = fpar[L.F_GX]
+    gy = fpar[L.F_GY]
+    r = fpar[L.F_RADIUS]
+    diam2 = 4.0 * r * r
+    xi = pf[i, L.PF_X]
+    yi = pf[i, L.PF_Y]
+    vxi = pf[i, L.PF_VX]
+    vyi = pf[i, L.PF_VY]
+    c = pi[i, L.PI_CELL]
+    cx = c % mx
+    cy = c // mx
+    best_t = pf[i, L.PF_CAND_T]
+    best_p = p
+    for s in range(-1, 2):
+        if code == 0:
+            dx, dy = 1, s
+        elif code == 1:
+            dx, dy = -1, s
+        elif code == 2:
+            dx, dy = s, 1
+        else:
+            dx, dy = s, -1
+        nc, shx, shy = neighbour_cell(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
+        if nc >= 0:
+            best_t, best_p = scan_cell_field(
+                i,
+                nc,
+                shx,
+                shy,
+                t,
+                xi,
+                yi,
+                vxi,
+                vyi,
+                pf,
+                pi,
+                head,
+                diam2,
+                best_t,
+                best_p,
                 gx,
                 gy,
             )

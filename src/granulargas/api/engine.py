@@ -454,11 +454,18 @@ class Engine:
         )
         self.kernel_seconds += time.perf_counter() - start
         if status == L.S_STALL:
+            hint = ""
+            if self.params.geometry == "box" and self.ipar[L.I_GRAV] == 1:
+                hint = (
+                    " In a box under gravity a disk pressed against a side that gives no energy "
+                    "(elastic, inelastic) comes to rest there, which an event-driven run cannot "
+                    "follow: make that side thermal or kick."
+                )
             raise StallError(
                 f"inelastic collapse at t = {self.time:.6g}: a block of "
                 f"{int(self.ipar[L.I_STALL_BLOCK])} events took less than "
                 f"{self.params.stall_ratio:g} of the usual simulated time. Use the TC model "
-                f"(tc > 0; now tc = {self.fpar[L.F_TC]:.3g}) or a larger tc."
+                f"(tc > 0; now tc = {self.fpar[L.F_TC]:.3g}) or a larger tc." + hint
             )
         return int(status)
 
