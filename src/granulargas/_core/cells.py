@@ -16,7 +16,6 @@ from granulargas._core import layout as L
 
 @nb.njit(cache=True, inline="always")
 def cell_of(x, y, origin, inv_w, m):
-    """Cell of (x, y) on the square m x m grid (the periodic box and the circle)."""
     cx = int((x - origin) * inv_w)
     cy = int((y - origin) * inv_w)
     cx = min(max(cx, 0), m - 1)
@@ -61,10 +60,48 @@ def cell_remove(pi, head, i):
 
 @nb.njit(cache=True)
 def move_cell(i, code, pf, pi, head, fpar, ipar):
-    """Put disk i into the cell beyond face ``code``, wrapping its position on a periodic axis.
+    """Put disk i into the cell beyond face ``code``, wrapping its position in the periodic box.
 
     ``code``: 0 = +x, 1 = -x, 2 = +y, 3 = -y (as stored in ``PI_CROSS``).
     """
+    if ipar[L.I_GEOM] == L.GEOM_BOX:
+        move_cell_box(i, code, pf, pi, head, fpar, ipar)
+        return
+    m = ipar[L.I_M]
+    c = pi[i, L.PI_CELL]
+    cx = c % m
+    cy = c // m
+    box = fpar[L.F_BOX]
+    periodic = ipar[L.I_GEOM] == L.GEOM_PERIODIC
+    if code == 0:
+        cx += 1
+        if cx == m:
+            cx = 0
+            pf[i, L.PF_X] -= box
+    elif code == 1:
+        cx -= 1
+        if cx < 0:
+            cx = m - 1
+            pf[i, L.PF_X] += box
+    elif code == 2:
+        cy += 1
+        if cy == m:
+            cy = 0
+            pf[i, L.PF_Y] -= box
+    else:
+        cy -= 1
+        if cy < 0:
+            cy = m - 1
+            pf[i, L.PF_Y] += box
+    if not periodic and (cx < 0 or cx >= m or cy < 0 or cy >= m):
+        return  # cannot happen: the wall is hit first; kept as a guard against round-off
+    cell_remove(pi, head, i)
+    cell_insert(pi, head, i, cx + m * cy)
+
+
+@nb.njit(cache=True)
+def move_cell_box(i, code, pf, pi, head, fpar, ipar):
+    """:func:`move_cell` in the box: ``mx x my`` cells, each axis periodic or walled."""
     mx = ipar[L.I_M]
     my = ipar[L.I_MY]
     c = pi[i, L.PI_CELL]

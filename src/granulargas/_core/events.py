@@ -1,5 +1,11 @@
 """Event prediction: pair contacts from the cell neighbourhood, cell crossings, wall hits.
 
+The box (``GEOM_BOX``: an ``mx x my`` grid, each axis periodic or walled, gravity) has its own
+compiled variants of the predictors (:func:`predict_box`, :func:`rescan_after_crossing_box`,
+:func:`predict_crossing_box`), selected by one branch at the top of the square-grid ones, so
+that the periodic box and the circle run exactly the code they ran before (same instructions,
+same results bit for bit).
+
 Each disk keeps exactly one pending event, the earliest of three parts kept separately: its best
 pair candidate, its next cell crossing and (in the circle) its next wall hit. Keeping the parts
 apart is what makes a cell crossing cheap: the trajectory is unchanged, so only the row or column
@@ -15,8 +21,302 @@ from granulargas._core.walls import wall_predict
 
 
 @nb.njit(cache=True, inline="always")
-def neighbour_cell(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy):
-    """Index of cell (cx+dx, cy+dy) and the image shift of its disks; -1 if off the grid.
+def neighbour_cell(cx, cy, dx, dy, m, periodic, box):
+    """Index of cell (cx+dx, cy+dy) and the image shift of its disks; -1 if off the grid."""
+    nx = cx + dx
+    ny = cy + dy
+    shx = 0.0
+    shy = 0.0
+    if periodic:
+        if nx < 0:
+            nx += m
+            shx = -box
+        elif nx >= m:
+            nx -= m
+            shx = box
+        if ny < 0:
+            ny += m
+            shy = -box
+        elif ny >= m:
+            ny -= m
+            shy = box
+    elif nx < 0 or nx >= m or ny < 0 or ny >= m:
+        return -1, 0.0, 0.0
+    return nx + m * ny, shx, shy
+
+
+@nb.njit(cache=True, inline="always")
+def scan_cell(i, c, shx, shy, t, xi, yi, vxi, vyi, pf, pi, head, diam2, best_t, best_p):
+    """Earliest contact of disk i (at time t) with the disks of cell c, seen through a shift."""
+    k = head[c]
+    while k >= 0:
+        if k != i:
+            dtk = t - pf[k, L.PF_TLOC]
+            vxk = pf[k, L.PF_VX]
+            vyk = pf[k, L.PF_VY]
+            dx = xi - (pf[k, L.PF_X] + vxk * dtk + shx)
+            dy = yi - (pf[k, L.PF_Y] + vyk * dtk + shy)
+            tc = t + pair_predict(dx, dy, vxi - vxk, vyi - vyk, diam2)
+            if tc < best_t:
+                best_t = tc
+                best_p = k
+        k = pi[k, L.PI_NEXT]
+    return best_t, best_p
+
+
+@nb.njit(cache=True, inline="always")
+def _store_candidate(i, best_t, best_p, pf, pi):
+    pf[i, L.PF_CAND_T] = best_t
+    pi[i, L.PI_CAND_P] = best_p
+    pi[i, L.PI_CAND_C] = pi[best_p, L.PI_COUNT] if best_p >= 0 else 0
+
+
+@nb.njit(cache=True, inline="always")
+def predict_crossing(i, t, pf, pi, fpar, ipar):
+    """Next time disk i (at its local time t) leaves its cell, and through which face."""
+    if ipar[L.I_GEOM] == L.GEOM_BOX:
+        predict_crossing_box(i, t, pf, pi, fpar, ipar)
+        return
+    m = ipar[L.I_M]
+    periodic = ipar[L.I_GEOM] == L.GEOM_PERIODIC
+    w = fpar[L.F_CELL_W]
+    o = fpar[L.F_ORIGIN]
+    c = pi[i, L.PI_CELL]
+    cx = c % m
+    cy = c // m
+    vx = pf[i, L.PF_VX]
+    vy = pf[i, L.PF_VY]
+    tx = INF
+    cdx = -1
+    if vx > 0.0:
+        if periodic or cx + 1 < m:
+            tx = (o + (cx + 1) * w - pf[i, L.PF_X]) / vx
+            cdx = 0
+    elif vx < 0.0:
+        if periodic or cx > 0:
+            tx = (o + cx * w - pf[i, L.PF_X]) / vx
+            cdx = 1
+    ty = INF
+    cdy = -1
+    if vy > 0.0:
+        if periodic or cy + 1 < m:
+            ty = (o + (cy + 1) * w - pf[i, L.PF_Y]) / vy
+            cdy = 2
+    elif vy < 0.0:
+        if periodic or cy > 0:
+            ty = (o + cy * w - pf[i, L.PF_Y]) / vy
+            cdy = 3
+    if ty < tx:
+        tx = ty
+        cdx = cdy
+    if tx < 0.0:
+        tx = 0.0  # round-off put the centre a hair past the face: cross now
+    pf[i, L.PF_CROSS_T] = t + tx
+    pi[i, L.PI_CROSS] = cdx
+
+
+@nb.njit(cache=True, inline="always")
+def event_time(i, pf):
+    t = pf[i, L.PF_CAND_T]
+    if pf[i, L.PF_CROSS_T] < t:
+        t = pf[i, L.PF_CROSS_T]
+    if pf[i, L.PF_WALL_T] < t:
+        t = pf[i, L.PF_WALL_T]
+    return t
+
+
+@nb.njit(cache=True)
+def predict(i, pf, pi, head, ev_t, fpar, ipar):
+    """Recompute every part of disk i's next event from scratch (i must be at its local time)."""
+    if ipar[L.I_GEOM] == L.GEOM_BOX:
+        predict_box(i, pf, pi, head, ev_t, fpar, ipar)
+        return
+    t = pf[i, L.PF_TLOC]
+    m = ipar[L.I_M]
+    periodic = ipar[L.I_GEOM] == L.GEOM_PERIODIC
+    box = fpar[L.F_BOX]
+    r = fpar[L.F_RADIUS]
+    diam2 = 4.0 * r * r
+    xi = pf[i, L.PF_X]
+    yi = pf[i, L.PF_Y]
+    vxi = pf[i, L.PF_VX]
+    vyi = pf[i, L.PF_VY]
+    c = pi[i, L.PI_CELL]
+    cx = c % m
+    cy = c // m
+    best_t = INF
+    best_p = -1
+    for dy in range(-1, 2):
+        for dx in range(-1, 2):
+            nc, shx, shy = neighbour_cell(cx, cy, dx, dy, m, periodic, box)
+            if nc >= 0:
+                best_t, best_p = scan_cell(
+                    i,
+                    nc,
+                    shx,
+                    shy,
+                    t,
+                    xi,
+                    yi,
+                    vxi,
+                    vyi,
+                    pf,
+                    pi,
+                    head,
+                    diam2,
+                    best_t,
+                    best_p,
+                )
+    _store_candidate(i, best_t, best_p, pf, pi)
+    predict_crossing(i, t, pf, pi, fpar, ipar)
+    pf[i, L.PF_WALL_T] = wall_predict(t, xi, yi, vxi, vyi, fpar, ipar)
+    ev_t[i] = event_time(i, pf)
+
+
+@nb.njit(cache=True)
+def rescan_after_crossing(i, code, pf, pi, head, ev_t, fpar, ipar):
+    """Update disk i's prediction after it entered a new cell through face ``code``.
+
+    Only the three cells that have just become adjacent are scanned, unless the stored pair
+    candidate went stale (its partner changed velocity), in which case the full prediction is
+    redone: the stale candidate may have hidden the true next contact among the old cells.
+    """
+    if ipar[L.I_GEOM] == L.GEOM_BOX:
+        rescan_after_crossing_box(i, code, pf, pi, head, ev_t, fpar, ipar)
+        return
+    p = pi[i, L.PI_CAND_P]
+    if p >= 0 and pi[p, L.PI_COUNT] != pi[i, L.PI_CAND_C]:
+        predict(i, pf, pi, head, ev_t, fpar, ipar)
+        return
+    t = pf[i, L.PF_TLOC]
+    m = ipar[L.I_M]
+    periodic = ipar[L.I_GEOM] == L.GEOM_PERIODIC
+    box = fpar[L.F_BOX]
+    r = fpar[L.F_RADIUS]
+    diam2 = 4.0 * r * r
+    xi = pf[i, L.PF_X]
+    yi = pf[i, L.PF_Y]
+    vxi = pf[i, L.PF_VX]
+    vyi = pf[i, L.PF_VY]
+    c = pi[i, L.PI_CELL]
+    cx = c % m
+    cy = c // m
+    best_t = pf[i, L.PF_CAND_T]
+    best_p = p
+    for s in range(-1, 2):
+        if code == 0:
+            dx, dy = 1, s
+        elif code == 1:
+            dx, dy = -1, s
+        elif code == 2:
+            dx, dy = s, 1
+        else:
+            dx, dy = s, -1
+        nc, shx, shy = neighbour_cell(cx, cy, dx, dy, m, periodic, box)
+        if nc >= 0:
+            best_t, best_p = scan_cell(
+                i,
+                nc,
+                shx,
+                shy,
+                t,
+                xi,
+                yi,
+                vxi,
+                vyi,
+                pf,
+                pi,
+                head,
+                diam2,
+                best_t,
+                best_p,
+            )
+    _store_candidate(i, best_t, best_p, pf, pi)
+    predict_crossing(i, t, pf, pi, fpar, ipar)
+    ev_t[i] = event_time(i, pf)
+
+
+@nb.njit(cache=True)
+def predict_all_before(horizon, pf, pi, head, ev_t, fpar, ipar):
+    """Predict every disk's events afresh, ignoring anything later than ``horizon``.
+
+    Used right after a heating step that kicked every disk: all old predictions are stale, and
+    the next heating step (at ``horizon``) will make these stale too, so only events before it
+    matter. That allows two savings over calling :func:`predict` N times: each pair is tested
+    once (a half shell of neighbour cells), and cell crossings after the horizon are not
+    scheduled at all. Every disk must be at the current local time.
+    """
+    n = pf.shape[0]
+    m = ipar[L.I_M]
+    periodic = ipar[L.I_GEOM] == L.GEOM_PERIODIC
+    box = fpar[L.F_BOX]
+    r = fpar[L.F_RADIUS]
+    diam2 = 4.0 * r * r
+    for i in range(n):
+        pf[i, L.PF_CAND_T] = INF
+        pi[i, L.PI_CAND_P] = -1
+    for c in range(m * m):
+        cx = c % m
+        cy = c // m
+        i = head[c]
+        while i >= 0:
+            t = pf[i, L.PF_TLOC]
+            xi = pf[i, L.PF_X]
+            yi = pf[i, L.PF_Y]
+            vxi = pf[i, L.PF_VX]
+            vyi = pf[i, L.PF_VY]
+            # the rest of the own cell, then the cells E, NE, N, NW: each pair exactly once
+            for s in range(5):
+                if s == 0:
+                    k = pi[i, L.PI_NEXT]
+                    shx = 0.0
+                    shy = 0.0
+                else:
+                    dx = 1 if s == 1 else (1 if s == 2 else (0 if s == 3 else -1))
+                    dy = 0 if s == 1 else 1
+                    nc, shx, shy = neighbour_cell(cx, cy, dx, dy, m, periodic, box)
+                    if nc < 0:
+                        continue
+                    k = head[nc]
+                while k >= 0:
+                    dtk = t - pf[k, L.PF_TLOC]
+                    vxk = pf[k, L.PF_VX]
+                    vyk = pf[k, L.PF_VY]
+                    ddx = xi - (pf[k, L.PF_X] + vxk * dtk + shx)
+                    ddy = yi - (pf[k, L.PF_Y] + vyk * dtk + shy)
+                    tc = t + pair_predict(ddx, ddy, vxi - vxk, vyi - vyk, diam2)
+                    if tc < horizon:
+                        if tc < pf[i, L.PF_CAND_T]:
+                            pf[i, L.PF_CAND_T] = tc
+                            pi[i, L.PI_CAND_P] = k
+                        if tc < pf[k, L.PF_CAND_T]:
+                            pf[k, L.PF_CAND_T] = tc
+                            pi[k, L.PI_CAND_P] = i
+                    k = pi[k, L.PI_NEXT]
+            i = pi[i, L.PI_NEXT]
+    for i in range(n):
+        p = pi[i, L.PI_CAND_P]
+        pi[i, L.PI_CAND_C] = pi[p, L.PI_COUNT] if p >= 0 else 0
+        predict_crossing(i, pf[i, L.PF_TLOC], pf, pi, fpar, ipar)
+        if pf[i, L.PF_CROSS_T] >= horizon:
+            pf[i, L.PF_CROSS_T] = INF
+            pi[i, L.PI_CROSS] = -1
+        pf[i, L.PF_WALL_T] = wall_predict(
+            pf[i, L.PF_TLOC],
+            pf[i, L.PF_X],
+            pf[i, L.PF_Y],
+            pf[i, L.PF_VX],
+            pf[i, L.PF_VY],
+            fpar,
+            ipar,
+        )
+        ev_t[i] = event_time(i, pf)
+
+
+# -- the box ---------------------------------------------------------------------------------
+@nb.njit(cache=True, inline="always")
+def neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy):
+    """Box: index of cell (cx+dx, cy+dy) and the image shift of its disks; -1 if off the grid.
 
     ``perx``/``pery``: whether each axis is periodic (extents ``boxx``/``boxy``).
     """
@@ -46,25 +346,6 @@ def neighbour_cell(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy):
 
 
 @nb.njit(cache=True, inline="always")
-def scan_cell(i, c, shx, shy, t, xi, yi, vxi, vyi, pf, pi, head, diam2, best_t, best_p):
-    """Earliest contact of disk i (at time t) with the disks of cell c, seen through a shift."""
-    k = head[c]
-    while k >= 0:
-        if k != i:
-            dtk = t - pf[k, L.PF_TLOC]
-            vxk = pf[k, L.PF_VX]
-            vyk = pf[k, L.PF_VY]
-            dx = xi - (pf[k, L.PF_X] + vxk * dtk + shx)
-            dy = yi - (pf[k, L.PF_Y] + vyk * dtk + shy)
-            tc = t + pair_predict(dx, dy, vxi - vxk, vyi - vyk, diam2)
-            if tc < best_t:
-                best_t = tc
-                best_p = k
-        k = pi[k, L.PI_NEXT]
-    return best_t, best_p
-
-
-@nb.njit(cache=True, inline="always")
 def scan_cell_field(
     i, c, shx, shy, t, xi, yi, vxi, vyi, pf, pi, head, diam2, best_t, best_p, gx, gy
 ):
@@ -89,16 +370,9 @@ def scan_cell_field(
     return best_t, best_p
 
 
-@nb.njit(cache=True, inline="always")
-def _store_candidate(i, best_t, best_p, pf, pi):
-    pf[i, L.PF_CAND_T] = best_t
-    pi[i, L.PI_CAND_P] = best_p
-    pi[i, L.PI_CAND_C] = pi[best_p, L.PI_COUNT] if best_p >= 0 else 0
-
-
-@nb.njit(cache=True, inline="always")
-def predict_crossing(i, t, pf, pi, fpar, ipar):
-    """Next time disk i (at its local time t) leaves its cell, and through which face.
+@nb.njit(cache=True)
+def predict_crossing_box(i, t, pf, pi, fpar, ipar):
+    """:func:`predict_crossing` in the box: ``mx x my`` cells, walled or periodic axes.
 
     Straight flights: the face ahead on each axis. Under gravity (``I_GRAV``) a disk may turn
     round inside the cell, so both faces of each axis are tried, each with the exact root of
@@ -184,25 +458,13 @@ def _predict_crossing_field(i, t, cx, cy, mx, my, perx, pery, w, o, wy, oy, pf, 
     pi[i, L.PI_CROSS] = code
 
 
-@nb.njit(cache=True, inline="always")
-def event_time(i, pf):
-    t = pf[i, L.PF_CAND_T]
-    if pf[i, L.PF_CROSS_T] < t:
-        t = pf[i, L.PF_CROSS_T]
-    if pf[i, L.PF_WALL_T] < t:
-        t = pf[i, L.PF_WALL_T]
-    return t
-
-
 @nb.njit(cache=True)
-def predict(i, pf, pi, head, ev_t, fpar, ipar):
-    """Recompute every part of disk i's next event from scratch (i must be at its local time).
-
-    Under gravity :func:`predict_field` does it (a separate compiled variant, so that the
-    straight-flight path pays one branch per call, not one per neighbour).
-    """
+def predict_box(i, pf, pi, head, ev_t, fpar, ipar):
+    """:func:`predict` in the box; under gravity :func:`predict_box_field` does it (a separate
+    compiled variant, so that straight flights pay one branch per call, not one per
+    neighbour)."""
     if ipar[L.I_GRAV] == 1:
-        predict_field(i, pf, pi, head, ev_t, fpar, ipar)
+        predict_box_field(i, pf, pi, head, ev_t, fpar, ipar)
         return
     t = pf[i, L.PF_TLOC]
     mx = ipar[L.I_M]
@@ -224,7 +486,7 @@ def predict(i, pf, pi, head, ev_t, fpar, ipar):
     best_p = -1
     for dy in range(-1, 2):
         for dx in range(-1, 2):
-            nc, shx, shy = neighbour_cell(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
+            nc, shx, shy = neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
             if nc >= 0:
                 best_t, best_p = scan_cell(
                     i,
@@ -250,19 +512,14 @@ def predict(i, pf, pi, head, ev_t, fpar, ipar):
 
 
 @nb.njit(cache=True)
-def rescan_after_crossing(i, code, pf, pi, head, ev_t, fpar, ipar):
-    """Update disk i's prediction after it entered a new cell through face ``code``.
-
-    Only the three cells that have just become adjacent are scanned, unless the stored pair
-    candidate went stale (its partner changed velocity), in which case the full prediction is
-    redone: the stale candidate may have hidden the true next contact among the old cells.
-    """
+def rescan_after_crossing_box(i, code, pf, pi, head, ev_t, fpar, ipar):
+    """:func:`rescan_after_crossing` in the box."""
     if ipar[L.I_GRAV] == 1:
-        rescan_after_crossing_field(i, code, pf, pi, head, ev_t, fpar, ipar)
+        rescan_after_crossing_box_field(i, code, pf, pi, head, ev_t, fpar, ipar)
         return
     p = pi[i, L.PI_CAND_P]
     if p >= 0 and pi[p, L.PI_COUNT] != pi[i, L.PI_CAND_C]:
-        predict(i, pf, pi, head, ev_t, fpar, ipar)
+        predict_box(i, pf, pi, head, ev_t, fpar, ipar)
         return
     t = pf[i, L.PF_TLOC]
     mx = ipar[L.I_M]
@@ -291,7 +548,7 @@ def rescan_after_crossing(i, code, pf, pi, head, ev_t, fpar, ipar):
             dx, dy = s, 1
         else:
             dx, dy = s, -1
-        nc, shx, shy = neighbour_cell(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
+        nc, shx, shy = neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
         if nc >= 0:
             best_t, best_p = scan_cell(
                 i,
@@ -316,8 +573,8 @@ def rescan_after_crossing(i, code, pf, pi, head, ev_t, fpar, ipar):
 
 
 @nb.njit(cache=True)
-def predict_field(i, pf, pi, head, ev_t, fpar, ipar):
-    """:func:`predict` under gravity: partners brought to time t on their parabolas."""
+def predict_box_field(i, pf, pi, head, ev_t, fpar, ipar):
+    """:func:`predict_box` under gravity: partners brought to time t on their parabolas."""
     t = pf[i, L.PF_TLOC]
     mx = ipar[L.I_M]
     my = ipar[L.I_MY]
@@ -340,7 +597,7 @@ def predict_field(i, pf, pi, head, ev_t, fpar, ipar):
     best_p = -1
     for dy in range(-1, 2):
         for dx in range(-1, 2):
-            nc, shx, shy = neighbour_cell(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
+            nc, shx, shy = neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
             if nc >= 0:
                 best_t, best_p = scan_cell_field(
                     i,
@@ -368,11 +625,11 @@ def predict_field(i, pf, pi, head, ev_t, fpar, ipar):
 
 
 @nb.njit(cache=True)
-def rescan_after_crossing_field(i, code, pf, pi, head, ev_t, fpar, ipar):
-    """:func:`rescan_after_crossing` under gravity."""
+def rescan_after_crossing_box_field(i, code, pf, pi, head, ev_t, fpar, ipar):
+    """:func:`rescan_after_crossing_box` under gravity."""
     p = pi[i, L.PI_CAND_P]
     if p >= 0 and pi[p, L.PI_COUNT] != pi[i, L.PI_CAND_C]:
-        predict_field(i, pf, pi, head, ev_t, fpar, ipar)
+        predict_box_field(i, pf, pi, head, ev_t, fpar, ipar)
         return
     t = pf[i, L.PF_TLOC]
     mx = ipar[L.I_M]
@@ -403,7 +660,7 @@ def rescan_after_crossing_field(i, code, pf, pi, head, ev_t, fpar, ipar):
             dx, dy = s, 1
         else:
             dx, dy = s, -1
-        nc, shx, shy = neighbour_cell(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
+        nc, shx, shy = neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
         if nc >= 0:
             best_t, best_p = scan_cell_field(
                 i,
@@ -427,84 +684,3 @@ def rescan_after_crossing_field(i, code, pf, pi, head, ev_t, fpar, ipar):
     _store_candidate(i, best_t, best_p, pf, pi)
     predict_crossing(i, t, pf, pi, fpar, ipar)
     ev_t[i] = event_time(i, pf)
-
-
-@nb.njit(cache=True)
-def predict_all_before(horizon, pf, pi, head, ev_t, fpar, ipar):
-    """Predict every disk's events afresh, ignoring anything later than ``horizon``.
-
-    Used right after a heating step that kicked every disk: all old predictions are stale, and
-    the next heating step (at ``horizon``) will make these stale too, so only events before it
-    matter. That allows two savings over calling :func:`predict` N times: each pair is tested
-    once (a half shell of neighbour cells), and cell crossings after the horizon are not
-    scheduled at all. Every disk must be at the current local time. Straight flights only
-    (uniform heating is refused under gravity).
-    """
-    n = pf.shape[0]
-    mx = ipar[L.I_M]
-    my = ipar[L.I_MY]
-    perx = ipar[L.I_PER_X] == 1
-    pery = ipar[L.I_PER_Y] == 1
-    boxx = fpar[L.F_BOX]
-    boxy = fpar[L.F_BOX_Y]
-    r = fpar[L.F_RADIUS]
-    diam2 = 4.0 * r * r
-    for i in range(n):
-        pf[i, L.PF_CAND_T] = INF
-        pi[i, L.PI_CAND_P] = -1
-    for c in range(mx * my):
-        cx = c % mx
-        cy = c // mx
-        i = head[c]
-        while i >= 0:
-            t = pf[i, L.PF_TLOC]
-            xi = pf[i, L.PF_X]
-            yi = pf[i, L.PF_Y]
-            vxi = pf[i, L.PF_VX]
-            vyi = pf[i, L.PF_VY]
-            # the rest of the own cell, then the cells E, NE, N, NW: each pair exactly once
-            for s in range(5):
-                if s == 0:
-                    k = pi[i, L.PI_NEXT]
-                    shx = 0.0
-                    shy = 0.0
-                else:
-                    dx = 1 if s == 1 else (1 if s == 2 else (0 if s == 3 else -1))
-                    dy = 0 if s == 1 else 1
-                    nc, shx, shy = neighbour_cell(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
-                    if nc < 0:
-                        continue
-                    k = head[nc]
-                while k >= 0:
-                    dtk = t - pf[k, L.PF_TLOC]
-                    vxk = pf[k, L.PF_VX]
-                    vyk = pf[k, L.PF_VY]
-                    ddx = xi - (pf[k, L.PF_X] + vxk * dtk + shx)
-                    ddy = yi - (pf[k, L.PF_Y] + vyk * dtk + shy)
-                    tc = t + pair_predict(ddx, ddy, vxi - vxk, vyi - vyk, diam2)
-                    if tc < horizon:
-                        if tc < pf[i, L.PF_CAND_T]:
-                            pf[i, L.PF_CAND_T] = tc
-                            pi[i, L.PI_CAND_P] = k
-                        if tc < pf[k, L.PF_CAND_T]:
-                            pf[k, L.PF_CAND_T] = tc
-                            pi[k, L.PI_CAND_P] = i
-                    k = pi[k, L.PI_NEXT]
-            i = pi[i, L.PI_NEXT]
-    for i in range(n):
-        p = pi[i, L.PI_CAND_P]
-        pi[i, L.PI_CAND_C] = pi[p, L.PI_COUNT] if p >= 0 else 0
-        predict_crossing(i, pf[i, L.PF_TLOC], pf, pi, fpar, ipar)
-        if pf[i, L.PF_CROSS_T] >= horizon:
-            pf[i, L.PF_CROSS_T] = INF
-            pi[i, L.PI_CROSS] = -1
-        pf[i, L.PF_WALL_T] = wall_predict(
-            pf[i, L.PF_TLOC],
-            pf[i, L.PF_X],
-            pf[i, L.PF_Y],
-            pf[i, L.PF_VX],
-            pf[i, L.PF_VY],
-            fpar,
-            ipar,
-        )
-        ev_t[i] = event_time(i, pf)

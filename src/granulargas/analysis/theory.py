@@ -10,12 +10,18 @@ the white-noise-driven Sonine coefficient :func:`granulargas.api.meanfield.hard_
 
 from __future__ import annotations
 
+import math
+
+import numpy as np
+
 __all__ = [
+    "barometric_profile",
     "haff_temperature",
     "haff_time",
     "hcs_sonine_a2",
     "henderson_chi",
     "henderson_compressibility",
+    "henderson_pressure_slope",
 ]
 
 
@@ -70,3 +76,73 @@ def haff_time(eta: float, omega0: float, a2: float = 0.0) -> float:
 def haff_temperature(t, t0: float, temperature0: float = 1.0):
     """Haff's law T(t) = T0 / (1 + t / t0)^2 (works on arrays)."""
     return temperature0 / (1.0 + t / t0) ** 2
+
+
+def henderson_pressure_slope(phi):
+    """d(n Z)/dn of Henderson's equation of state: Z + phi dZ/dphi (works on arrays).
+
+    The hydrostatic balance dp/dz = -n m g with p = n T Z gives d ln n / dz = -m g / (T times
+    this), so it sets the local decay length of a hard-disk gas in a field.
+    """
+    phi = np.asarray(phi, dtype=float)
+    z = (1.0 + phi * phi / 8.0) / (1.0 - phi) ** 2
+    dz = (phi / 4.0 * (1.0 - phi) + 2.0 * (1.0 + phi * phi / 8.0)) / (1.0 - phi) ** 3
+    return z + phi * dz
+
+
+def barometric_profile(z, n_per_length: float, g: float, temperature: float, radius: float = 1.0):
+    """Number density n(z) of hard disks (m = 1) in equilibrium at ``temperature`` in a field g.
+
+    Local density approximation with Henderson's equation of state:
+    d ln n / dz = -g / (T d(nZ)/dn), normalised to ``n_per_length`` = integral of n dz (disks
+    per unit length across the field) over the range of ``z`` (an increasing grid, e.g. the
+    centres' range [r, H - r], fine enough for the trapezoidal rule). In the dilute limit
+    this is the barometric n(z) ~ exp(-g z / T).
+
+    Parameters
+    ----------
+    z : (K,) ndarray
+        Heights, increasing.
+    n_per_length : float
+    g : float
+        Magnitude of gravity (> 0), along -z.
+    temperature : float
+    radius : float
+        Disk radius (phi = pi r^2 n).
+    """
+    z = np.asarray(z, dtype=float)
+
+    def profile(n0: float) -> np.ndarray:
+        # d ln n / dz, integrated with RK4 on the given grid
+        def slope(ln_n):
+            phi = math.pi * radius**2 * math.exp(ln_n)
+            return -g / (temperature * float(henderson_pressure_slope(phi)))
+
+        out = np.empty_like(z)
+        y = math.log(n0)
+        out[0] = y
+        for k in range(1, z.size):
+            h = z[k] - z[k - 1]
+            k1 = slope(y)
+            k2 = slope(y + 0.5 * h * k1)
+            k3 = slope(y + 0.5 * h * k2)
+            k4 = slope(y + h * k3)
+            y += h * (k1 + 2 * k2 + 2 * k3 + k4) / 6.0
+            out[k] = y
+        return np.exp(out)
+
+    def total(n0: float) -> float:
+        p = profile(n0)
+        return float(np.sum(0.5 * (p[1:] + p[:-1]) * np.diff(z)))
+
+    lo, hi = 1e-300, 0.9 / (math.pi * radius**2)  # the bottom density is below close packing
+    if total(hi) < n_per_length:
+        raise ValueError("n_per_length does not fit below close packing at the bottom")
+    lo = n_per_length / (z[-1] - z[0]) * 1e-6
+    for _ in range(100):
+        mid = math.sqrt(lo * hi)
+        if total(mid) < n_per_length:
+            lo = mid
+        else:
+            hi = mid
+    return profile(math.sqrt(lo * hi))

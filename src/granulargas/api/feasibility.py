@@ -67,6 +67,12 @@ def simulation_memory(params) -> int:
         + n * SNAPSHOT_BYTES_PER_DISK * params.snapshots
     )
     grid = math.ceil(side / (math.sqrt(2.0) * r)) ** 2
+    if params.geometry == "box":  # a W x H grid, cells at most about 2 N
+        cells = min(int(params.length * params.height / (4.0 * r * r)), 2 * n + 1)
+        running = running - 8 * min(int(side / (2.0 * r)), int(math.sqrt(2.0 * n)) + 1) ** 2
+        running += 8 * cells
+        w = math.ceil(params.length / (math.sqrt(2.0) * r))
+        grid = w * math.ceil(params.height / (math.sqrt(2.0) * r))
     placing = 8 * grid + 16 * n
     return int(max(running, placing))
 

@@ -39,7 +39,7 @@ from typing import Any, cast
 import numpy as np
 
 from granulargas._core import layout as L
-from granulargas._core.structure import neighbour_counts
+from granulargas._core.structure import neighbour_counts, neighbour_counts_box
 from granulargas._version import __version__
 from granulargas.api.engine import Engine, enskog_collision_rate, warm_up_compiler
 from granulargas.api.feasibility import check_simulation
@@ -119,10 +119,12 @@ class Driver:
 def _cluster_fraction(engine: Engine, positions: np.ndarray) -> float:
     counts = np.empty(engine.n, dtype=np.int64)
     p = engine.params
-    # the box: as an open region inside [-B, B]^2 (a cluster across a periodic edge counts
-    # as two)
-    extent = max(p.length, p.height) if p.geometry == "box" else p.length
-    neighbour_counts(positions, CLUSTER_CUTOFF * p.radius, p.geometry == "periodic", extent, counts)
+    if p.geometry == "box":
+        neighbour_counts_box(positions, CLUSTER_CUTOFF * p.radius, p.length, p.height, counts)
+    else:
+        neighbour_counts(
+            positions, CLUSTER_CUTOFF * p.radius, p.geometry == "periodic", p.length, counts
+        )
     return float(np.mean(counts >= CLUSTER_NEIGHBOURS))
 
 

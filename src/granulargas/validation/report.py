@@ -192,6 +192,30 @@ def _figures(outcomes: dict[str, Outcome], out_dir: Path) -> dict[str, str]:
             )
             ax.loglog(xs, fig_data["prefactor"] * xs**-0.5, "k--", lw=1, label="slope -1/2")
             ax.set(xlabel=r"$N\phi$", ylabel="q (per particle)")
+        elif kind == "barometric":
+            lam = fig_data["temperature"] / fig_data["g"]
+            for k, label in enumerate(("dilute", "dense")):
+                d = fig_data[label]
+                z = np.asarray(d["z"])
+                ax.errorbar(
+                    z,
+                    d["n"],
+                    yerr=d["n_err"],
+                    fmt="os"[k],
+                    ms=3,
+                    mfc="none",
+                    color=f"C{k}",
+                    label=f"granulargas, {label}",
+                )
+                ax.semilogy(z, d["lda"], "-", color=f"C{k}", lw=0.8, label="Henderson EOS (LDA)")
+                ax.semilogy(
+                    z,
+                    d["lda"][0] * np.exp(-(z - z[0]) / lam),
+                    "k:",
+                    lw=0.8,
+                    label=r"$e^{-mgz/T_w}$" if k == 0 else None,
+                )
+            ax.set(xlabel="height z (disk radii)", ylabel="number density n(z)")
         ax.legend(frameon=False, fontsize=7)
         save_figure(fig, out_dir, f"validation_{name}", dpi=120)
         made[name] = f"validation_{name}.png"
