@@ -36,6 +36,10 @@ def _context(model: str, p: Param) -> dict:
         ctx.update(heating="boundary", geometry="circle", eta=0.8, wall_kick="thermal")
     if "inelastic_wall" in p.applies:
         ctx.update(geometry="box", walls="bottom=inelastic")
+    if "vibrating_wall" in p.applies or "waveform" in p.applies:
+        ctx.update(geometry="box", walls="bottom=vibrating", amplitude=0.1, frequency=1.0, eta=0.8)
+    if "waveform" in p.applies:
+        ctx["waveform"] = p.applies["waveform"][0]
     if geometry == "box":
         ctx["geometry"] = "box"
     if heating == "uniform" or p.name == "fraction":
@@ -66,6 +70,8 @@ SPECIAL_VALID = {
     "box": (300.0, 200.0),
     "band": (5.0, 10.0),
     "walls": "x=periodic,bottom=thermal,top=elastic",
+    "amplitude": 0.5,
+    "frequency": 2.0,
 }
 #: Invalid values of parameters without a range or of their own kind.
 SPECIAL_INVALID = {"gravity": (float("nan"), 0.0), "walls": "x=no-such-kind"}

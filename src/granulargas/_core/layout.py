@@ -60,6 +60,7 @@ F_VIB_PHASE = 40
 F_BAND_LO = 41  # velocity sampling band along the profile axis (box)
 F_BAND_HI = 42
 F_PROF_INVW = 43  # 1 / profile bin width along the profile axis (box)
+F_VIB_RISE = 44  # vibrating sides, triangle wave: fraction of the period spent rising
 F_COLS = 48
 
 # ipar: integer parameters
@@ -81,6 +82,7 @@ I_SIDE = 20  # 20-23: kind of side s (SIDE_*), s = 0 left, 1 right, 2 bottom, 3 
 I_SIDE_KICK = 24  # kick sides: the kick distribution (1 half-normal, 2 fixed, 3 exponential)
 I_PROF_AXIS = 25  # box profiles along 0 = x, 1 = y
 I_BAND = 26  # 1: velocity sampling only in the band F_BAND_LO < z <= F_BAND_HI (box)
+I_VIB_WAVE = 27  # vibrating sides' waveform: 0 sine, 1 triangle (_core.vibration.WAVE_*)
 I_COLS = 32
 
 GEOM_PERIODIC = 0

@@ -33,6 +33,7 @@ from granulargas._core import layout as L
 from granulargas._core.collision import INF, reach_time, wall_contact_time
 from granulargas._core.heating import wall_kick_speed
 from granulargas._core.state import integrate_energy
+from granulargas._core.vibration import contact_time, wall_collision, wall_motion
 
 
 @nb.njit(cache=True, inline="always")
@@ -43,8 +44,48 @@ def wall_predict(t, x, y, vx, vy, fpar, ipar):
         rw = fpar[L.F_BOX] - fpar[L.F_RADIUS]
         return t + wall_contact_time(x, y, vx, vy, rw * rw)
     if ipar[L.I_GEOM] == L.GEOM_BOX:
-        return t + box_wall_time(x, y, vx, vy, fpar, ipar)
+        return t + box_wall_time(t, x, y, vx, vy, fpar, ipar)
     return INF
+
+
+@nb.njit(cache=True, inline="always")
+def vibrating_side(s, fpar):
+    """Axis (0 x, 1 y), side sign (+1: the disks on the plate's + side) and mean plane of a
+    vibrating side s. The plate moves inside the box, z_w in [0, 2A] at the left and bottom,
+    [extent - 2A, extent] at the right and top, so disk centres stay within [r, extent - r]."""
+    amp = fpar[L.F_VIB_AMP]
+    if s == L.SIDE_LEFT:
+        return 0, 1, amp
+    if s == L.SIDE_RIGHT:
+        return 0, -1, fpar[L.F_BOX] - amp
+    if s == L.SIDE_BOTTOM:
+        return 1, 1, amp
+    return 1, -1, fpar[L.F_BOX_Y] - amp
+
+
+@nb.njit(cache=True, inline="always")
+def vibrating_time(s, t, x, y, vx, vy, fpar, ipar, horizon):
+    """Absolute time of the next hit of vibrating side s (inf: none before ``horizon``)."""
+    ax, sg, zb = vibrating_side(s, fpar)
+    if ax == 0:
+        z, u, g = x, vx, fpar[L.F_GX]
+    else:
+        z, u, g = y, vy, fpar[L.F_GY]
+    return contact_time(
+        t,
+        z,
+        u,
+        g,
+        sg,
+        zb,
+        fpar[L.F_RADIUS],
+        fpar[L.F_VIB_AMP],
+        fpar[L.F_VIB_OMEGA],
+        fpar[L.F_VIB_PHASE],
+        ipar[L.I_VIB_WAVE],
+        fpar[L.F_VIB_RISE],
+        horizon,
+    )
 
 
 @nb.njit(cache=True, inline="always")
@@ -73,19 +114,33 @@ def side_normal(s):
 
 
 @nb.njit(cache=True)
-def box_wall_time(x, y, vx, vy, fpar, ipar):
-    """Time until a disk at (x, y) with velocity (vx, vy) reaches the first wall side of the box
-    (under gravity ``F_GX``, ``F_GY``; 0 without), inf if none lies ahead."""
+def box_wall_time(t, x, y, vx, vy, fpar, ipar):
+    """Time until a disk at (x, y) with velocity (vx, vy) at time t reaches the first wall side
+    of the box (under gravity ``F_GX``, ``F_GY``; 0 without), inf if none lies ahead.
+
+    Vibrating sides are solved last, with the earliest fixed side as their horizon
+    (:func:`~granulargas._core.vibration.contact_time`)."""
     gx = fpar[L.F_GX]
     gy = fpar[L.F_GY]
     best = INF
+    vib = False
     for s in range(4):
-        if ipar[L.I_SIDE + s] < 0:
+        kind = ipar[L.I_SIDE + s]
+        if kind < 0:
+            continue
+        if kind == L.SIDE_VIBRATING:
+            vib = True
             continue
         nx, ny = side_normal(s)
         tau = reach_time(side_gap(s, x, y, fpar), vx * nx + vy * ny, gx * nx + gy * ny)
         if tau < best:
             best = tau
+    if vib:
+        for s in range(4):
+            if ipar[L.I_SIDE + s] == L.SIDE_VIBRATING:
+                tc = vibrating_time(s, t, x, y, vx, vy, fpar, ipar, t + best)
+                if tc - t < best:
+                    best = tc - t
     return best
 
 
@@ -97,13 +152,29 @@ def box_wall_hit(i, t, pf, pi, fpar, ipar, acc, cnt, rng):
     s = -1
     best = INF
     for k in range(4):
-        if ipar[L.I_SIDE + k] < 0:
+        kind = ipar[L.I_SIDE + k]
+        if kind < 0:
             continue
-        d = side_gap(k, x, y, fpar)
+        if kind == L.SIDE_VIBRATING:
+            ax, sg, zb = vibrating_side(k, fpar)
+            zw, _ = wall_motion(
+                t,
+                fpar[L.F_VIB_AMP],
+                fpar[L.F_VIB_OMEGA],
+                fpar[L.F_VIB_PHASE],
+                ipar[L.I_VIB_WAVE],
+                fpar[L.F_VIB_RISE],
+            )
+            d = sg * ((x if ax == 0 else y) - zb - zw) - fpar[L.F_RADIUS]
+        else:
+            d = side_gap(k, x, y, fpar)
         if d < best:
             best = d
             s = k
     if s < 0:
+        return
+    if ipar[L.I_SIDE + s] == L.SIDE_VIBRATING:
+        vibrating_hit(i, s, t, pf, pi, fpar, ipar, acc, cnt)
         return
     r = fpar[L.F_RADIUS]
     # on the contact plane exactly: the next prediction starts from a gap of 0
@@ -154,6 +225,50 @@ def box_wall_hit(i, t, pf, pi, fpar, ipar, acc, cnt, rng):
     cnt[L.C_SIDE_HITS + s] += 1
     if kind == L.SIDE_THERMAL or kind == L.SIDE_KICK:
         cnt[L.C_KICKS] += 1
+
+
+@nb.njit(cache=True)
+def vibrating_hit(i, s, t, pf, pi, fpar, ipar, acc, cnt):
+    """Disk i hits vibrating side s at time t: put it on the plate, apply the rule in the
+    plate's frame (:func:`~granulargas._core.vibration.wall_collision`, an elastic plate) and
+    book the energy the plate gave as injected."""
+    ax, sg, zb = vibrating_side(s, fpar)
+    zw, uw = wall_motion(
+        t,
+        fpar[L.F_VIB_AMP],
+        fpar[L.F_VIB_OMEGA],
+        fpar[L.F_VIB_PHASE],
+        ipar[L.I_VIB_WAVE],
+        fpar[L.F_VIB_RISE],
+    )
+    col = L.PF_X if ax == 0 else L.PF_Y
+    # on the plate exactly: the next prediction starts from a gap of 0, leaving
+    pf[i, col] = zb + zw + sg * fpar[L.F_RADIUS]
+    vx = pf[i, L.PF_VX]
+    vy = pf[i, L.PF_VY]
+    u = vx if ax == 0 else vy
+    un2, _, _ = wall_collision(u, uw, sg, 1.0, 0.0)
+    if un2 == u:
+        return  # not approaching the plate (a grazing hit, round-off)
+    integrate_energy(acc, t, pf.shape[0])
+    nvx = un2 if ax == 0 else vx
+    nvy = un2 if ax == 1 else vy
+    nx, ny = side_normal(s)
+    dvn = (nvx - vx) * nx + (nvy - vy) * ny
+    de = 0.5 * (nvx * nvx + nvy * nvy - vx * vx - vy * vy)
+    acc[L.A_KE] += de
+    acc[L.A_INJECTED] += de
+    acc[L.A_PX] += nvx - vx
+    acc[L.A_PY] += nvy - vy
+    acc[L.A_WALL_IMPULSE] -= dvn
+    acc[L.A_SIDE_INJ + s] += de
+    acc[L.A_SIDE_IMP + s] -= dvn
+    pf[i, L.PF_VX] = nvx
+    pf[i, L.PF_VY] = nvy
+    pi[i, L.PI_COUNT] += 1
+    cnt[L.C_WALL] += 1
+    cnt[L.C_SIDE_HITS + s] += 1
+    cnt[L.C_KICKS] += 1
 
 
 @nb.njit(cache=True, inline="always")

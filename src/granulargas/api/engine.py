@@ -20,7 +20,13 @@ from granulargas._core.placement import (
     random_sequential,
     random_sequential_box,
 )
-from granulargas.api.params import SIDE_CODES, SIDES, WALL_KICK_CODES, SimulationParams
+from granulargas.api.params import (
+    SIDE_CODES,
+    SIDES,
+    WALL_KICK_CODES,
+    WAVEFORMS,
+    SimulationParams,
+)
 from granulargas.errors import InfeasibleRunError, ParameterError, StallError
 
 
@@ -87,6 +93,8 @@ def place_disks(params: SimulationParams, rng: np.random.Generator) -> np.ndarra
     on a jittered triangular lattice that is then melted: elastic dynamics for
     ``MELT_COLLISIONS_PER_DISK`` collisions per disk erases the lattice order.
     """
+    if params.vibrating_wall:
+        return _place_beside_plates(params, rng)
     periodic = params.geometry == "periodic"
     r = params.radius
     pos = np.zeros((params.n, 2))
@@ -122,6 +130,34 @@ def place_disks(params: SimulationParams, rng: np.random.Generator) -> np.ndarra
     engine = Engine.create(melt, rng, positions=lattice)
     engine.run_until(collision_target=MELT_COLLISIONS_PER_DISK * params.n // 2)
     return engine.positions()
+
+
+def _place_beside_plates(params: SimulationParams, rng: np.random.Generator) -> np.ndarray:
+    """Placement in a box with vibrating sides: in the box less the band [0, 2A] each plate
+    sweeps (there elastic walls), shifted back, so no disk meets a plate at any phase."""
+    sides = params.sides
+    a2 = 2.0 * params.amplitude
+    lo = [a2 if sides[s] == "vibrating" else 0.0 for s in ("left", "bottom")]
+    hi = [a2 if sides[s] == "vibrating" else 0.0 for s in ("right", "top")]
+    walls = {s: "elastic" if k == "vibrating" else k for s, k in sides.items()}
+    spec = ",".join(f"{s}={k}" for s, k in walls.items() if k != "periodic") + "".join(
+        f",{a}=periodic" for a, s in (("x", "left"), ("y", "bottom")) if walls[s] == "periodic"
+    )
+    inner = params.replace(
+        box=(params.length - lo[0] - hi[0], params.height - lo[1] - hi[1]),
+        phi=type(params).PARAMS["phi"].default,
+        walls=spec.lstrip(","),
+        amplitude=0.0,
+        frequency=0.0,
+        wall_phase=0.0,
+        waveform="sine",
+        rise=0.5,
+        band=None,
+    )
+    pos = place_disks(inner, rng)
+    pos[:, 0] += lo[0]
+    pos[:, 1] += lo[1]
+    return pos
 
 
 def _lattice(params: SimulationParams, rng: np.random.Generator) -> np.ndarray | None:
@@ -640,6 +676,11 @@ def _box_tables(p: SimulationParams, fp: np.ndarray, ip: np.ndarray, acc: np.nda
         ip[L.I_SIDE + k] = SIDE_CODES[kind]
         fp[L.F_SIDE_SCALE + k] = math.sqrt(p.wall_temperature) if kind == "thermal" else p.kick
     fp[L.F_WALL_ETA] = p.wall_eta
+    fp[L.F_VIB_AMP] = p.amplitude
+    fp[L.F_VIB_OMEGA] = p.frequency
+    fp[L.F_VIB_PHASE] = p.wall_phase
+    fp[L.F_VIB_RISE] = p.rise
+    ip[L.I_VIB_WAVE] = WAVEFORMS.index(p.waveform)
     gx, gy = p.gravity
     fp[L.F_GX], fp[L.F_GY] = gx, gy
     acc[L.A_GX], acc[L.A_GY] = gx, gy

@@ -17,7 +17,7 @@ WALL_KICKS = ("halfnormal", "fixed", "exponential", "thermal")
 WALL_KICK_CODES = {"halfnormal": 1, "fixed": 2, "exponential": 3, "thermal": 4}
 RESTITUTIONS = ("constant", "threshold")
 #: The kinds of a side of the box (``walls``); "periodic" only as a pair (``x`` or ``y``).
-SIDE_KINDS = ("periodic", "elastic", "inelastic", "thermal", "kick")
+SIDE_KINDS = ("periodic", "elastic", "inelastic", "thermal", "kick", "vibrating")
 #: The engine's code of each side kind (``_core.layout.SIDE_*``).
 SIDE_CODES = {"periodic": -1, "elastic": 0, "inelastic": 1, "thermal": 2, "kick": 3, "vibrating": 4}
 #: The sides of the box in the engine's order (``_core.layout.SIDE_LEFT`` ...).
@@ -25,6 +25,8 @@ SIDES = ("left", "right", "bottom", "top")
 #: Side kinds that give the gas energy (a box with one is driven, like heating != 'none').
 DRIVING_SIDES = ("thermal", "kick", "vibrating")
 PROFILE_AXES = ("auto", "x", "y")
+#: Waveforms of the vibrating sides (``_core.vibration.WAVE_*``, in this order).
+WAVEFORMS = ("sine", "triangle")
 #: Largest area fraction accepted at all (hexagonal close packing is pi / sqrt(12) = 0.9069).
 PHI_MAX = 0.85
 #: The ways to give the length of the sampling phase; at most one may be given.
@@ -165,7 +167,8 @@ class SimulationParams:
         "Kind of each side of the box: x/y for both sides of an axis (periodic only so), "
         "left/right/bottom/top for one; sides left out are elastic. thermal sides are at "
         "wall_temperature, inelastic ones have restitution wall_eta, kick sides kick as "
-        "wall_kick and kick say.",
+        "wall_kick and kick say, vibrating ones move as amplitude, frequency, wall_phase and "
+        "waveform say.",
         choices=SIDE_KINDS,
         none_means="elastic on every side",
         applies={"geometry": ("box",)},
@@ -184,6 +187,53 @@ class SimulationParams:
         lo=0.0,
         hi=1.0,
         applies={"inelastic_wall": (True,)},
+    )
+    amplitude: float = param(
+        0.0,
+        "float",
+        "Amplitude A of the box's vibrating sides: each plate moves along its normal as "
+        "A f(frequency t + wall_phase) about a mean plane A inside its side (so it sweeps "
+        "[0, 2A] from the side), all sides in phase; elastic in the plate's frame.",
+        lo=0.0,
+        hi=1e300,
+        unit="length",
+        applies={"vibrating_wall": (True,)},
+    )
+    frequency: float = param(
+        0.0,
+        "float",
+        "Angular frequency omega of the box's vibrating sides (Gamma = A omega^2 / |g|).",
+        lo=0.0,
+        hi=1e300,
+        unit="1/time",
+        applies={"vibrating_wall": (True,)},
+    )
+    wall_phase: float = param(
+        0.0,
+        "float",
+        "Phase psi (rad) of the vibrating sides at t = 0.",
+        lo=-1e6,
+        hi=1e6,
+        applies={"vibrating_wall": (True,)},
+    )
+    waveform: str = param(
+        "sine",
+        "choice",
+        "Waveform f of the vibrating sides: sine, or triangle (piecewise linear, rising from "
+        "-1 to 1 during the fraction rise of each period, 0 rising at phase 0).",
+        choices=WAVEFORMS,
+        applies={"vibrating_wall": (True,)},
+    )
+    rise: float = param(
+        0.5,
+        "float",
+        "Triangle waveform: fraction of the period spent rising (0.5 symmetric, near 1 a "
+        "sawtooth).",
+        lo=0.0,
+        hi=1.0,
+        lo_open=True,
+        hi_open=True,
+        applies={"waveform": ("triangle",)},
     )
     profile_axis: str = param(
         "auto",
@@ -405,6 +455,25 @@ class SimulationParams:
                     f"{'a periodic' if need == 6.0 else 'wall'} sides {a}/{b}"
                 )
         kinds = set(sides.values())
+        if "vibrating" in kinds:
+            if not (self.amplitude > 0.0 and self.frequency > 0.0):
+                raise ParameterError(
+                    "a vibrating side needs amplitude > 0 and frequency > 0, got "
+                    f"amplitude={self.amplitude}, frequency={self.frequency}"
+                )
+            for axis, (a, b), extent in (
+                ("x", ("left", "right"), self.length),
+                ("y", ("bottom", "top"), self.height),
+            ):
+                plates = (sides[a] == "vibrating") + (sides[b] == "vibrating")
+                need = 2.0 * self.radius + 2.0 * plates * self.amplitude
+                if plates and extent < need * (1.0 + 1e-9):
+                    most = (extent - 2 * self.radius) / (2 * plates)
+                    raise ParameterError(
+                        f"amplitude={self.amplitude} too large for the box along {axis}: "
+                        f"{plates} vibrating side(s) sweep {2 * plates * self.amplitude:.4g} of "
+                        f"{extent:.4g}; need amplitude < {most:.4g}"
+                    )
         if (
             self.eta == 1.0
             and kinds & {"kick", "vibrating"}
@@ -498,6 +567,11 @@ class SimulationParams:
         return (
             self.heating == "boundary" and self.wall_kick == "thermal"
         ) or "thermal" in self.sides.values()
+
+    @property
+    def vibrating_wall(self) -> bool:
+        """Whether the vibration parameters have an effect: a vibrating side of the box."""
+        return self.geometry == "box" and "vibrating" in self.sides.values()
 
     @property
     def inelastic_wall(self) -> bool:
