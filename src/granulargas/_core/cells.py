@@ -64,9 +64,6 @@ def move_cell(i, code, pf, pi, head, fpar, ipar):
 
     ``code``: 0 = +x, 1 = -x, 2 = +y, 3 = -y (as stored in ``PI_CROSS``).
     """
-    if ipar[L.I_GEOM] == L.GEOM_BOX:
-        move_cell_box(i, code, pf, pi, head, fpar, ipar)
-        return
     m = ipar[L.I_M]
     c = pi[i, L.PI_CELL]
     cx = c % m

@@ -25,11 +25,16 @@ import numba as nb
 import numpy as np
 
 from granulargas._core import layout as L
-from granulargas._core.cells import cell_insert, cell_of, cell_of_xy, move_cell
-from granulargas._core.events import predict, rescan_after_crossing
+from granulargas._core.cells import cell_insert, cell_of, cell_of_xy, move_cell, move_cell_box
+from granulargas._core.events import (
+    predict,
+    predict_box,
+    rescan_after_crossing,
+    rescan_after_crossing_box,
+)
 from granulargas._core.heap import heap_build, heap_update
 from granulargas._core.interactions import pair_collide
-from granulargas._core.state import advance_field, flight
+from granulargas._core.state import advance, advance_field, flight
 from granulargas._core.system import (
     heating_step,
     next_heating,
@@ -38,7 +43,7 @@ from granulargas._core.system import (
     stalled,
     trace_full,
 )
-from granulargas._core.walls import wall_hit
+from granulargas._core.walls import box_wall_hit, wall_hit
 
 
 @nb.njit(cache=True)
@@ -58,7 +63,10 @@ def build(pf, pi, head, ev_t, heap, hkey, slot, fpar, ipar, acc):
             c = cell_of(pf[i, L.PF_X], pf[i, L.PF_Y], fpar[L.F_ORIGIN], inv_w, m)
         cell_insert(pi, head, i, c)
     for i in range(n):
-        predict(i, pf, pi, head, ev_t, fpar, ipar)
+        if box:
+            predict_box(i, pf, pi, head, ev_t, fpar, ipar)
+        else:
+            predict(i, pf, pi, head, ev_t, fpar, ipar)
     heap_build(heap, hkey, slot, ev_t)
 
 
@@ -125,13 +133,13 @@ def interaction_event(
 ):
     """Disk i's pair candidate is due at t: collide, or repredict i if the partner moved on."""
     j = pi[i, L.PI_CAND_P]
-    advance_field(i, t, pf, fpar, ipar)
+    advance(i, t, pf)
     if j < 0 or pi[j, L.PI_COUNT] != pi[i, L.PI_CAND_C]:
         cnt[L.C_STALE] += 1
         predict(i, pf, pi, head, ev_t, fpar, ipar)
         heap_update(heap, hkey, slot, ev_t, i)
         return L.S_NONE
-    advance_field(j, t, pf, fpar, ipar)
+    advance(j, t, pf)
     pair_collide(i, j, t, pf, tlast, fpar, ipar, acc, cnt)
     pi[i, L.PI_COUNT] += 1
     pi[j, L.PI_COUNT] += 1
@@ -150,7 +158,7 @@ def interaction_event(
 @nb.njit(cache=True, inline="always")
 def local_event(i, t, pf, pi, head, ev_t, heap, hkey, slot, trace, fpar, ipar, acc, cnt, rng):
     """Disk i hits the wall at t."""
-    advance_field(i, t, pf, fpar, ipar)
+    advance(i, t, pf)
     wall_hit(i, t, pf, pi, fpar, ipar, acc, cnt, rng)
     predict(i, pf, pi, head, ev_t, fpar, ipar)
     heap_update(heap, hkey, slot, ev_t, i)
@@ -163,7 +171,7 @@ def local_event(i, t, pf, pi, head, ev_t, heap, hkey, slot, trace, fpar, ipar, a
 def global_event(i, t, pf, pi, head, ev_t, heap, hkey, slot, fpar, ipar, cnt):
     """Disk i leaves its cell at t: move it to the next cell, scan the cells now adjacent."""
     code = pi[i, L.PI_CROSS]
-    advance_field(i, t, pf, fpar, ipar)
+    advance(i, t, pf)
     move_cell(i, code, pf, pi, head, fpar, ipar)
     cnt[L.C_CROSSINGS] += 1
     rescan_after_crossing(i, code, pf, pi, head, ev_t, fpar, ipar)
@@ -346,6 +354,170 @@ def run_events(
             return L.S_BUDGET
 
 
+@nb.njit(cache=True, inline="always")
+def interaction_event_box(
+    i, t, pf, tlast, pi, head, ev_t, heap, hkey, slot, trace, fpar, ipar, acc, cnt, collision_target
+):
+    """:func:`interaction_event` in the box (parabolic flights, the box's predictors)."""
+    j = pi[i, L.PI_CAND_P]
+    advance_field(i, t, pf, fpar, ipar)
+    if j < 0 or pi[j, L.PI_COUNT] != pi[i, L.PI_CAND_C]:
+        cnt[L.C_STALE] += 1
+        predict_box(i, pf, pi, head, ev_t, fpar, ipar)
+        heap_update(heap, hkey, slot, ev_t, i)
+        return L.S_NONE
+    advance_field(j, t, pf, fpar, ipar)
+    pair_collide(i, j, t, pf, tlast, fpar, ipar, acc, cnt)
+    pi[i, L.PI_COUNT] += 1
+    pi[j, L.PI_COUNT] += 1
+    cnt[L.C_COLLISIONS] += 1
+    predict_box(i, pf, pi, head, ev_t, fpar, ipar)
+    heap_update(heap, hkey, slot, ev_t, i)
+    predict_box(j, pf, pi, head, ev_t, fpar, ipar)
+    heap_update(heap, hkey, slot, ev_t, j)
+    if ipar[L.I_TRACE] == 1 and trace_full(trace, cnt, t, L.KIND_PAIR, min(i, j), max(i, j)):
+        return L.S_TRACE_FULL
+    if cnt[L.C_COLLISIONS] >= collision_target:
+        return L.S_COLLISIONS
+    return L.S_NONE
+
+
+@nb.njit(cache=True, inline="always")
+def local_event_box(i, t, pf, pi, head, ev_t, heap, hkey, slot, trace, fpar, ipar, acc, cnt, rng):
+    """Disk i hits a side of the box at t."""
+    advance_field(i, t, pf, fpar, ipar)
+    box_wall_hit(i, t, pf, pi, fpar, ipar, acc, cnt, rng)
+    predict_box(i, pf, pi, head, ev_t, fpar, ipar)
+    heap_update(heap, hkey, slot, ev_t, i)
+    if ipar[L.I_TRACE] == 1 and trace_full(trace, cnt, t, L.KIND_WALL, i, -1):
+        return L.S_TRACE_FULL
+    return L.S_NONE
+
+
+@nb.njit(cache=True, inline="always")
+def global_event_box(i, t, pf, pi, head, ev_t, heap, hkey, slot, fpar, ipar, cnt):
+    """:func:`global_event` in the box."""
+    code = pi[i, L.PI_CROSS]
+    advance_field(i, t, pf, fpar, ipar)
+    move_cell_box(i, code, pf, pi, head, fpar, ipar)
+    cnt[L.C_CROSSINGS] += 1
+    rescan_after_crossing_box(i, code, pf, pi, head, ev_t, fpar, ipar)
+    heap_update(heap, hkey, slot, ev_t, i)
+
+
+# As run_events: no reference counting.
+@nb.njit(cache=True, _nrt=False)
+def run_events_box(
+    pf,
+    tlast,
+    pi,
+    head,
+    ev_t,
+    heap,
+    hkey,
+    slot,
+    perm,
+    kick_buf,
+    hist,
+    moments,
+    prof,
+    trace,
+    fpar,
+    ipar,
+    acc,
+    cnt,
+    rng,
+    t_stop,
+    collision_target,
+    event_budget,
+):
+    """:func:`run_events` for the box (``GEOM_BOX``): the same loop with the box's handlers.
+
+    A separate compiled variant, selected once per call by the Python layer, so that the
+    periodic box and the circle keep their instructions: the box's predictors (``mx x my``
+    cells, per-axis periodicity, per-side walls, parabolic flights) are called from here only.
+    A change to the loop or to a handler above is to be made in both variants.
+    """
+    done = 0
+    while True:
+        i = heap[0]
+        t_part = hkey[0]
+        t_heat = next_heating(ipar, acc)
+        t_samp = next_sampling(ipar, acc)
+        t_sys = min(t_heat, t_samp)
+        if min(t_part, t_sys) > t_stop:
+            acc[L.A_TIME] = t_stop
+            return L.S_TIME
+        if t_sys <= t_part:
+            acc[L.A_TIME] = t_sys
+            system_event(
+                t_sys,
+                t_heat,
+                t_samp,
+                pf,
+                pi,
+                head,
+                ev_t,
+                heap,
+                hkey,
+                slot,
+                perm,
+                kick_buf,
+                hist,
+                moments,
+                prof,
+                fpar,
+                ipar,
+                acc,
+                cnt,
+                rng,
+            )
+            # system events count against the budget too, so that the kernel returns (progress,
+            # Ctrl-C, checkpoints) even when heating or sampling is far more frequent than events
+            done += 1
+            if done >= event_budget:
+                return L.S_BUDGET
+            continue
+
+        t = t_part
+        acc[L.A_TIME] = t
+        cnt[L.C_EVENTS] += 1
+        done += 1
+        # which of disk i's three predictions is due (see events.event_time)
+        if t == pf[i, L.PF_CAND_T]:
+            status = interaction_event_box(
+                i,
+                t,
+                pf,
+                tlast,
+                pi,
+                head,
+                ev_t,
+                heap,
+                hkey,
+                slot,
+                trace,
+                fpar,
+                ipar,
+                acc,
+                cnt,
+                collision_target,
+            )
+        elif t == pf[i, L.PF_WALL_T]:
+            status = local_event_box(
+                i, t, pf, pi, head, ev_t, heap, hkey, slot, trace, fpar, ipar, acc, cnt, rng
+            )
+        else:
+            global_event_box(i, t, pf, pi, head, ev_t, heap, hkey, slot, fpar, ipar, cnt)
+            status = L.S_NONE
+        if status != L.S_NONE:
+            return status
+        if stalled(t, fpar, ipar, acc, cnt):
+            return L.S_STALL
+        if done >= event_budget:
+            return L.S_BUDGET
+
+
 def new_tables(n, m, my=None):
     """Allocate the engine's per-disk tables for n disks on an m x m (or m x my) grid."""
     pf = np.zeros((n, L.PF_COLS))
@@ -359,4 +531,4 @@ def new_tables(n, m, my=None):
     return pf, np.full(n, -np.inf), pi, np.full(m * (m if my is None else my), -1, dtype=np.int64)
 
 
-__all__ = ["build", "new_tables", "positions_at", "run_events", "velocities_at"]
+__all__ = ["build", "new_tables", "positions_at", "run_events", "run_events_box", "velocities_at"]

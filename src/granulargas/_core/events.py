@@ -2,9 +2,9 @@
 
 The box (``GEOM_BOX``: an ``mx x my`` grid, each axis periodic or walled, gravity) has its own
 compiled variants of the predictors (:func:`predict_box`, :func:`rescan_after_crossing_box`,
-:func:`predict_crossing_box`), selected by one branch at the top of the square-grid ones, so
-that the periodic box and the circle run exactly the code they ran before (same instructions,
-same results bit for bit).
+:func:`predict_crossing_box`), called by the box's own event loop
+(:func:`granulargas._core.engine.run_events_box`), so that the periodic box and the circle run
+exactly the code they ran before (same instructions, same results bit for bit).
 
 Each disk keeps exactly one pending event, the earliest of three parts kept separately: its best
 pair candidate, its next cell crossing and (in the circle) its next wall hit. Keeping the parts
@@ -17,7 +17,7 @@ import numba as nb
 from granulargas._core import layout as L
 from granulargas._core.collision import INF, reach_time
 from granulargas._core.interactions import pair_predict
-from granulargas._core.walls import wall_predict
+from granulargas._core.walls import box_wall_time, wall_predict
 
 
 @nb.njit(cache=True, inline="always")
@@ -74,9 +74,6 @@ def _store_candidate(i, best_t, best_p, pf, pi):
 @nb.njit(cache=True, inline="always")
 def predict_crossing(i, t, pf, pi, fpar, ipar):
     """Next time disk i (at its local time t) leaves its cell, and through which face."""
-    if ipar[L.I_GEOM] == L.GEOM_BOX:
-        predict_crossing_box(i, t, pf, pi, fpar, ipar)
-        return
     m = ipar[L.I_M]
     periodic = ipar[L.I_GEOM] == L.GEOM_PERIODIC
     w = fpar[L.F_CELL_W]
@@ -128,9 +125,6 @@ def event_time(i, pf):
 @nb.njit(cache=True)
 def predict(i, pf, pi, head, ev_t, fpar, ipar):
     """Recompute every part of disk i's next event from scratch (i must be at its local time)."""
-    if ipar[L.I_GEOM] == L.GEOM_BOX:
-        predict_box(i, pf, pi, head, ev_t, fpar, ipar)
-        return
     t = pf[i, L.PF_TLOC]
     m = ipar[L.I_M]
     periodic = ipar[L.I_GEOM] == L.GEOM_PERIODIC
@@ -181,9 +175,6 @@ def rescan_after_crossing(i, code, pf, pi, head, ev_t, fpar, ipar):
     candidate went stale (its partner changed velocity), in which case the full prediction is
     redone: the stale candidate may have hidden the true next contact among the old cells.
     """
-    if ipar[L.I_GEOM] == L.GEOM_BOX:
-        rescan_after_crossing_box(i, code, pf, pi, head, ev_t, fpar, ipar)
-        return
     p = pi[i, L.PI_CAND_P]
     if p >= 0 and pi[p, L.PI_COUNT] != pi[i, L.PI_CAND_C]:
         predict(i, pf, pi, head, ev_t, fpar, ipar)
@@ -506,8 +497,8 @@ def predict_box(i, pf, pi, head, ev_t, fpar, ipar):
                     best_p,
                 )
     _store_candidate(i, best_t, best_p, pf, pi)
-    predict_crossing(i, t, pf, pi, fpar, ipar)
-    pf[i, L.PF_WALL_T] = wall_predict(t, xi, yi, vxi, vyi, fpar, ipar)
+    predict_crossing_box(i, t, pf, pi, fpar, ipar)
+    pf[i, L.PF_WALL_T] = t + box_wall_time(t, xi, yi, vxi, vyi, fpar, ipar)
     ev_t[i] = event_time(i, pf)
 
 
@@ -568,7 +559,7 @@ def rescan_after_crossing_box(i, code, pf, pi, head, ev_t, fpar, ipar):
                 best_p,
             )
     _store_candidate(i, best_t, best_p, pf, pi)
-    predict_crossing(i, t, pf, pi, fpar, ipar)
+    predict_crossing_box(i, t, pf, pi, fpar, ipar)
     ev_t[i] = event_time(i, pf)
 
 
@@ -619,8 +610,8 @@ def predict_box_field(i, pf, pi, head, ev_t, fpar, ipar):
                     gy,
                 )
     _store_candidate(i, best_t, best_p, pf, pi)
-    predict_crossing(i, t, pf, pi, fpar, ipar)
-    pf[i, L.PF_WALL_T] = wall_predict(t, xi, yi, vxi, vyi, fpar, ipar)
+    predict_crossing_box(i, t, pf, pi, fpar, ipar)
+    pf[i, L.PF_WALL_T] = t + box_wall_time(t, xi, yi, vxi, vyi, fpar, ipar)
     ev_t[i] = event_time(i, pf)
 
 
@@ -682,5 +673,5 @@ def rescan_after_crossing_box_field(i, code, pf, pi, head, ev_t, fpar, ipar):
                 gy,
             )
     _store_candidate(i, best_t, best_p, pf, pi)
-    predict_crossing(i, t, pf, pi, fpar, ipar)
+    predict_crossing_box(i, t, pf, pi, fpar, ipar)
     ev_t[i] = event_time(i, pf)

@@ -43,8 +43,6 @@ def wall_predict(t, x, y, vx, vy, fpar, ipar):
     if ipar[L.I_GEOM] == L.GEOM_CIRCLE:
         rw = fpar[L.F_BOX] - fpar[L.F_RADIUS]
         return t + wall_contact_time(x, y, vx, vy, rw * rw)
-    if ipar[L.I_GEOM] == L.GEOM_BOX:
-        return t + box_wall_time(t, x, y, vx, vy, fpar, ipar)
     return INF
 
 
@@ -297,11 +295,9 @@ def wall_hit(i, t, pf, pi, fpar, ipar, acc, cnt, rng):
     """Execute disk i's wall hit at time t (i already advanced to t).
 
     A disk found moving inward (round-off at a grazing hit) is left as it is. The box has its
-    own executor, :func:`box_wall_hit`.
+    own executor, :func:`box_wall_hit`, and predictor, :func:`box_wall_time`, which the box's
+    event loop calls directly.
     """
-    if ipar[L.I_GEOM] == L.GEOM_BOX:
-        box_wall_hit(i, t, pf, pi, fpar, ipar, acc, cnt, rng)
-        return
     x = pf[i, L.PF_X]
     y = pf[i, L.PF_Y]
     inv = 1.0 / math.sqrt(x * x + y * y)

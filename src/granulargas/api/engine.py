@@ -464,7 +464,8 @@ class Engine:
         if collision_target is None:
             collision_target = np.iinfo(np.int64).max
         start = time.perf_counter()
-        status = _eng.run_events(
+        kernel = _eng.run_events_box if self.params.geometry == "box" else _eng.run_events
+        status = kernel(
             self.pf,
             self.tlast,
             self.pi,

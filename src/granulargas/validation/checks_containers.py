@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from typing import Any
 
 import numpy as np
 
@@ -190,7 +191,7 @@ def check_box_energy_balance(settings: Settings) -> Outcome:
     from granulargas.api.params import SimulationParams
 
     rows = []
-    cases = {
+    cases: dict[str, dict[str, Any]] = {
         "thermal_floor": dict(walls="x=periodic,bottom=thermal,top=inelastic", eta=0.8),
         "kick_floor": dict(
             walls="left=inelastic,right=elastic,bottom=kick,top=thermal",
