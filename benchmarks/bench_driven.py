@@ -3,7 +3,9 @@
 - boundary heating, N = 350, phi = 0.05, eta = 0.8 (and 0.6, clustered);
 - uniform heating, N = 350 and 10^4, phi = 0.05, eta = 0.8, with a kick to every disk every
   0.1 and every 1 mean collision times (q ~ 12 and ~ 2.5), so that the cost of heating steps can
-  be read off against the unheated engine.
+  be read off against the unheated engine;
+- the box under gravity, N = 350, eta = 0.8, x periodic: a thermal floor at T_w = 1, and a
+  floor vibrating sinusoidally (Gamma = A omega^2 / g = 10).
 
     python benchmarks/bench_driven.py
 """
@@ -40,6 +42,24 @@ def main() -> list[dict]:
                     dict(n=n, phi=0.05, eta=0.8, heating="uniform", dt=every * tau, kick=0.1),
                 )
             )
+    box = dict(n=350, eta=0.8, geometry="box", box=(200.0, 100.0), gravity=(0.0, -0.1))
+    cases.append(
+        (
+            "box N=350 eta=0.8 g=0.1 thermal floor",
+            dict(box, walls="x=periodic,bottom=thermal,top=elastic"),
+        )
+    )
+    cases.append(
+        (
+            "box N=350 eta=0.8 g=0.1 vibrating floor",
+            dict(
+                box,
+                walls="x=periodic,bottom=vibrating,top=elastic",
+                amplitude=1.0,
+                frequency=1.0,
+            ),
+        )
+    )
     for name, kw in cases:
         r = gg.simulate(collisions_per_disk=200, seed=1, **kw).summary()
         kicks_per_s = r["heatings"] / r["kernel_time_s"]

@@ -530,7 +530,11 @@ class Simulation:
 def _box_scalars(p: SimulationParams, e: Engine, start: list, span: float, coll_s: int) -> dict:
     """The box's numbers per side: hits, energy given, pressure (normal momentum given per
     unit length and time, over the sampling phase), and q per wall kind."""
-    out: dict = {}
+    out: dict = {
+        "walls": p.walls or "elastic",
+        "gravity": list(p.gravity),
+        "box": [p.length, p.height],
+    }
     lengths = {"left": p.height, "right": p.height, "bottom": p.length, "top": p.length}
     impulse = 0.0
     wall_length = 0.0
