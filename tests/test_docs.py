@@ -100,6 +100,32 @@ def test_model_vs_simulation(run_example, tmp_path):
     check_png(tmp_path / "model_vs_simulation.png")
 
 
+def test_vibrated_cell(run_example, tmp_path):
+    out = run_example("vibrated_cell")
+    (gamma,), (q,), (kurtosis,) = numbers(out, "Gamma"), numbers(out, "q"), numbers(out, "kurtosis")
+    (alpha1,), (alpha2,) = numbers(out, "alpha1"), numbers(out, "alpha2")
+    (alpha_rm,) = numbers(out, "alpha_rm_range")
+    assert gamma == 32
+    # Shaken from below, the band is heated rarely (full size: q = 0.0136, kurtosis 3.55,
+    # alpha1 1.95, alpha2 1.53; at this size 0.013, 3.49, 1.80, 1.57): overpopulated tails.
+    assert 0.005 < q < 0.04
+    assert kurtosis > 3.15
+    assert alpha2 < alpha1 and 1.2 < alpha_rm < 2.1
+    check_png(tmp_path / "vibrated_cell.png")
+
+
+def test_vibrated_layer(run_example, tmp_path):
+    out = run_example("vibrated_layer")
+    (q,), (kurtosis,) = numbers(out, "q"), numbers(out, "kurtosis")
+    (alpha1,), (alpha2,) = numbers(out, "alpha1"), numbers(out, "alpha2")
+    # heated more often than the cell's band (full size: q = 0.044, kurtosis 3.35; here
+    # 0.058, 3.31), nearer a Gaussian, with a weaker tail
+    assert 0.02 < q < 0.12
+    assert 2.9 < kurtosis < 3.9
+    assert 1.4 < alpha2 < alpha1 + 0.1
+    check_png(tmp_path / "vibrated_layer.png")
+
+
 def test_every_example_is_tested_and_in_the_gallery():
     scripts = sorted(p.stem for p in EXAMPLES.glob("*.py"))
     tested = sorted(
