@@ -245,7 +245,9 @@ def predict(i, pf, pi, head, ev_t, fpar, ipar):
                 )
     _store_candidate(i, best_t, best_p, pf, pi)
     predict_crossing(i, t, pf, pi, fpar, ipar)
-    pf[i, L.PF_WALL_T] = wall_predict(t, xi, yi, vxi, vyi, fpar, ipar)
+    pf[i, L.PF_WALL_T] = wall_predict(
+        t, xi, yi, vxi, vyi, fpar, ipar, min(pf[i, L.PF_CAND_T], pf[i, L.PF_CROSS_T])
+    )
     ev_t[i] = event_time(i, pf)
 
 
@@ -312,6 +314,11 @@ def rescan_after_crossing(i, code, pf, pi, head, ev_t, fpar, ipar):
             )
     _store_candidate(i, best_t, best_p, pf, pi)
     predict_crossing(i, t, pf, pi, fpar, ipar)
+    if ipar[L.I_VIB] == 1:
+        # a vibrating side was searched only up to the old horizon: search it again
+        pf[i, L.PF_WALL_T] = wall_predict(
+            t, xi, yi, vxi, vyi, fpar, ipar, min(pf[i, L.PF_CAND_T], pf[i, L.PF_CROSS_T])
+        )
     ev_t[i] = event_time(i, pf)
 
 
@@ -363,7 +370,9 @@ def predict_field(i, pf, pi, head, ev_t, fpar, ipar):
                 )
     _store_candidate(i, best_t, best_p, pf, pi)
     predict_crossing(i, t, pf, pi, fpar, ipar)
-    pf[i, L.PF_WALL_T] = wall_predict(t, xi, yi, vxi, vyi, fpar, ipar)
+    pf[i, L.PF_WALL_T] = wall_predict(
+        t, xi, yi, vxi, vyi, fpar, ipar, min(pf[i, L.PF_CAND_T], pf[i, L.PF_CROSS_T])
+    )
     ev_t[i] = event_time(i, pf)
 
 
@@ -426,6 +435,11 @@ def rescan_after_crossing_field(i, code, pf, pi, head, ev_t, fpar, ipar):
             )
     _store_candidate(i, best_t, best_p, pf, pi)
     predict_crossing(i, t, pf, pi, fpar, ipar)
+    if ipar[L.I_VIB] == 1:
+        # a vibrating side was searched only up to the old horizon: search it again
+        pf[i, L.PF_WALL_T] = wall_predict(
+            t, xi, yi, vxi, vyi, fpar, ipar, min(pf[i, L.PF_CAND_T], pf[i, L.PF_CROSS_T])
+        )
     ev_t[i] = event_time(i, pf)
 
 
@@ -506,5 +520,6 @@ def predict_all_before(horizon, pf, pi, head, ev_t, fpar, ipar):
             pf[i, L.PF_VY],
             fpar,
             ipar,
+            min(pf[i, L.PF_CAND_T], pf[i, L.PF_CROSS_T]),
         )
         ev_t[i] = event_time(i, pf)

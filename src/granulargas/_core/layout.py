@@ -83,6 +83,7 @@ I_SIDE_KICK = 24  # kick sides: the kick distribution (1 half-normal, 2 fixed, 3
 I_PROF_AXIS = 25  # box profiles along 0 = x, 1 = y
 I_BAND = 26  # 1: velocity sampling only in the band F_BAND_LO < z <= F_BAND_HI (box)
 I_VIB_WAVE = 27  # vibrating sides' waveform: 0 sine, 1 triangle (_core.vibration.WAVE_*)
+I_VIB = 28  # 1: the box has a vibrating side (its wall time is re-predicted after a crossing)
 I_COLS = 32
 
 GEOM_PERIODIC = 0

@@ -37,14 +37,19 @@ from granulargas._core.vibration import contact_time, wall_collision, wall_motio
 
 
 @nb.njit(cache=True, inline="always")
-def wall_predict(t, x, y, vx, vy, fpar, ipar):
+def wall_predict(t, x, y, vx, vy, fpar, ipar, horizon):
     """Time of the next wall hit of a disk at (x, y) with velocity (vx, vy) at time t; inf if
-    the geometry has no wall."""
+    the geometry has no wall.
+
+    ``horizon`` is the disk's next other event (pair candidate, cell crossing): a vibrating
+    side's hit after it is not searched for (inf), since the disk is predicted again at that
+    event (a crossing re-predicts the wall when ``I_VIB`` is set). Fixed sides ignore it.
+    """
     if ipar[L.I_GEOM] == L.GEOM_CIRCLE:
         rw = fpar[L.F_BOX] - fpar[L.F_RADIUS]
         return t + wall_contact_time(x, y, vx, vy, rw * rw)
     if ipar[L.I_GEOM] == L.GEOM_BOX:
-        return t + box_wall_time(t, x, y, vx, vy, fpar, ipar)
+        return t + box_wall_time(t, x, y, vx, vy, fpar, ipar, horizon)
     return INF
 
 
@@ -114,12 +119,12 @@ def side_normal(s):
 
 
 @nb.njit(cache=True)
-def box_wall_time(t, x, y, vx, vy, fpar, ipar):
+def box_wall_time(t, x, y, vx, vy, fpar, ipar, horizon=INF):
     """Time until a disk at (x, y) with velocity (vx, vy) at time t reaches the first wall side
     of the box (under gravity ``F_GX``, ``F_GY``; 0 without), inf if none lies ahead.
 
-    Vibrating sides are solved last, with the earliest fixed side as their horizon
-    (:func:`~granulargas._core.vibration.contact_time`)."""
+    Vibrating sides are solved last, up to the earliest fixed side or ``horizon`` (absolute
+    time), whichever comes first (:func:`~granulargas._core.vibration.contact_time`)."""
     gx = fpar[L.F_GX]
     gy = fpar[L.F_GY]
     best = INF
@@ -138,7 +143,7 @@ def box_wall_time(t, x, y, vx, vy, fpar, ipar):
     if vib:
         for s in range(4):
             if ipar[L.I_SIDE + s] == L.SIDE_VIBRATING:
-                tc = vibrating_time(s, t, x, y, vx, vy, fpar, ipar, t + best)
+                tc = vibrating_time(s, t, x, y, vx, vy, fpar, ipar, min(t + best, horizon))
                 if tc - t < best:
                     best = tc - t
     return best

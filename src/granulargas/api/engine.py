@@ -681,6 +681,7 @@ def _box_tables(p: SimulationParams, fp: np.ndarray, ip: np.ndarray, acc: np.nda
     fp[L.F_VIB_PHASE] = p.wall_phase
     fp[L.F_VIB_RISE] = p.rise
     ip[L.I_VIB_WAVE] = WAVEFORMS.index(p.waveform)
+    ip[L.I_VIB] = 1 if p.vibrating_wall else 0
     gx, gy = p.gravity
     fp[L.F_GX], fp[L.F_GY] = gx, gy
     acc[L.A_GX], acc[L.A_GY] = gx, gy
