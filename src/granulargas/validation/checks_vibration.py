@@ -1,4 +1,5 @@
-"""Checks of the vibrating wall for ``granulargas validate``: the bouncing ball's exact orbits.
+"""Checks of the vibrating wall for ``granulargas validate``: the bouncing ball's exact orbits
+and the energy balance of a vibrated gas.
 
 One ball on a plate z_w = A sin(omega t) under gravity g, with restitution e, has an exact
 period-1 orbit: it leaves the plate at the phase theta* with the speed g T / 2 and lands one
@@ -20,10 +21,15 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
+from granulargas._core import layout as L
 from granulargas._core import vibration as V
+from granulargas.api.engine import Engine
+from granulargas.api.params import SimulationParams
 from granulargas.validation.checks import Outcome, Row, Settings
 
-__all__ = ["CHECKS", "check_bouncing_ball_period1"]
+__all__ = ["CHECKS", "check_bouncing_ball_period1", "check_vibrated_energy_balance"]
 
 LUCK_MEHTA = (
     "exact period-1 orbit cos(theta*) = pi(1-e)/((1+e)Gamma); "
@@ -87,4 +93,51 @@ def check_bouncing_ball_period1(settings: Settings) -> Outcome:
     return Outcome(rows)
 
 
-CHECKS = {"bouncing_ball_period1": check_bouncing_ball_period1}
+def check_vibrated_energy_balance(settings: Settings) -> Outcome:
+    """A gas shaken by a vibrating floor: injected = dissipated + change of energy, to round-off.
+
+    Energy conservation is exact in the arithmetic of the engine's bookkeeping (each plate hit
+    books the kinetic energy it changes, each pair collision its loss); the float sums differ
+    from the change of kinetic plus potential energy only by round-off, ~1e-15 of the energy
+    throughput per event, so 1e-10 of the throughput bounds it for 10^5 to 10^6 events.
+    """
+    rows = []
+    events = max(20_000, int(200_000 * settings.scale))
+    for waveform, amp, omega in (("sine", 0.05, 60.0), ("triangle", 0.2, 10.0)):
+        p = SimulationParams(
+            n=300,
+            geometry="box",
+            box=(80.0, 60.0),
+            walls="x=periodic,bottom=vibrating,top=elastic",
+            gravity=(0.0, -0.5),
+            amplitude=amp,
+            frequency=omega,
+            waveform=waveform,
+            eta=0.6,
+        )
+        e = Engine.create(p, np.random.default_rng(settings.seed))
+        e0 = e.kinetic_energy(False) + e.potential_energy()
+        e.advance(event_budget=events)
+        e1 = e.kinetic_energy(False) + e.potential_energy()
+        inj, diss = float(e.acc[L.A_INJECTED]), float(e.acc[L.A_DISSIPATED])
+        scale = abs(inj) + abs(diss) + abs(e0)
+        rows.append(
+            Row(
+                "vibrated_energy_balance",
+                f"(dE - (injected - dissipated)) / throughput, {waveform} floor",
+                0.0,
+                "energy conservation (exact bookkeeping)",
+                ((e1 - e0) - (inj - diss)) / scale,
+                0.0,
+                1e-10,
+                f"{e.counter(L.C_EVENTS)} events, "
+                f"{e.counter(L.C_SIDE_HITS + L.SIDE_BOTTOM)} plate hits",
+            )
+        )
+    return Outcome(rows)
+
+
+CHECKS = {
+    "bouncing_ball_period1": check_bouncing_ball_period1,
+    "vibrated_energy_balance": check_vibrated_energy_balance,
+}
