@@ -498,7 +498,9 @@ def predict_box(i, pf, pi, head, ev_t, fpar, ipar):
                 )
     _store_candidate(i, best_t, best_p, pf, pi)
     predict_crossing_box(i, t, pf, pi, fpar, ipar)
-    pf[i, L.PF_WALL_T] = t + box_wall_time(t, xi, yi, vxi, vyi, fpar, ipar)
+    pf[i, L.PF_WALL_T] = t + box_wall_time(
+        t, xi, yi, vxi, vyi, fpar, ipar, min(pf[i, L.PF_CAND_T], pf[i, L.PF_CROSS_T])
+    )
     ev_t[i] = event_time(i, pf)
 
 
@@ -560,6 +562,11 @@ def rescan_after_crossing_box(i, code, pf, pi, head, ev_t, fpar, ipar):
             )
     _store_candidate(i, best_t, best_p, pf, pi)
     predict_crossing_box(i, t, pf, pi, fpar, ipar)
+    if ipar[L.I_VIB] == 1:
+        # a vibrating side was searched only up to the old horizon: search it again
+        pf[i, L.PF_WALL_T] = t + box_wall_time(
+            t, xi, yi, vxi, vyi, fpar, ipar, min(pf[i, L.PF_CAND_T], pf[i, L.PF_CROSS_T])
+        )
     ev_t[i] = event_time(i, pf)
 
 
@@ -611,7 +618,9 @@ def predict_box_field(i, pf, pi, head, ev_t, fpar, ipar):
                 )
     _store_candidate(i, best_t, best_p, pf, pi)
     predict_crossing_box(i, t, pf, pi, fpar, ipar)
-    pf[i, L.PF_WALL_T] = t + box_wall_time(t, xi, yi, vxi, vyi, fpar, ipar)
+    pf[i, L.PF_WALL_T] = t + box_wall_time(
+        t, xi, yi, vxi, vyi, fpar, ipar, min(pf[i, L.PF_CAND_T], pf[i, L.PF_CROSS_T])
+    )
     ev_t[i] = event_time(i, pf)
 
 
@@ -674,4 +683,9 @@ def rescan_after_crossing_box_field(i, code, pf, pi, head, ev_t, fpar, ipar):
             )
     _store_candidate(i, best_t, best_p, pf, pi)
     predict_crossing_box(i, t, pf, pi, fpar, ipar)
+    if ipar[L.I_VIB] == 1:
+        # a vibrating side was searched only up to the old horizon: search it again
+        pf[i, L.PF_WALL_T] = t + box_wall_time(
+            t, xi, yi, vxi, vyi, fpar, ipar, min(pf[i, L.PF_CAND_T], pf[i, L.PF_CROSS_T])
+        )
     ev_t[i] = event_time(i, pf)

@@ -112,12 +112,14 @@ def side_normal(s):
 
 
 @nb.njit(cache=True)
-def box_wall_time(t, x, y, vx, vy, fpar, ipar):
+def box_wall_time(t, x, y, vx, vy, fpar, ipar, horizon=INF):
     """Time until a disk at (x, y) with velocity (vx, vy) at time t reaches the first wall side
     of the box (under gravity ``F_GX``, ``F_GY``; 0 without), inf if none lies ahead.
 
-    Vibrating sides are solved last, with the earliest fixed side as their horizon
-    (:func:`~granulargas._core.vibration.contact_time`)."""
+    Vibrating sides are solved last, up to the earliest fixed side or ``horizon`` (absolute
+    time: the disk's next pair candidate or cell crossing, at which it is predicted again; a
+    crossing re-predicts the wall when ``I_VIB`` is set), whichever comes first
+    (:func:`~granulargas._core.vibration.contact_time`). Fixed sides ignore ``horizon``."""
     gx = fpar[L.F_GX]
     gy = fpar[L.F_GY]
     best = INF
@@ -136,7 +138,7 @@ def box_wall_time(t, x, y, vx, vy, fpar, ipar):
     if vib:
         for s in range(4):
             if ipar[L.I_SIDE + s] == L.SIDE_VIBRATING:
-                tc = vibrating_time(s, t, x, y, vx, vy, fpar, ipar, t + best)
+                tc = vibrating_time(s, t, x, y, vx, vy, fpar, ipar, min(t + best, horizon))
                 if tc - t < best:
                     best = tc - t
     return best
