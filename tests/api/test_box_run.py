@@ -107,3 +107,17 @@ def test_box_run_resumes_bit_for_bit():
         pass
     np.testing.assert_array_equal(a.result().state["positions"], c.result().state["positions"])
     assert a.result().scalars["profile_temperature"] == c.result().scalars["profile_temperature"]
+
+
+def test_box_trajectories_have_the_box_shape(tmp_path):
+    from granulargas.io.gsd import read_gsd
+
+    r = gg.simulate(seed=2, snapshots=2, **{**BOX, "collisions_per_disk": 10})
+    frames = read_gsd(gg.save(r, tmp_path / "box.gsd"))
+    # x periodic at its width, y walled: twice its height (no image comes near)
+    np.testing.assert_allclose(frames[0]["box"][:2], [60.0, 80.0])
+    pos = frames[-1]["positions"][:, :2] + [30.0, 20.0]
+    np.testing.assert_allclose(pos, r.snapshots["positions"][-1], atol=1e-4)  # float32
+    xyz = gg.save(r, tmp_path / "box.xyz")
+    assert 'Lattice="60 0 0 0 40 0 0 0 2"' in xyz.read_text().splitlines()[1]
+    assert 'pbc="T F F"' in xyz.read_text().splitlines()[1]

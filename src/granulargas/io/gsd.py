@@ -32,13 +32,21 @@ __all__ = ["read_gsd", "write_gsd"]
 TYPE_NAME = "disk"
 
 
-def _box(params: dict) -> tuple[float, np.ndarray]:
-    """(side of the GSD box, shift added to the positions)."""
+def _box(params: dict) -> tuple[tuple[float, float], np.ndarray]:
+    """(sides of the GSD box, shift added to the positions)."""
     if params.get("geometry", "periodic") == "periodic":
         side = float(params["box"])
-        return side, np.full(2, -0.5 * side)
+        return (side, side), np.full(2, -0.5 * side)
+    if params.get("geometry") == "box":
+        # W x H, centred; walled axes get twice their extent, as the circle, so that no
+        # periodic image comes near (periodic axes stay periodic at their own extent)
+        w, h = (float(x) for x in params["box"])
+        walls = str(params.get("walls") or "")
+        lx = w if "x=periodic" in walls else 2.0 * w
+        ly = h if "y=periodic" in walls else 2.0 * h
+        return (lx, ly), np.array([-0.5 * w, -0.5 * h])
     big_r = float(params.get("box_radius", params.get("box", 1.0)))
-    return 4.0 * big_r, np.zeros(2)
+    return (4.0 * big_r, 4.0 * big_r), np.zeros(2)
 
 
 def write_gsd(result, path: str | os.PathLike) -> Path:
@@ -83,7 +91,7 @@ def write_gsd(result, path: str | os.PathLike) -> Path:
                     frame = gsd.hoomd.Frame()
                     frame.configuration.step = k
                     frame.configuration.dimensions = 2
-                    frame.configuration.box = [side, side, 0.0, 0.0, 0.0, 0.0]
+                    frame.configuration.box = [side[0], side[1], 0.0, 0.0, 0.0, 0.0]
                     frame.particles.N = n
                     frame.particles.types = [TYPE_NAME]
                     frame.particles.typeid = np.zeros(n, dtype=np.uint32)
@@ -91,8 +99,10 @@ def write_gsd(result, path: str | os.PathLike) -> Path:
                     xyz[:, :2] = pos[k] + shift
                     # GSD stores float32: a disk just below L/2 can round onto the box's edge,
                     # which readers take as outside the box; it is the same point as -L/2.
-                    half = np.float32(side) / np.float32(2.0)
-                    xyz[:, :2][xyz[:, :2] >= half] -= np.float32(side)
+                    for axis in range(2):
+                        full = np.float32(side[axis])
+                        col = xyz[:, axis]
+                        col[col >= full / np.float32(2.0)] -= full
                     frame.particles.position = xyz
                     v = np.zeros((n, 3), dtype=np.float32)
                     v[:, :2] = vel[k]

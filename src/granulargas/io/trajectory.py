@@ -34,6 +34,11 @@ def _cell(params: dict) -> tuple[list, list, str]:
     if geometry == "periodic":
         side = float(params["box"])
         return [side, side, 2 * r], [0.0, 0.0, -r], "T T F"
+    if geometry == "box":
+        w, h = (float(x) for x in params["box"])
+        walls = str(params.get("walls") or "")
+        pbc = f"{'T' if 'x=periodic' in walls else 'F'} {'T' if 'y=periodic' in walls else 'F'} F"
+        return [w, h, 2 * r], [0.0, 0.0, -r], pbc
     big_r = float(params.get("box_radius", params.get("box", 1.0)))
     return [2 * big_r, 2 * big_r, 2 * r], [-big_r, -big_r, -r], "F F F"
 
