@@ -116,7 +116,11 @@ def barometric_profile(z, n_per_length: float, g: float, temperature: float, rad
         # d ln n / dz, integrated with RK4 on the given grid
         def slope(ln_n):
             phi = math.pi * radius**2 * math.exp(ln_n)
-            return -g / (temperature * float(henderson_pressure_slope(phi)))
+            # henderson_pressure_slope(phi), in scalar arithmetic (called ~10^5 times)
+            q = 1.0 - phi
+            zed = (1.0 + phi * phi / 8.0) / (q * q)
+            dzed = (phi / 4.0 * q + 2.0 * (1.0 + phi * phi / 8.0)) / (q * q * q)
+            return -g / (temperature * (zed + phi * dzed))
 
         out = np.empty_like(z)
         y = math.log(n0)
@@ -139,7 +143,7 @@ def barometric_profile(z, n_per_length: float, g: float, temperature: float, rad
     if total(hi) < n_per_length:
         raise ValueError("n_per_length does not fit below close packing at the bottom")
     lo = n_per_length / (z[-1] - z[0]) * 1e-6
-    for _ in range(100):
+    for _ in range(60):  # n0 to 2^-60 on the log scale
         mid = math.sqrt(lo * hi)
         if total(mid) < n_per_length:
             lo = mid

@@ -37,7 +37,7 @@ _G = 0.1
 _TW = 1.0
 _H = 50.0
 _BINS = 24
-_CELLS = {"dilute": (400, 40000.0, 3000.0), "dense": (1500, 4000.0, 400.0)}  # n, W, time
+_CELLS = {"dilute": (400, 40000.0, 10000.0), "dense": (1500, 4000.0, 2000.0)}  # n, W, time
 
 
 def _fit_decay_length(centres, density, counts, zmin, zmax) -> float:
@@ -99,7 +99,7 @@ def check_barometric(settings: Settings) -> Outcome:
         centres = results[0].profiles["centres"]
         # the theory on a fine grid of the centres' range, averaged over each bin like the data
         edges = results[0].profiles["edges"]
-        zf = np.linspace(1.0, _H - 1.0, 4801)
+        zf = np.linspace(1.0, _H - 1.0, 961)  # RK4 steps of 0.05 on a decay length of 10
         lda = theory.barometric_profile(zf, n / width, _G, _TW)
         lda_bins = np.array(
             [
@@ -180,7 +180,7 @@ def check_barometric(settings: Settings) -> Outcome:
             "n_err": e.tolist(),
             "lda": lda_bins.tolist(),
         }
-    figure["z_theory"] = zf[::40].tolist()
+    figure["z_theory"] = zf[::8].tolist()
     return Outcome(rows, figure)
 
 

@@ -197,6 +197,7 @@ def _figures(outcomes: dict[str, Outcome], out_dir: Path) -> dict[str, str]:
             for k, label in enumerate(("dilute", "dense")):
                 d = fig_data[label]
                 z = np.asarray(d["z"])
+                lda = np.asarray(d["lda"])
                 ax.errorbar(
                     z,
                     d["n"],
@@ -207,13 +208,14 @@ def _figures(outcomes: dict[str, Outcome], out_dir: Path) -> dict[str, str]:
                     color=f"C{k}",
                     label=f"granulargas, {label}",
                 )
-                ax.semilogy(z, d["lda"], "-", color=f"C{k}", lw=0.8, label="Henderson EOS (LDA)")
+                ax.semilogy(z, lda, "k-", lw=0.8, label="Henderson EOS, local" if k == 0 else None)
+                # the ideal gas through the first full bin (the first one is half outside)
                 ax.semilogy(
                     z,
-                    d["lda"][0] * np.exp(-(z - z[0]) / lam),
+                    lda[1] * np.exp(-(z - z[1]) / lam),
                     "k:",
                     lw=0.8,
-                    label=r"$e^{-mgz/T_w}$" if k == 0 else None,
+                    label=r"ideal gas $e^{-mgz/T_w}$" if k == 0 else None,
                 )
             ax.set(xlabel="height z (disk radii)", ylabel="number density n(z)")
         ax.legend(frameon=False, fontsize=7)
