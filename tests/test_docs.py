@@ -106,8 +106,8 @@ def test_vibrated_cell(run_example, tmp_path):
     (alpha1,), (alpha2,) = numbers(out, "alpha1"), numbers(out, "alpha2")
     (alpha_rm,) = numbers(out, "alpha_rm_range")
     assert gamma == 32
-    # Shaken from below, the band is heated rarely (full size: q = 0.0136, kurtosis 3.55,
-    # alpha1 1.95, alpha2 1.53; at this size 0.013, 3.49, 1.80, 1.57): overpopulated tails.
+    # Shaken from below, the band is heated rarely (full size: q = 0.0135, kurtosis 3.55,
+    # alpha1 1.96, alpha2 1.54; at this size 0.012, 4.8, 1.72, 1.20): overpopulated tails.
     assert 0.005 < q < 0.04
     assert kurtosis > 3.15
     assert alpha2 < alpha1 and 1.2 < alpha_rm < 2.1
@@ -119,7 +119,7 @@ def test_vibrated_layer(run_example, tmp_path):
     (q,), (kurtosis,) = numbers(out, "q"), numbers(out, "kurtosis")
     (alpha1,), (alpha2,) = numbers(out, "alpha1"), numbers(out, "alpha2")
     # heated more often than the cell's band (full size: q = 0.044, kurtosis 3.35; here
-    # 0.058, 3.31), nearer a Gaussian, with a weaker tail
+    # 0.065, 3.43), nearer a Gaussian, with a weaker tail
     assert 0.02 < q < 0.12
     assert 2.9 < kurtosis < 3.9
     assert 1.4 < alpha2 < alpha1 + 0.1
