@@ -25,11 +25,16 @@ import numba as nb
 import numpy as np
 
 from granulargas._core import layout as L
-from granulargas._core.cells import cell_insert, cell_of, move_cell
-from granulargas._core.events import predict, rescan_after_crossing
+from granulargas._core.cells import cell_insert, cell_of, cell_of_xy, move_cell, move_cell_box
+from granulargas._core.events import (
+    predict,
+    predict_box,
+    rescan_after_crossing,
+    rescan_after_crossing_box,
+)
 from granulargas._core.heap import heap_build, heap_update
 from granulargas._core.interactions import pair_collide
-from granulargas._core.state import advance
+from granulargas._core.state import advance, advance_field, flight
 from granulargas._core.system import (
     heating_step,
     next_heating,
@@ -38,7 +43,7 @@ from granulargas._core.system import (
     stalled,
     trace_full,
 )
-from granulargas._core.walls import wall_hit
+from granulargas._core.walls import box_wall_hit, wall_hit
 
 
 @nb.njit(cache=True)
@@ -49,17 +54,28 @@ def build(pf, pi, head, ev_t, heap, hkey, slot, fpar, ipar, acc):
     inv_w = 1.0 / fpar[L.F_CELL_W]
     t = acc[L.A_TIME]
     head[:] = -1
+    box = ipar[L.I_GEOM] == L.GEOM_BOX
     for i in range(n):
         pf[i, L.PF_TLOC] = t
-        cell_insert(pi, head, i, cell_of(pf[i, L.PF_X], pf[i, L.PF_Y], fpar[L.F_ORIGIN], inv_w, m))
+        if box:
+            c = cell_of_xy(pf[i, L.PF_X], pf[i, L.PF_Y], fpar, ipar)
+        else:
+            c = cell_of(pf[i, L.PF_X], pf[i, L.PF_Y], fpar[L.F_ORIGIN], inv_w, m)
+        cell_insert(pi, head, i, c)
     for i in range(n):
-        predict(i, pf, pi, head, ev_t, fpar, ipar)
+        if box:
+            predict_box(i, pf, pi, head, ev_t, fpar, ipar)
+        else:
+            predict(i, pf, pi, head, ev_t, fpar, ipar)
     heap_build(heap, hkey, slot, ev_t)
 
 
 @nb.njit(cache=True)
 def positions_at(pf, t, fpar, ipar, out):
     """Positions of all disks at time t, written to ``out`` (the state itself is not touched)."""
+    if ipar[L.I_GEOM] == L.GEOM_BOX:
+        _box_positions_at(pf, t, fpar, ipar, out)
+        return
     periodic = ipar[L.I_GEOM] == L.GEOM_PERIODIC
     box = fpar[L.F_BOX]
     for i in range(pf.shape[0]):
@@ -71,6 +87,44 @@ def positions_at(pf, t, fpar, ipar, out):
             y -= box * math.floor(y / box)
         out[i, 0] = x
         out[i, 1] = y
+
+
+@nb.njit(cache=True)
+def _box_positions_at(pf, t, fpar, ipar, out):
+    """:func:`positions_at` in the box: parabolas under gravity, wrapped on periodic axes."""
+    gx = fpar[L.F_GX]
+    gy = fpar[L.F_GY]
+    w = fpar[L.F_BOX]
+    h = fpar[L.F_BOX_Y]
+    perx = ipar[L.I_PER_X] == 1
+    pery = ipar[L.I_PER_Y] == 1
+    for i in range(pf.shape[0]):
+        x, y, _, _ = flight(
+            pf[i, L.PF_X],
+            pf[i, L.PF_Y],
+            pf[i, L.PF_VX],
+            pf[i, L.PF_VY],
+            t - pf[i, L.PF_TLOC],
+            gx,
+            gy,
+        )
+        if perx:
+            x -= w * math.floor(x / w)
+        if pery:
+            y -= h * math.floor(y / h)
+        out[i, 0] = x
+        out[i, 1] = y
+
+
+@nb.njit(cache=True)
+def velocities_at(pf, t, fpar, out):
+    """Velocities of all disks at time t (they change in flight under gravity)."""
+    gx = fpar[L.F_GX]
+    gy = fpar[L.F_GY]
+    for i in range(pf.shape[0]):
+        dt = t - pf[i, L.PF_TLOC]
+        out[i, 0] = pf[i, L.PF_VX] + gx * dt
+        out[i, 1] = pf[i, L.PF_VY] + gy * dt
 
 
 @nb.njit(cache=True, inline="always")
@@ -300,8 +354,172 @@ def run_events(
             return L.S_BUDGET
 
 
-def new_tables(n, m):
-    """Allocate the engine's per-disk tables for n disks on an m x m grid."""
+@nb.njit(cache=True, inline="always")
+def interaction_event_box(
+    i, t, pf, tlast, pi, head, ev_t, heap, hkey, slot, trace, fpar, ipar, acc, cnt, collision_target
+):
+    """:func:`interaction_event` in the box (parabolic flights, the box's predictors)."""
+    j = pi[i, L.PI_CAND_P]
+    advance_field(i, t, pf, fpar, ipar)
+    if j < 0 or pi[j, L.PI_COUNT] != pi[i, L.PI_CAND_C]:
+        cnt[L.C_STALE] += 1
+        predict_box(i, pf, pi, head, ev_t, fpar, ipar)
+        heap_update(heap, hkey, slot, ev_t, i)
+        return L.S_NONE
+    advance_field(j, t, pf, fpar, ipar)
+    pair_collide(i, j, t, pf, tlast, fpar, ipar, acc, cnt)
+    pi[i, L.PI_COUNT] += 1
+    pi[j, L.PI_COUNT] += 1
+    cnt[L.C_COLLISIONS] += 1
+    predict_box(i, pf, pi, head, ev_t, fpar, ipar)
+    heap_update(heap, hkey, slot, ev_t, i)
+    predict_box(j, pf, pi, head, ev_t, fpar, ipar)
+    heap_update(heap, hkey, slot, ev_t, j)
+    if ipar[L.I_TRACE] == 1 and trace_full(trace, cnt, t, L.KIND_PAIR, min(i, j), max(i, j)):
+        return L.S_TRACE_FULL
+    if cnt[L.C_COLLISIONS] >= collision_target:
+        return L.S_COLLISIONS
+    return L.S_NONE
+
+
+@nb.njit(cache=True, inline="always")
+def local_event_box(i, t, pf, pi, head, ev_t, heap, hkey, slot, trace, fpar, ipar, acc, cnt, rng):
+    """Disk i hits a side of the box at t."""
+    advance_field(i, t, pf, fpar, ipar)
+    box_wall_hit(i, t, pf, pi, fpar, ipar, acc, cnt, rng)
+    predict_box(i, pf, pi, head, ev_t, fpar, ipar)
+    heap_update(heap, hkey, slot, ev_t, i)
+    if ipar[L.I_TRACE] == 1 and trace_full(trace, cnt, t, L.KIND_WALL, i, -1):
+        return L.S_TRACE_FULL
+    return L.S_NONE
+
+
+@nb.njit(cache=True, inline="always")
+def global_event_box(i, t, pf, pi, head, ev_t, heap, hkey, slot, fpar, ipar, cnt):
+    """:func:`global_event` in the box."""
+    code = pi[i, L.PI_CROSS]
+    advance_field(i, t, pf, fpar, ipar)
+    move_cell_box(i, code, pf, pi, head, fpar, ipar)
+    cnt[L.C_CROSSINGS] += 1
+    rescan_after_crossing_box(i, code, pf, pi, head, ev_t, fpar, ipar)
+    heap_update(heap, hkey, slot, ev_t, i)
+
+
+# As run_events: no reference counting.
+@nb.njit(cache=True, _nrt=False)
+def run_events_box(
+    pf,
+    tlast,
+    pi,
+    head,
+    ev_t,
+    heap,
+    hkey,
+    slot,
+    perm,
+    kick_buf,
+    hist,
+    moments,
+    prof,
+    trace,
+    fpar,
+    ipar,
+    acc,
+    cnt,
+    rng,
+    t_stop,
+    collision_target,
+    event_budget,
+):
+    """:func:`run_events` for the box (``GEOM_BOX``): the same loop with the box's handlers.
+
+    A separate compiled variant, selected once per call by the Python layer, so that the
+    periodic box and the circle keep their instructions: the box's predictors (``mx x my``
+    cells, per-axis periodicity, per-side walls, parabolic flights) are called from here only.
+    A change to the loop or to a handler above is to be made in both variants.
+    """
+    done = 0
+    while True:
+        i = heap[0]
+        t_part = hkey[0]
+        t_heat = next_heating(ipar, acc)
+        t_samp = next_sampling(ipar, acc)
+        t_sys = min(t_heat, t_samp)
+        if min(t_part, t_sys) > t_stop:
+            acc[L.A_TIME] = t_stop
+            return L.S_TIME
+        if t_sys <= t_part:
+            acc[L.A_TIME] = t_sys
+            system_event(
+                t_sys,
+                t_heat,
+                t_samp,
+                pf,
+                pi,
+                head,
+                ev_t,
+                heap,
+                hkey,
+                slot,
+                perm,
+                kick_buf,
+                hist,
+                moments,
+                prof,
+                fpar,
+                ipar,
+                acc,
+                cnt,
+                rng,
+            )
+            # system events count against the budget too, so that the kernel returns (progress,
+            # Ctrl-C, checkpoints) even when heating or sampling is far more frequent than events
+            done += 1
+            if done >= event_budget:
+                return L.S_BUDGET
+            continue
+
+        t = t_part
+        acc[L.A_TIME] = t
+        cnt[L.C_EVENTS] += 1
+        done += 1
+        # which of disk i's three predictions is due (see events.event_time)
+        if t == pf[i, L.PF_CAND_T]:
+            status = interaction_event_box(
+                i,
+                t,
+                pf,
+                tlast,
+                pi,
+                head,
+                ev_t,
+                heap,
+                hkey,
+                slot,
+                trace,
+                fpar,
+                ipar,
+                acc,
+                cnt,
+                collision_target,
+            )
+        elif t == pf[i, L.PF_WALL_T]:
+            status = local_event_box(
+                i, t, pf, pi, head, ev_t, heap, hkey, slot, trace, fpar, ipar, acc, cnt, rng
+            )
+        else:
+            global_event_box(i, t, pf, pi, head, ev_t, heap, hkey, slot, fpar, ipar, cnt)
+            status = L.S_NONE
+        if status != L.S_NONE:
+            return status
+        if stalled(t, fpar, ipar, acc, cnt):
+            return L.S_STALL
+        if done >= event_budget:
+            return L.S_BUDGET
+
+
+def new_tables(n, m, my=None):
+    """Allocate the engine's per-disk tables for n disks on an m x m (or m x my) grid."""
     pf = np.zeros((n, L.PF_COLS))
     pf[:, L.PF_CAND_T] = np.inf
     pf[:, L.PF_CROSS_T] = np.inf
@@ -310,7 +528,7 @@ def new_tables(n, m):
     pi[:, L.PI_CAND_P] = -1
     pi[:, L.PI_CAND_C] = 0
     pi[:, L.PI_CROSS] = -1
-    return pf, np.full(n, -np.inf), pi, np.full(m * m, -1, dtype=np.int64)
+    return pf, np.full(n, -np.inf), pi, np.full(m * (m if my is None else my), -1, dtype=np.int64)
 
 
-__all__ = ["build", "new_tables", "positions_at", "run_events"]
+__all__ = ["build", "new_tables", "positions_at", "run_events", "run_events_box", "velocities_at"]

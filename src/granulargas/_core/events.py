@@ -1,5 +1,11 @@
 """Event prediction: pair contacts from the cell neighbourhood, cell crossings, wall hits.
 
+The box (``GEOM_BOX``: an ``mx x my`` grid, each axis periodic or walled, gravity) has its own
+compiled variants of the predictors (:func:`predict_box`, :func:`rescan_after_crossing_box`,
+:func:`predict_crossing_box`), called by the box's own event loop
+(:func:`granulargas._core.engine.run_events_box`), so that the periodic box and the circle run
+exactly the code they ran before (same instructions, same results bit for bit).
+
 Each disk keeps exactly one pending event, the earliest of three parts kept separately: its best
 pair candidate, its next cell crossing and (in the circle) its next wall hit. Keeping the parts
 apart is what makes a cell crossing cheap: the trajectory is unchanged, so only the row or column
@@ -9,9 +15,9 @@ of cells that has just become adjacent needs scanning, the rest of the old predi
 import numba as nb
 
 from granulargas._core import layout as L
-from granulargas._core.collision import INF
+from granulargas._core.collision import INF, reach_time
 from granulargas._core.interactions import pair_predict
-from granulargas._core.walls import wall_predict
+from granulargas._core.walls import box_wall_time, wall_predict
 
 
 @nb.njit(cache=True, inline="always")
@@ -296,3 +302,390 @@ def predict_all_before(horizon, pf, pi, head, ev_t, fpar, ipar):
             ipar,
         )
         ev_t[i] = event_time(i, pf)
+
+
+# -- the box ---------------------------------------------------------------------------------
+@nb.njit(cache=True, inline="always")
+def neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy):
+    """Box: index of cell (cx+dx, cy+dy) and the image shift of its disks; -1 if off the grid.
+
+    ``perx``/``pery``: whether each axis is periodic (extents ``boxx``/``boxy``).
+    """
+    nx = cx + dx
+    ny = cy + dy
+    shx = 0.0
+    shy = 0.0
+    if perx:
+        if nx < 0:
+            nx += mx
+            shx = -boxx
+        elif nx >= mx:
+            nx -= mx
+            shx = boxx
+    elif nx < 0 or nx >= mx:
+        return -1, 0.0, 0.0
+    if pery:
+        if ny < 0:
+            ny += my
+            shy = -boxy
+        elif ny >= my:
+            ny -= my
+            shy = boxy
+    elif ny < 0 or ny >= my:
+        return -1, 0.0, 0.0
+    return nx + mx * ny, shx, shy
+
+
+@nb.njit(cache=True, inline="always")
+def scan_cell_field(
+    i, c, shx, shy, t, xi, yi, vxi, vyi, pf, pi, head, diam2, best_t, best_p, gx, gy
+):
+    """:func:`scan_cell` under gravity (gx, gy): each partner is brought to time t on its
+    parabola, its velocity too; the relative motion is then straight, so the contact time
+    is that of :func:`scan_cell`."""
+    k = head[c]
+    while k >= 0:
+        if k != i:
+            dtk = t - pf[k, L.PF_TLOC]
+            vxk = pf[k, L.PF_VX]
+            vyk = pf[k, L.PF_VY]
+            dx = xi - (pf[k, L.PF_X] + (vxk + 0.5 * gx * dtk) * dtk + shx)
+            dy = yi - (pf[k, L.PF_Y] + (vyk + 0.5 * gy * dtk) * dtk + shy)
+            vxk += gx * dtk
+            vyk += gy * dtk
+            tc = t + pair_predict(dx, dy, vxi - vxk, vyi - vyk, diam2)
+            if tc < best_t:
+                best_t = tc
+                best_p = k
+        k = pi[k, L.PI_NEXT]
+    return best_t, best_p
+
+
+@nb.njit(cache=True)
+def predict_crossing_box(i, t, pf, pi, fpar, ipar):
+    """:func:`predict_crossing` in the box: ``mx x my`` cells, walled or periodic axes.
+
+    Straight flights: the face ahead on each axis. Under gravity (``I_GRAV``) a disk may turn
+    round inside the cell, so both faces of each axis are tried, each with the exact root of
+    its quadratic (:func:`~granulargas._core.collision.reach_time`).
+    """
+    mx = ipar[L.I_M]
+    my = ipar[L.I_MY]
+    perx = ipar[L.I_PER_X] == 1
+    pery = ipar[L.I_PER_Y] == 1
+    w = fpar[L.F_CELL_W]
+    o = fpar[L.F_ORIGIN]
+    wy = fpar[L.F_CELL_WY]
+    oy = fpar[L.F_ORIGIN_Y]
+    c = pi[i, L.PI_CELL]
+    cx = c % mx
+    cy = c // mx
+    if ipar[L.I_GRAV] == 1:
+        _predict_crossing_field(i, t, cx, cy, mx, my, perx, pery, w, o, wy, oy, pf, pi, fpar)
+        return
+    vx = pf[i, L.PF_VX]
+    vy = pf[i, L.PF_VY]
+    tx = INF
+    cdx = -1
+    if vx > 0.0:
+        if perx or cx + 1 < mx:
+            tx = (o + (cx + 1) * w - pf[i, L.PF_X]) / vx
+            cdx = 0
+    elif vx < 0.0:
+        if perx or cx > 0:
+            tx = (o + cx * w - pf[i, L.PF_X]) / vx
+            cdx = 1
+    ty = INF
+    cdy = -1
+    if vy > 0.0:
+        if pery or cy + 1 < my:
+            ty = (oy + (cy + 1) * wy - pf[i, L.PF_Y]) / vy
+            cdy = 2
+    elif vy < 0.0:
+        if pery or cy > 0:
+            ty = (oy + cy * wy - pf[i, L.PF_Y]) / vy
+            cdy = 3
+    if ty < tx:
+        tx = ty
+        cdx = cdy
+    if tx < 0.0:
+        tx = 0.0  # round-off put the centre a hair past the face: cross now
+    pf[i, L.PF_CROSS_T] = t + tx
+    pi[i, L.PI_CROSS] = cdx
+
+
+@nb.njit(cache=True)
+def _predict_crossing_field(i, t, cx, cy, mx, my, perx, pery, w, o, wy, oy, pf, pi, fpar):
+    """:func:`predict_crossing` under gravity: the earliest of the four faces' exact roots."""
+    x = pf[i, L.PF_X]
+    y = pf[i, L.PF_Y]
+    vx = pf[i, L.PF_VX]
+    vy = pf[i, L.PF_VY]
+    gx = fpar[L.F_GX]
+    gy = fpar[L.F_GY]
+    best = INF
+    code = -1
+    if perx or cx + 1 < mx:
+        tau = reach_time(o + (cx + 1) * w - x, vx, gx)
+        if tau < best:
+            best = tau
+            code = 0
+    if perx or cx > 0:
+        tau = reach_time(x - (o + cx * w), -vx, -gx)
+        if tau < best:
+            best = tau
+            code = 1
+    if pery or cy + 1 < my:
+        tau = reach_time(oy + (cy + 1) * wy - y, vy, gy)
+        if tau < best:
+            best = tau
+            code = 2
+    if pery or cy > 0:
+        tau = reach_time(y - (oy + cy * wy), -vy, -gy)
+        if tau < best:
+            best = tau
+            code = 3
+    pf[i, L.PF_CROSS_T] = t + best
+    pi[i, L.PI_CROSS] = code
+
+
+@nb.njit(cache=True)
+def predict_box(i, pf, pi, head, ev_t, fpar, ipar):
+    """:func:`predict` in the box; under gravity :func:`predict_box_field` does it (a separate
+    compiled variant, so that straight flights pay one branch per call, not one per
+    neighbour)."""
+    if ipar[L.I_GRAV] == 1:
+        predict_box_field(i, pf, pi, head, ev_t, fpar, ipar)
+        return
+    t = pf[i, L.PF_TLOC]
+    mx = ipar[L.I_M]
+    my = ipar[L.I_MY]
+    perx = ipar[L.I_PER_X] == 1
+    pery = ipar[L.I_PER_Y] == 1
+    boxx = fpar[L.F_BOX]
+    boxy = fpar[L.F_BOX_Y]
+    r = fpar[L.F_RADIUS]
+    diam2 = 4.0 * r * r
+    xi = pf[i, L.PF_X]
+    yi = pf[i, L.PF_Y]
+    vxi = pf[i, L.PF_VX]
+    vyi = pf[i, L.PF_VY]
+    c = pi[i, L.PI_CELL]
+    cx = c % mx
+    cy = c // mx
+    best_t = INF
+    best_p = -1
+    for dy in range(-1, 2):
+        for dx in range(-1, 2):
+            nc, shx, shy = neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
+            if nc >= 0:
+                best_t, best_p = scan_cell(
+                    i,
+                    nc,
+                    shx,
+                    shy,
+                    t,
+                    xi,
+                    yi,
+                    vxi,
+                    vyi,
+                    pf,
+                    pi,
+                    head,
+                    diam2,
+                    best_t,
+                    best_p,
+                )
+    _store_candidate(i, best_t, best_p, pf, pi)
+    predict_crossing_box(i, t, pf, pi, fpar, ipar)
+    pf[i, L.PF_WALL_T] = t + box_wall_time(
+        t, xi, yi, vxi, vyi, fpar, ipar, min(pf[i, L.PF_CAND_T], pf[i, L.PF_CROSS_T])
+    )
+    ev_t[i] = event_time(i, pf)
+
+
+@nb.njit(cache=True)
+def rescan_after_crossing_box(i, code, pf, pi, head, ev_t, fpar, ipar):
+    """:func:`rescan_after_crossing` in the box."""
+    if ipar[L.I_GRAV] == 1:
+        rescan_after_crossing_box_field(i, code, pf, pi, head, ev_t, fpar, ipar)
+        return
+    p = pi[i, L.PI_CAND_P]
+    if p >= 0 and pi[p, L.PI_COUNT] != pi[i, L.PI_CAND_C]:
+        predict_box(i, pf, pi, head, ev_t, fpar, ipar)
+        return
+    t = pf[i, L.PF_TLOC]
+    mx = ipar[L.I_M]
+    my = ipar[L.I_MY]
+    perx = ipar[L.I_PER_X] == 1
+    pery = ipar[L.I_PER_Y] == 1
+    boxx = fpar[L.F_BOX]
+    boxy = fpar[L.F_BOX_Y]
+    r = fpar[L.F_RADIUS]
+    diam2 = 4.0 * r * r
+    xi = pf[i, L.PF_X]
+    yi = pf[i, L.PF_Y]
+    vxi = pf[i, L.PF_VX]
+    vyi = pf[i, L.PF_VY]
+    c = pi[i, L.PI_CELL]
+    cx = c % mx
+    cy = c // mx
+    best_t = pf[i, L.PF_CAND_T]
+    best_p = p
+    for s in range(-1, 2):
+        if code == 0:
+            dx, dy = 1, s
+        elif code == 1:
+            dx, dy = -1, s
+        elif code == 2:
+            dx, dy = s, 1
+        else:
+            dx, dy = s, -1
+        nc, shx, shy = neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
+        if nc >= 0:
+            best_t, best_p = scan_cell(
+                i,
+                nc,
+                shx,
+                shy,
+                t,
+                xi,
+                yi,
+                vxi,
+                vyi,
+                pf,
+                pi,
+                head,
+                diam2,
+                best_t,
+                best_p,
+            )
+    _store_candidate(i, best_t, best_p, pf, pi)
+    predict_crossing_box(i, t, pf, pi, fpar, ipar)
+    if ipar[L.I_VIB] == 1:
+        # a vibrating side was searched only up to the old horizon: search it again
+        pf[i, L.PF_WALL_T] = t + box_wall_time(
+            t, xi, yi, vxi, vyi, fpar, ipar, min(pf[i, L.PF_CAND_T], pf[i, L.PF_CROSS_T])
+        )
+    ev_t[i] = event_time(i, pf)
+
+
+@nb.njit(cache=True)
+def predict_box_field(i, pf, pi, head, ev_t, fpar, ipar):
+    """:func:`predict_box` under gravity: partners brought to time t on their parabolas."""
+    t = pf[i, L.PF_TLOC]
+    mx = ipar[L.I_M]
+    my = ipar[L.I_MY]
+    perx = ipar[L.I_PER_X] == 1
+    pery = ipar[L.I_PER_Y] == 1
+    boxx = fpar[L.F_BOX]
+    boxy = fpar[L.F_BOX_Y]
+    gx = fpar[L.F_GX]
+    gy = fpar[L.F_GY]
+    r = fpar[L.F_RADIUS]
+    diam2 = 4.0 * r * r
+    xi = pf[i, L.PF_X]
+    yi = pf[i, L.PF_Y]
+    vxi = pf[i, L.PF_VX]
+    vyi = pf[i, L.PF_VY]
+    c = pi[i, L.PI_CELL]
+    cx = c % mx
+    cy = c // mx
+    best_t = INF
+    best_p = -1
+    for dy in range(-1, 2):
+        for dx in range(-1, 2):
+            nc, shx, shy = neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
+            if nc >= 0:
+                best_t, best_p = scan_cell_field(
+                    i,
+                    nc,
+                    shx,
+                    shy,
+                    t,
+                    xi,
+                    yi,
+                    vxi,
+                    vyi,
+                    pf,
+                    pi,
+                    head,
+                    diam2,
+                    best_t,
+                    best_p,
+                    gx,
+                    gy,
+                )
+    _store_candidate(i, best_t, best_p, pf, pi)
+    predict_crossing_box(i, t, pf, pi, fpar, ipar)
+    pf[i, L.PF_WALL_T] = t + box_wall_time(
+        t, xi, yi, vxi, vyi, fpar, ipar, min(pf[i, L.PF_CAND_T], pf[i, L.PF_CROSS_T])
+    )
+    ev_t[i] = event_time(i, pf)
+
+
+@nb.njit(cache=True)
+def rescan_after_crossing_box_field(i, code, pf, pi, head, ev_t, fpar, ipar):
+    """:func:`rescan_after_crossing_box` under gravity."""
+    p = pi[i, L.PI_CAND_P]
+    if p >= 0 and pi[p, L.PI_COUNT] != pi[i, L.PI_CAND_C]:
+        predict_box_field(i, pf, pi, head, ev_t, fpar, ipar)
+        return
+    t = pf[i, L.PF_TLOC]
+    mx = ipar[L.I_M]
+    my = ipar[L.I_MY]
+    perx = ipar[L.I_PER_X] == 1
+    pery = ipar[L.I_PER_Y] == 1
+    boxx = fpar[L.F_BOX]
+    boxy = fpar[L.F_BOX_Y]
+    gx = fpar[L.F_GX]
+    gy = fpar[L.F_GY]
+    r = fpar[L.F_RADIUS]
+    diam2 = 4.0 * r * r
+    xi = pf[i, L.PF_X]
+    yi = pf[i, L.PF_Y]
+    vxi = pf[i, L.PF_VX]
+    vyi = pf[i, L.PF_VY]
+    c = pi[i, L.PI_CELL]
+    cx = c % mx
+    cy = c // mx
+    best_t = pf[i, L.PF_CAND_T]
+    best_p = p
+    for s in range(-1, 2):
+        if code == 0:
+            dx, dy = 1, s
+        elif code == 1:
+            dx, dy = -1, s
+        elif code == 2:
+            dx, dy = s, 1
+        else:
+            dx, dy = s, -1
+        nc, shx, shy = neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
+        if nc >= 0:
+            best_t, best_p = scan_cell_field(
+                i,
+                nc,
+                shx,
+                shy,
+                t,
+                xi,
+                yi,
+                vxi,
+                vyi,
+                pf,
+                pi,
+                head,
+                diam2,
+                best_t,
+                best_p,
+                gx,
+                gy,
+            )
+    _store_candidate(i, best_t, best_p, pf, pi)
+    predict_crossing_box(i, t, pf, pi, fpar, ipar)
+    if ipar[L.I_VIB] == 1:
+        # a vibrating side was searched only up to the old horizon: search it again
+        pf[i, L.PF_WALL_T] = t + box_wall_time(
+            t, xi, yi, vxi, vyi, fpar, ipar, min(pf[i, L.PF_CAND_T], pf[i, L.PF_CROSS_T])
+        )
+    ev_t[i] = event_time(i, pf)
