@@ -42,8 +42,8 @@ def _context(model: str, p: Param) -> dict:
         )
     if "restitution" in p.applies:
         ctx["restitution"] = p.applies["restitution"][0]
-    if p.name == "restitution":  # its valid value below is "threshold"
-        ctx["threshold_speed"] = 1.0
+    if p.name == "restitution":  # its valid value below is "viscoelastic"
+        ctx["delta"] = 0.5
     if p.name == "eta":
         ctx.pop("eta", None)
     if p.name == "dt":

@@ -18,6 +18,7 @@ import math
 import numba as nb
 
 from granulargas._core import layout as L
+from granulargas._core import restitution as R
 from granulargas._core.collision import contact_normal, pair_contact_time
 from granulargas._core.state import integrate_energy
 
@@ -38,7 +39,9 @@ def restitution(i, j, t, gn, tlast, fpar, cnt):
 
     ``eta``, or 1 (counted in ``C_TC``) when either disk collided less than ``tc`` ago, or 1
     when the approach is slower than ``F_THRESHOLD`` (``restitution="threshold"``; 0 with
-    ``"constant"``, which no approaching pair, ``gn < 0``, is below).
+    ``"constant"``, which no approaching pair, ``gn < 0``, is below), or, with
+    ``restitution="viscoelastic"`` (``F_DELTA > 0``), eps(delta |g_n|^(1/5)) from the table
+    at ``fpar[F_COLS:]`` (:mod:`granulargas._core.restitution`).
     """
     tc = fpar[L.F_TC]
     if tc > 0.0 and (t - tlast[i] < tc or t - tlast[j] < tc):
@@ -46,6 +49,11 @@ def restitution(i, j, t, gn, tlast, fpar, cnt):
         return 1.0
     if -gn < fpar[L.F_THRESHOLD]:
         return 1.0
+    delta = fpar[L.F_DELTA]
+    if delta > 0.0:
+        # a receding pair (gn >= 0, round-off at grazing contact) is not changed by the caller
+        x = delta * max(-gn, 0.0) ** 0.2
+        return R.eps_table(x, fpar, L.F_COLS, R.XMAX, R.K, R.D)
     return fpar[L.F_ETA]
 
 

@@ -46,7 +46,12 @@ F_HIST_INVW = 13
 F_PROF_DR = 14  # radial-profile bin width
 F_STALL_RATIO = 15
 F_THRESHOLD = 16  # restitution 'threshold': slower normal approaches are elastic; 0 off
-F_COLS = 17
+# restitution / mean-field (H2): 24-27
+F_DELTA = 24  # restitution 'viscoelastic': delta of eps(delta g_n^(1/5)); 0 off
+# Every helper's slot range is covered (particles 17-23, restitution 24-27, box 28-45). With
+# restitution='viscoelastic', fpar[F_COLS:] holds the eps table of _core.restitution
+# (TABLE_LEN floats); otherwise fpar has exactly F_COLS entries.
+F_COLS = 48
 
 # ipar: integer parameters
 I_GEOM = 0  # 0 periodic, 1 circle
@@ -58,7 +63,7 @@ I_SAMPLING = 5  # 1 while velocity sampling is on
 I_RING = 6  # 1: sample only the ring; 0: every disk
 I_STALL_BLOCK = 7  # events per stall-detection block
 I_TRACE = 8  # 1: record pair and wall events in the trace buffer
-I_COLS = 9
+I_COLS = 32  # covers every helper's slot range (particles 9-13, restitution 14-15, box 16-29)
 
 GEOM_PERIODIC = 0
 GEOM_CIRCLE = 1
@@ -79,7 +84,7 @@ A_HEAT_NEXT = 11  # time of the next uniform-heating step
 A_SAMPLE_NEXT = 12  # time of the next sampling instant
 A_BLOCK_T0 = 13  # stall detection: time at the start of the current block
 A_BLOCK_EMA = 14  # stall detection: moving average of block durations
-A_COLS = 15
+A_COLS = 40  # covers every helper's slot range (particles 15-19, box 20-37)
 
 # cnt: int64 counters
 C_EVENTS = 0  # processed particle events (all kinds, stale ones included)
@@ -93,7 +98,7 @@ C_HEAT_STEPS = 7
 C_SAMPLES = 8  # sampling instants
 C_BLOCK_EVENTS = 9
 C_TRACE = 10  # entries written to the trace buffer
-C_COLS = 11
+C_COLS = 32  # covers every helper's slot range (particles 11-14, box 15-29)
 
 # kernel exit status
 S_TIME = 0  # reached t_stop

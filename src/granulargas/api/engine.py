@@ -16,6 +16,7 @@ from granulargas._core import engine as _eng
 from granulargas._core import layout as L
 from granulargas._core.placement import min_gap, random_sequential
 from granulargas.api.params import WALL_KICK_CODES, SimulationParams
+from granulargas.api.restitution import viscoelastic_table
 from granulargas.errors import InfeasibleRunError, ParameterError, StallError
 
 
@@ -70,7 +71,15 @@ def place_disks(params: SimulationParams, rng: np.random.Generator) -> np.ndarra
             f"phi={params.phi} cannot be placed for n={params.n} in the {params.geometry} "
             "geometry (random placement and the lattice fallback both failed); use a smaller phi"
         )
-    melt = params.replace(eta=1.0, heating="none", tc=0.0, temperature=1.0)
+    melt = params.replace(
+        eta=1.0,
+        heating="none",
+        tc=0.0,
+        temperature=1.0,
+        restitution="constant",
+        threshold_speed=None,
+        delta=None,
+    )
     engine = Engine.create(melt, rng, positions=lattice)
     engine.run_until(collision_target=MELT_COLLISIONS_PER_DISK * params.n // 2)
     return engine.positions()
@@ -274,6 +283,11 @@ class Engine:
         # the wall rule's velocity scale: the kick, or the thermal speed sqrt(T_w)
         fp[L.F_WALL_KICK] = math.sqrt(p.wall_temperature) if p.wall_kick == "thermal" else p.kick
         fp[L.F_THRESHOLD] = p.threshold_speed if p.restitution == "threshold" else 0.0
+        if p.restitution == "viscoelastic":
+            # delta = 0 is elastic: eta (at its default 1) then applies, the table is not read
+            fp[L.F_ETA] = 1.0
+            fp[L.F_DELTA] = p.delta
+            fp = arrays["fpar"] = np.concatenate([fp, viscoelastic_table()])
         fp[L.F_RING_IN2] = p.ring[0] ** 2
         fp[L.F_RING_OUT2] = p.ring[1] ** 2
         fp[L.F_HIST_INVW] = 1.0

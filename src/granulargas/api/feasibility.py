@@ -92,7 +92,16 @@ def uniform_heating_steps(params) -> float:
         return 0.0
     log_dt = math.log(params.dt)
     f = params.heated_per_step / params.n
-    loss = 1.0 - params.eta**2  # > 0: heating with eta = 1 is refused by the parameters
+    if params.restitution == "viscoelastic":
+        # eps at the typical normal speed of the initial temperature (delta = 0, elastic, is
+        # refused with heating by the parameters)
+        from granulargas.api.restitution import viscoelastic_restitution
+
+        g = math.sqrt(2.0 * params.temperature)
+        loss = 1.0 - float(viscoelastic_restitution(g, params.delta)[0]) ** 2
+        loss = max(loss, 1e-300)
+    else:
+        loss = 1.0 - params.eta**2  # > 0: heating with eta = 1 is refused by the parameters
     log_rate_1 = _log_collision_rate(params, 0.0)
     log_t_steady = (2.0 / 3.0) * (
         math.log(2.0 * f) + 2.0 * math.log(params.kick) - log_dt - math.log(loss) - log_rate_1

@@ -15,7 +15,7 @@ HEATINGS = ("none", "uniform", "boundary")
 WALL_KICKS = ("halfnormal", "fixed", "exponential", "thermal")
 #: The engine's code of each wall rule (``_core.layout.I_WALL_KICK``; 0 is the elastic wall).
 WALL_KICK_CODES = {"halfnormal": 1, "fixed": 2, "exponential": 3, "thermal": 4}
-RESTITUTIONS = ("constant", "threshold")
+RESTITUTIONS = ("constant", "threshold", "viscoelastic")
 #: Largest area fraction accepted at all (hexagonal close packing is pi / sqrt(12) = 0.9069).
 PHI_MAX = 0.85
 #: The ways to give the length of the sampling phase; at most one may be given.
@@ -161,8 +161,20 @@ class SimulationParams:
         "choice",
         "Restitution law: eta for every "
         "collision, or 'threshold': collisions whose normal relative "
-        "speed is below threshold_speed are elastic.",
+        "speed is below threshold_speed are elastic, or 'viscoelastic': "
+        "eps(delta g_n^(1/5)) of viscoelastic disks (Brilliantov et al. 1996), "
+        "eta unused.",
         choices=RESTITUTIONS,
+    )
+    delta: float | None = param(
+        None,
+        "float",
+        "Dissipative constant delta of viscoelastic restitution: eps = 1 - C1 x + C2 x^2 - ... "
+        "with x = delta g_n^(1/5) (units velocity^(-1/5)); 0 is elastic.",
+        lo=0.0,
+        hi=1e100,
+        none_means="required with restitution='viscoelastic'",
+        applies={"restitution": ("viscoelastic",)},
     )
     threshold_speed: float | None = param(
         None,
@@ -268,13 +280,21 @@ class SimulationParams:
 
     def __post_init__(self):
         check_fields(self)
-        if self.heating != "none" and self.eta == 1.0 and self.wall_kick != "thermal":
+        if self.heating != "none" and self.elastic and self.wall_kick != "thermal":
             raise ParameterError(
                 "heating with eta = 1 has no steady state (the energy grows without bound): "
                 "give eta in [0, 1), or a thermal wall (wall_kick='thermal')"
             )
         if self.restitution == "threshold" and self.threshold_speed is None:
             raise ParameterError("restitution='threshold' needs threshold_speed (a speed > 0)")
+        if self.restitution == "viscoelastic":
+            if self.delta is None:
+                raise ParameterError("restitution='viscoelastic' needs delta (a number >= 0)")
+            if self.eta != self.PARAMS["eta"].default:
+                raise ParameterError(
+                    "eta does not apply with restitution='viscoelastic' (delta sets the "
+                    f"restitution): leave eta at {self.PARAMS['eta'].default}, got {self.eta}"
+                )
         if self.heating == "uniform" and self.geometry != "periodic":
             raise ParameterError("heating='uniform' needs geometry='periodic'")
         if self.heating == "boundary" and self.geometry != "circle":
@@ -307,6 +327,13 @@ class SimulationParams:
         lengths = [k for k in RUN_LENGTHS if getattr(self, k) is not None]
         if len(lengths) > 1:
             raise ParameterError(f"give at most one run length, got {', '.join(lengths)}")
+
+    @property
+    def elastic(self) -> bool:
+        """Whether every pair collision is elastic (eta = 1, or viscoelastic with delta = 0)."""
+        if self.restitution == "viscoelastic":
+            return self.delta == 0.0
+        return self.eta == 1.0
 
     # -- derived geometry ---------------------------------------------------------------------
     @property
