@@ -7,7 +7,7 @@ reproduction of the figures of van Zon & MacKintosh, PRL 93, 038001 (2004).
 
 from granulargas._version import __version__
 from granulargas.api.meanfield import MeanFieldParams, meanfield
-from granulargas.api.params import SimulationParams
+from granulargas.api.params import SimulationParams, Species
 from granulargas.api.result import Result
 from granulargas.api.simulate import Simulation
 from granulargas.errors import Interrupted, StallError
@@ -22,6 +22,7 @@ __all__ = [
     "ResultFileError",
     "Simulation",
     "SimulationParams",
+    "Species",
     "StallError",
     "__version__",
     "load",

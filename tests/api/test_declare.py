@@ -44,6 +44,10 @@ def _context(model: str, p: Param) -> dict:
         ctx["restitution"] = p.applies["restitution"][0]
     if p.name == "restitution":  # its valid value below is "threshold"
         ctx["threshold_speed"] = 1.0
+    if p.name == "kick_scaling":  # 'momentum' needs disks of unequal mass
+        ctx["species"] = MIXTURE
+    if p.name == "inertia":  # inertia matters for rough disks only
+        ctx["beta"] = 0.5
     if p.name == "eta":
         ctx.pop("eta", None)
     if p.name == "dt":
@@ -51,7 +55,12 @@ def _context(model: str, p: Param) -> dict:
     return ctx
 
 
+MIXTURE = ((0.5, 1.0, 1.0), (0.5, 2.0, 4.0))
+
+
 def _valid(p: Param):
+    if p.kind == "species":
+        return MIXTURE
     if p.default is not None and p.kind != "choice":
         if p.kind == "pair":
             return (0.3, 0.5)
@@ -70,6 +79,8 @@ def _valid(p: Param):
 
 
 def _invalid(p: Param):
+    if p.kind == "species":
+        return ((0.5, 1.0, 1.0), (0.4, 2.0, 4.0))  # fractions sum to 0.9
     if p.kind == "choice":
         return "no-such-choice"
     if p.kind == "pair":
@@ -80,12 +91,20 @@ def _invalid(p: Param):
 
 
 def _cli_text(p: Param, value) -> str:
+    if p.kind == "species":
+        return ",".join(":".join(str(x) for x in rec) for rec in value)
     if p.kind == "pair":
         return ",".join(str(v) for v in value)
     return str(value)
 
 
 def _toml_text(p: Param, value) -> str:
+    if p.kind == "species":  # an inline array of tables, the same value as [[species]] tables
+        return (
+            "["
+            + ", ".join(f"{{fraction = {f!r}, radius = {r!r}, mass = {m!r}}}" for f, r, m in value)
+            + "]"
+        )
     if isinstance(value, str):
         return f'"{value}"'
     if isinstance(value, tuple):
@@ -223,3 +242,27 @@ def test_docs_parameter_table_is_current():
     assert path.read_text() == parameter_tables(markdown=True), (
         "docs/parameters.md is stale: granulargas params --markdown > docs/parameters.md"
     )
+
+
+def test_species_tables_in_toml_and_on_the_command_line(tmp_path):
+    path = tmp_path / "mix.toml"
+    path.write_text(
+        "n = 20\n\n[[species]]\nfraction = 0.75\nradius = 1\nmass = 1\n\n"
+        "[[species]]\nfraction = 0.25\nradius = 2.0\nmass = 4.0\n"
+    )
+    from_toml = build_params(SimulationParams, read_config(str(path), run_command))
+    ctx = run_command.make_context(
+        run_command.name, ["--n", "20", "--species", "0.75:1:1,0.25:2:4"]
+    )
+    from_cli = build_params(SimulationParams, ctx.params)
+    assert from_toml == from_cli
+    assert from_cli.species_counts == (15, 5)
+    assert from_cli.species[1].mass == 4.0
+    for bad, match in (
+        ("0.5:1:1,0.5:2", "species"),
+        ("0.5:1:1,0.5:-2:4", "species"),
+        ("0.6:1:1,0.6:2:4", "sum to 1"),
+    ):
+        ctx = run_command.make_context(run_command.name, ["--species", bad])
+        with pytest.raises(ParameterError, match=match):
+            build_params(SimulationParams, ctx.params)

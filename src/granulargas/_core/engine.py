@@ -42,7 +42,7 @@ from granulargas._core.walls import wall_hit
 
 
 @nb.njit(cache=True)
-def build(pf, pi, head, ev_t, heap, hkey, slot, fpar, ipar, acc):
+def build(pf, pi, head, ev_t, heap, hkey, slot, spec, fpar, ipar, acc):
     """(Re)build cells, all predictions and the heap for positions valid at ``acc[A_TIME]``."""
     n = pf.shape[0]
     m = ipar[L.I_M]
@@ -53,7 +53,7 @@ def build(pf, pi, head, ev_t, heap, hkey, slot, fpar, ipar, acc):
         pf[i, L.PF_TLOC] = t
         cell_insert(pi, head, i, cell_of(pf[i, L.PF_X], pf[i, L.PF_Y], fpar[L.F_ORIGIN], inv_w, m))
     for i in range(n):
-        predict(i, pf, pi, head, ev_t, fpar, ipar)
+        predict(i, pf, pi, head, ev_t, spec, fpar, ipar)
     heap_build(heap, hkey, slot, ev_t)
 
 
@@ -75,24 +75,42 @@ def positions_at(pf, t, fpar, ipar, out):
 
 @nb.njit(cache=True, inline="always")
 def interaction_event(
-    i, t, pf, tlast, pi, head, ev_t, heap, hkey, slot, trace, fpar, ipar, acc, cnt, collision_target
+    i,
+    t,
+    pf,
+    tlast,
+    pi,
+    omega,
+    spec,
+    pcount,
+    head,
+    ev_t,
+    heap,
+    hkey,
+    slot,
+    trace,
+    fpar,
+    ipar,
+    acc,
+    cnt,
+    collision_target,
 ):
     """Disk i's pair candidate is due at t: collide, or repredict i if the partner moved on."""
     j = pi[i, L.PI_CAND_P]
     advance(i, t, pf)
     if j < 0 or pi[j, L.PI_COUNT] != pi[i, L.PI_CAND_C]:
         cnt[L.C_STALE] += 1
-        predict(i, pf, pi, head, ev_t, fpar, ipar)
+        predict(i, pf, pi, head, ev_t, spec, fpar, ipar)
         heap_update(heap, hkey, slot, ev_t, i)
         return L.S_NONE
     advance(j, t, pf)
-    pair_collide(i, j, t, pf, tlast, fpar, ipar, acc, cnt)
+    pair_collide(i, j, t, pf, tlast, pi, omega, spec, pcount, fpar, ipar, acc, cnt)
     pi[i, L.PI_COUNT] += 1
     pi[j, L.PI_COUNT] += 1
     cnt[L.C_COLLISIONS] += 1
-    predict(i, pf, pi, head, ev_t, fpar, ipar)
+    predict(i, pf, pi, head, ev_t, spec, fpar, ipar)
     heap_update(heap, hkey, slot, ev_t, i)
-    predict(j, pf, pi, head, ev_t, fpar, ipar)
+    predict(j, pf, pi, head, ev_t, spec, fpar, ipar)
     heap_update(heap, hkey, slot, ev_t, j)
     if ipar[L.I_TRACE] == 1 and trace_full(trace, cnt, t, L.KIND_PAIR, min(i, j), max(i, j)):
         return L.S_TRACE_FULL
@@ -102,11 +120,30 @@ def interaction_event(
 
 
 @nb.njit(cache=True, inline="always")
-def local_event(i, t, pf, pi, head, ev_t, heap, hkey, slot, trace, fpar, ipar, acc, cnt, rng):
+def local_event(
+    i,
+    t,
+    pf,
+    pi,
+    omega,
+    spec,
+    pcount,
+    head,
+    ev_t,
+    heap,
+    hkey,
+    slot,
+    trace,
+    fpar,
+    ipar,
+    acc,
+    cnt,
+    rng,
+):
     """Disk i hits the wall at t."""
     advance(i, t, pf)
-    wall_hit(i, t, pf, pi, fpar, ipar, acc, cnt, rng)
-    predict(i, pf, pi, head, ev_t, fpar, ipar)
+    wall_hit(i, t, pf, pi, omega, spec, pcount, fpar, ipar, acc, cnt, rng)
+    predict(i, pf, pi, head, ev_t, spec, fpar, ipar)
     heap_update(heap, hkey, slot, ev_t, i)
     if ipar[L.I_TRACE] == 1 and trace_full(trace, cnt, t, L.KIND_WALL, i, -1):
         return L.S_TRACE_FULL
@@ -114,13 +151,13 @@ def local_event(i, t, pf, pi, head, ev_t, heap, hkey, slot, trace, fpar, ipar, a
 
 
 @nb.njit(cache=True, inline="always")
-def global_event(i, t, pf, pi, head, ev_t, heap, hkey, slot, fpar, ipar, cnt):
+def global_event(i, t, pf, pi, head, ev_t, heap, hkey, slot, spec, fpar, ipar, cnt):
     """Disk i leaves its cell at t: move it to the next cell, scan the cells now adjacent."""
     code = pi[i, L.PI_CROSS]
     advance(i, t, pf)
     move_cell(i, code, pf, pi, head, fpar, ipar)
     cnt[L.C_CROSSINGS] += 1
-    rescan_after_crossing(i, code, pf, pi, head, ev_t, fpar, ipar)
+    rescan_after_crossing(i, code, pf, pi, head, ev_t, spec, fpar, ipar)
     heap_update(heap, hkey, slot, ev_t, i)
 
 
@@ -141,6 +178,10 @@ def system_event(
     hist,
     moments,
     prof,
+    omega,
+    spec,
+    sp_mom,
+    pcount,
     fpar,
     ipar,
     acc,
@@ -150,10 +191,28 @@ def system_event(
     """The earlier of the heating step (at t_heat) and the sampling instant (at t_samp), at t;
     sampling first when both fall together."""
     if t_samp <= t_heat:
-        sampling_instant(t, pf, kick_buf, hist, moments, prof, fpar, ipar, acc, cnt)
+        sampling_instant(
+            t, pf, pi, omega, spec, sp_mom, kick_buf, hist, moments, prof, fpar, ipar, acc, cnt
+        )
     else:
         heating_step(
-            t, pf, pi, head, ev_t, heap, hkey, slot, perm, kick_buf, fpar, ipar, acc, cnt, rng
+            t,
+            pf,
+            pi,
+            head,
+            ev_t,
+            heap,
+            hkey,
+            slot,
+            perm,
+            kick_buf,
+            spec,
+            pcount,
+            fpar,
+            ipar,
+            acc,
+            cnt,
+            rng,
         )
 
 
@@ -176,6 +235,10 @@ def run_events(
     moments,
     prof,
     trace,
+    omega,
+    spec,
+    sp_mom,
+    pcount,
     fpar,
     ipar,
     acc,
@@ -204,6 +267,15 @@ def run_events(
         Velocity histogram and power sums, radial profile (0 rows when unused).
     trace : (K, 4) float64 ndarray
         Event trace buffer (time, kind, i, j), used when ``ipar[I_TRACE]`` is 1.
+    omega : (N,) float64 ndarray
+        Angular velocity of each disk (changed only by rough collisions).
+    spec : (S, SP_COLS) float64 ndarray
+        Species table: radius, mass, moment of inertia of each species (``PI_SPECIES``).
+    sp_mom : (S, SM_COLS) float64 ndarray
+        Per-species sums over the sampling instants (mixtures and rough disks).
+    pcount : (S, S + 1) int64 ndarray
+        Pair collisions per species pair (symmetric) and, in the last column, kicks per
+        species (mixtures only; one species leaves it alone).
     fpar, ipar, acc, cnt : ndarray
         Parameters, running sums and counters.
     rng : numpy.random.Generator
@@ -248,6 +320,10 @@ def run_events(
                 hist,
                 moments,
                 prof,
+                omega,
+                spec,
+                sp_mom,
+                pcount,
                 fpar,
                 ipar,
                 acc,
@@ -273,6 +349,9 @@ def run_events(
                 pf,
                 tlast,
                 pi,
+                omega,
+                spec,
+                pcount,
                 head,
                 ev_t,
                 heap,
@@ -287,10 +366,27 @@ def run_events(
             )
         elif t == pf[i, L.PF_WALL_T]:
             status = local_event(
-                i, t, pf, pi, head, ev_t, heap, hkey, slot, trace, fpar, ipar, acc, cnt, rng
+                i,
+                t,
+                pf,
+                pi,
+                omega,
+                spec,
+                pcount,
+                head,
+                ev_t,
+                heap,
+                hkey,
+                slot,
+                trace,
+                fpar,
+                ipar,
+                acc,
+                cnt,
+                rng,
             )
         else:
-            global_event(i, t, pf, pi, head, ev_t, heap, hkey, slot, fpar, ipar, cnt)
+            global_event(i, t, pf, pi, head, ev_t, heap, hkey, slot, spec, fpar, ipar, cnt)
             status = L.S_NONE
         if status != L.S_NONE:
             return status

@@ -1,5 +1,9 @@
 """Event prediction: pair contacts from the cell neighbourhood, cell crossings, wall hits.
 
+In a mixture (``ipar[I_MIXTURE]``) the contact distance of a pair is r_i + r_k, read from the
+species table ``spec`` through each disk's ``PI_SPECIES``; the cells are then at least one
+largest diameter wide (see :func:`granulargas.api.engine._grid`).
+
 Each disk keeps exactly one pending event, the earliest of three parts kept separately: its best
 pair candidate, its next cell crossing and (in the circle) its next wall hit. Keeping the parts
 apart is what makes a cell crossing cheap: the trajectory is unchanged, so only the row or column
@@ -56,6 +60,38 @@ def scan_cell(i, c, shx, shy, t, xi, yi, vxi, vyi, pf, pi, head, diam2, best_t, 
                 best_p = k
         k = pi[k, L.PI_NEXT]
     return best_t, best_p
+
+
+@nb.njit(cache=True, inline="always")
+def scan_cell_mix(i, c, shx, shy, t, xi, yi, vxi, vyi, ri, pf, pi, head, spec, best_t, best_p):
+    """:func:`scan_cell` for a mixture: the contact distance r_i + r_k from the species table.
+
+    A separate copy, not a branch inside :func:`scan_cell`, so that the one-species scan (the
+    hot loop of every run) keeps its constant contact distance.
+    """
+    k = head[c]
+    while k >= 0:
+        if k != i:
+            dtk = t - pf[k, L.PF_TLOC]
+            vxk = pf[k, L.PF_VX]
+            vyk = pf[k, L.PF_VY]
+            dx = xi - (pf[k, L.PF_X] + vxk * dtk + shx)
+            dy = yi - (pf[k, L.PF_Y] + vyk * dtk + shy)
+            sig = ri + spec[pi[k, L.PI_SPECIES], L.SP_RADIUS]
+            tc = t + pair_predict(dx, dy, vxi - vxk, vyi - vyk, sig * sig)
+            if tc < best_t:
+                best_t = tc
+                best_p = k
+        k = pi[k, L.PI_NEXT]
+    return best_t, best_p
+
+
+@nb.njit(cache=True, inline="always")
+def disk_radius(i, pi, spec, fpar, ipar):
+    """Radius of disk i: from the species table in a mixture, else the one radius."""
+    if ipar[L.I_MIXTURE] == 1:
+        return spec[pi[i, L.PI_SPECIES], L.SP_RADIUS]
+    return fpar[L.F_RADIUS]
 
 
 @nb.njit(cache=True, inline="always")
@@ -117,7 +153,7 @@ def event_time(i, pf):
 
 
 @nb.njit(cache=True)
-def predict(i, pf, pi, head, ev_t, fpar, ipar):
+def predict(i, pf, pi, head, ev_t, spec, fpar, ipar):
     """Recompute every part of disk i's next event from scratch (i must be at its local time)."""
     t = pf[i, L.PF_TLOC]
     m = ipar[L.I_M]
@@ -134,10 +170,18 @@ def predict(i, pf, pi, head, ev_t, fpar, ipar):
     cy = c // m
     best_t = INF
     best_p = -1
+    mix = ipar[L.I_MIXTURE] == 1
+    ri = spec[pi[i, L.PI_SPECIES], L.SP_RADIUS] if mix else r
     for dy in range(-1, 2):
         for dx in range(-1, 2):
             nc, shx, shy = neighbour_cell(cx, cy, dx, dy, m, periodic, box)
-            if nc >= 0:
+            if nc < 0:
+                continue
+            if mix:
+                best_t, best_p = scan_cell_mix(
+                    i, nc, shx, shy, t, xi, yi, vxi, vyi, ri, pf, pi, head, spec, best_t, best_p
+                )
+            else:
                 best_t, best_p = scan_cell(
                     i,
                     nc,
@@ -157,12 +201,12 @@ def predict(i, pf, pi, head, ev_t, fpar, ipar):
                 )
     _store_candidate(i, best_t, best_p, pf, pi)
     predict_crossing(i, t, pf, pi, fpar, ipar)
-    pf[i, L.PF_WALL_T] = wall_predict(t, xi, yi, vxi, vyi, fpar, ipar)
+    pf[i, L.PF_WALL_T] = wall_predict(t, xi, yi, vxi, vyi, ri, fpar, ipar)
     ev_t[i] = event_time(i, pf)
 
 
 @nb.njit(cache=True)
-def rescan_after_crossing(i, code, pf, pi, head, ev_t, fpar, ipar):
+def rescan_after_crossing(i, code, pf, pi, head, ev_t, spec, fpar, ipar):
     """Update disk i's prediction after it entered a new cell through face ``code``.
 
     Only the three cells that have just become adjacent are scanned, unless the stored pair
@@ -171,7 +215,7 @@ def rescan_after_crossing(i, code, pf, pi, head, ev_t, fpar, ipar):
     """
     p = pi[i, L.PI_CAND_P]
     if p >= 0 and pi[p, L.PI_COUNT] != pi[i, L.PI_CAND_C]:
-        predict(i, pf, pi, head, ev_t, fpar, ipar)
+        predict(i, pf, pi, head, ev_t, spec, fpar, ipar)
         return
     t = pf[i, L.PF_TLOC]
     m = ipar[L.I_M]
@@ -188,6 +232,8 @@ def rescan_after_crossing(i, code, pf, pi, head, ev_t, fpar, ipar):
     cy = c // m
     best_t = pf[i, L.PF_CAND_T]
     best_p = p
+    mix = ipar[L.I_MIXTURE] == 1
+    ri = spec[pi[i, L.PI_SPECIES], L.SP_RADIUS] if mix else r
     for s in range(-1, 2):
         if code == 0:
             dx, dy = 1, s
@@ -198,7 +244,13 @@ def rescan_after_crossing(i, code, pf, pi, head, ev_t, fpar, ipar):
         else:
             dx, dy = s, -1
         nc, shx, shy = neighbour_cell(cx, cy, dx, dy, m, periodic, box)
-        if nc >= 0:
+        if nc < 0:
+            continue
+        if mix:
+            best_t, best_p = scan_cell_mix(
+                i, nc, shx, shy, t, xi, yi, vxi, vyi, ri, pf, pi, head, spec, best_t, best_p
+            )
+        else:
             best_t, best_p = scan_cell(
                 i,
                 nc,
@@ -222,7 +274,7 @@ def rescan_after_crossing(i, code, pf, pi, head, ev_t, fpar, ipar):
 
 
 @nb.njit(cache=True)
-def predict_all_before(horizon, pf, pi, head, ev_t, fpar, ipar):
+def predict_all_before(horizon, pf, pi, head, ev_t, spec, fpar, ipar):
     """Predict every disk's events afresh, ignoring anything later than ``horizon``.
 
     Used right after a heating step that kicked every disk: all old predictions are stale, and
@@ -237,6 +289,7 @@ def predict_all_before(horizon, pf, pi, head, ev_t, fpar, ipar):
     box = fpar[L.F_BOX]
     r = fpar[L.F_RADIUS]
     diam2 = 4.0 * r * r
+    mix = ipar[L.I_MIXTURE] == 1
     for i in range(n):
         pf[i, L.PF_CAND_T] = INF
         pi[i, L.PI_CAND_P] = -1
@@ -250,6 +303,7 @@ def predict_all_before(horizon, pf, pi, head, ev_t, fpar, ipar):
             yi = pf[i, L.PF_Y]
             vxi = pf[i, L.PF_VX]
             vyi = pf[i, L.PF_VY]
+            ri = spec[pi[i, L.PI_SPECIES], L.SP_RADIUS] if mix else r
             # the rest of the own cell, then the cells E, NE, N, NW: each pair exactly once
             for s in range(5):
                 if s == 0:
@@ -269,7 +323,11 @@ def predict_all_before(horizon, pf, pi, head, ev_t, fpar, ipar):
                     vyk = pf[k, L.PF_VY]
                     ddx = xi - (pf[k, L.PF_X] + vxk * dtk + shx)
                     ddy = yi - (pf[k, L.PF_Y] + vyk * dtk + shy)
-                    tc = t + pair_predict(ddx, ddy, vxi - vxk, vyi - vyk, diam2)
+                    d2 = diam2
+                    if mix:
+                        sig = ri + spec[pi[k, L.PI_SPECIES], L.SP_RADIUS]
+                        d2 = sig * sig
+                    tc = t + pair_predict(ddx, ddy, vxi - vxk, vyi - vyk, d2)
                     if tc < horizon:
                         if tc < pf[i, L.PF_CAND_T]:
                             pf[i, L.PF_CAND_T] = tc
@@ -292,6 +350,7 @@ def predict_all_before(horizon, pf, pi, head, ev_t, fpar, ipar):
             pf[i, L.PF_Y],
             pf[i, L.PF_VX],
             pf[i, L.PF_VY],
+            disk_radius(i, pi, spec, fpar, ipar),
             fpar,
             ipar,
         )

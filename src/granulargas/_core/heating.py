@@ -71,3 +71,56 @@ def wall_kick_speed(mode, scale, rng):
     if mode == 3:
         return scale * rng.standard_exponential()
     return 0.0
+
+
+@nb.njit(cache=True)
+def uniform_kicks_mix(idx, k, t, pf, pi, spec, pcount, kick_buf, kick_std, momentum, acc, rng):
+    """:func:`uniform_kicks` for disks of several masses.
+
+    The raw Gaussian kicks k_a (the same draws, in the same order, as for one species) are
+    equal velocity kicks (``momentum`` 0: dv_a = k_a - sum m k / sum m) or equal momentum kicks
+    (``momentum`` 1: dv_a = (k_a - mean k) / m_a); both subtract what keeps the total momentum
+    unchanged. Counts the kicks per species in the last column of ``pcount``.
+    """
+    S = pcount.shape[0]
+    mx = 0.0
+    my = 0.0
+    msum = 0.0
+    for a in range(k):
+        kx = kick_std * rng.standard_normal()
+        ky = kick_std * rng.standard_normal()
+        kick_buf[a, 0] = kx
+        kick_buf[a, 1] = ky
+        w = 1.0 if momentum == 1 else spec[pi[idx[a], L.PI_SPECIES], L.SP_MASS]
+        mx += w * kx
+        my += w * ky
+        msum += w
+    mx /= msum
+    my /= msum
+    de = 0.0
+    for a in range(k):
+        i = idx[a]
+        s = pi[i, L.PI_SPECIES]
+        m = spec[s, L.SP_MASS]
+        dt = t - pf[i, L.PF_TLOC]
+        pf[i, L.PF_X] += pf[i, L.PF_VX] * dt
+        pf[i, L.PF_Y] += pf[i, L.PF_VY] * dt
+        pf[i, L.PF_TLOC] = t
+        vx = pf[i, L.PF_VX]
+        vy = pf[i, L.PF_VY]
+        dvx = kick_buf[a, 0] - mx
+        dvy = kick_buf[a, 1] - my
+        if momentum == 1:
+            dvx /= m
+            dvy /= m
+        nvx = vx + dvx
+        nvy = vy + dvy
+        de += 0.5 * m * (nvx * nvx + nvy * nvy - vx * vx - vy * vy)
+        acc[L.A_PX] += m * dvx
+        acc[L.A_PY] += m * dvy
+        pf[i, L.PF_VX] = nvx
+        pf[i, L.PF_VY] = nvy
+        pi[i, L.PI_COUNT] += 1
+        pcount[s, S] += 1
+    acc[L.A_KE] += de
+    acc[L.A_INJECTED] += de

@@ -19,7 +19,7 @@ import numba as nb
 
 from granulargas._core import layout as L
 from granulargas._core.collision import contact_normal, pair_contact_time
-from granulargas._core.state import integrate_energy
+from granulargas._core.state import integrate_energy, integrate_rotation
 
 
 @nb.njit(cache=True, inline="always")
@@ -50,12 +50,17 @@ def restitution(i, j, t, gn, tlast, fpar, cnt):
 
 
 @nb.njit(cache=True, inline="always")
-def pair_collide(i, j, t, pf, tlast, fpar, ipar, acc, cnt):
+def pair_collide(i, j, t, pf, tlast, pi, omega, spec, pcount, fpar, ipar, acc, cnt):
     """Execute the collision of disks i and j, both already advanced to time t.
 
     Changes the two velocities (eq. (1) of the paper) and the energy, dissipation and virial
-    sums. A pair found receding (round-off at grazing contact) keeps its velocities.
+    sums. A pair found receding (round-off at grazing contact) keeps its velocities. Mixtures
+    and rough disks go to :func:`pair_collide_particle`; this path is the one-species smooth
+    rule, unchanged.
     """
+    if ipar[L.I_MIXTURE] + ipar[L.I_ROUGH] > 0:
+        pair_collide_particle(i, j, t, pf, tlast, pi, omega, spec, pcount, fpar, ipar, acc, cnt)
+        return
     dx = pf[i, L.PF_X] - pf[j, L.PF_X]
     dy = pf[i, L.PF_Y] - pf[j, L.PF_Y]
     if ipar[L.I_GEOM] == L.GEOM_PERIODIC:
@@ -68,7 +73,7 @@ def pair_collide(i, j, t, pf, tlast, fpar, ipar, acc, cnt):
     e = restitution(i, j, t, gn, tlast, fpar, cnt)
     s = 0.5 * (1.0 + e) * gn  # eq. (1): v_i' = v_i - s n, v_j' = v_j + s n
     if gn < 0.0:
-        integrate_energy(acc, t, pf.shape[0])
+        integrate_energy(acc, t, fpar[L.F_MTOT])
         pf[i, L.PF_VX] -= s * nx
         pf[i, L.PF_VY] -= s * ny
         pf[j, L.PF_VX] += s * nx
@@ -77,5 +82,88 @@ def pair_collide(i, j, t, pf, tlast, fpar, ipar, acc, cnt):
         acc[L.A_DISSIPATED] += loss
         acc[L.A_KE] -= loss
         acc[L.A_VIRIAL] -= s * math.sqrt(dx * dx + dy * dy)
+    tlast[i] = t
+    tlast[j] = t
+
+
+@nb.njit(cache=True)
+def pair_collide_particle(i, j, t, pf, tlast, pi, omega, spec, pcount, fpar, ipar, acc, cnt):
+    """The collision of disks with their own radius, mass and inertia, smooth or rough.
+
+    With n = (r_i - r_j)/|r_i - r_j|, t = (-n_y, n_x), the reduced mass mu = m_i m_j/(m_i + m_j)
+    and the relative velocity of the contact points, whose normal part is g_n = (v_i - v_j).n
+    and tangential part g_t = (v_i - v_j).t - (r_i w_i + r_j w_j), the impulse P on i (-P on
+    j) is
+
+        P.n = -(1 + e) mu g_n,    P.t = -(1 + beta) g_t / (1/m_i + 1/m_j + r_i^2/I_i + r_j^2/I_j)
+
+    so that g_n' = -e g_n and g_t' = -beta g_t; v_i += P/m_i, v_j -= P/m_j and, since the
+    torque of P about either centre is -r P.t, w_i -= r_i P.t / I_i, w_j -= r_j P.t / I_j
+    (angular momentum about any point is conserved). Smooth disks (``I_ROUGH`` 0) get no
+    tangential impulse. The energy sums take the actual changes of the translational and
+    rotational energies, so that kinetic + rotational + dissipated energy is conserved to
+    round-off; the species-pair counter ``pcount`` (symmetric) counts the collision.
+    """
+    dx = pf[i, L.PF_X] - pf[j, L.PF_X]
+    dy = pf[i, L.PF_Y] - pf[j, L.PF_Y]
+    if ipar[L.I_GEOM] == L.GEOM_PERIODIC:
+        box = fpar[L.F_BOX]
+        dx -= box * round(dx / box)
+        dy -= box * round(dy / box)
+    vxi = pf[i, L.PF_VX]
+    vyi = pf[i, L.PF_VY]
+    vxj = pf[j, L.PF_VX]
+    vyj = pf[j, L.PF_VY]
+    nx, ny, gn = contact_normal(dx, dy, vxi - vxj, vyi - vyj)
+    e = restitution(i, j, t, gn, tlast, fpar, cnt)
+    si = pi[i, L.PI_SPECIES]
+    sj = pi[j, L.PI_SPECIES]
+    if gn < 0.0:
+        integrate_energy(acc, t, fpar[L.F_MTOT])
+        mi = spec[si, L.SP_MASS]
+        mj = spec[sj, L.SP_MASS]
+        mu = mi * mj / (mi + mj)
+        pn = -(1.0 + e) * mu * gn
+        px = pn * nx
+        py = pn * ny
+        drot = 0.0
+        if ipar[L.I_ROUGH] == 1:
+            ri = spec[si, L.SP_RADIUS]
+            rj = spec[sj, L.SP_RADIUS]
+            ii = spec[si, L.SP_INERTIA]
+            ij = spec[sj, L.SP_INERTIA]
+            wi = omega[i]
+            wj = omega[j]
+            tx = -ny
+            ty = nx
+            gt = (vxi - vxj) * tx + (vyi - vyj) * ty - (ri * wi + rj * wj)
+            pt = -(1.0 + fpar[L.F_BETA]) * gt / (1.0 / mi + 1.0 / mj + ri * ri / ii + rj * rj / ij)
+            px += pt * tx
+            py += pt * ty
+            nwi = wi - ri * pt / ii
+            nwj = wj - rj * pt / ij
+            drot = 0.5 * (ii * (nwi * nwi - wi * wi) + ij * (nwj * nwj - wj * wj))
+            integrate_rotation(acc, t)
+            omega[i] = nwi
+            omega[j] = nwj
+            acc[L.A_ROT] += drot
+        nvxi = vxi + px / mi
+        nvyi = vyi + py / mi
+        nvxj = vxj - px / mj
+        nvyj = vyj - py / mj
+        dtr = 0.5 * (
+            mi * (nvxi * nvxi + nvyi * nvyi - vxi * vxi - vyi * vyi)
+            + mj * (nvxj * nvxj + nvyj * nvyj - vxj * vxj - vyj * vyj)
+        )
+        pf[i, L.PF_VX] = nvxi
+        pf[i, L.PF_VY] = nvyi
+        pf[j, L.PF_VX] = nvxj
+        pf[j, L.PF_VY] = nvyj
+        acc[L.A_KE] += dtr
+        acc[L.A_DISSIPATED] -= dtr + drot
+        acc[L.A_VIRIAL] += pn * math.sqrt(dx * dx + dy * dy)
+    pcount[si, sj] += 1
+    if si != sj:
+        pcount[sj, si] += 1
     tlast[i] = t
     tlast[j] = t

@@ -26,7 +26,8 @@ PI_PREV = 3
 PI_CAND_P = 4  # partner of the best pair candidate (-1 none)
 PI_CAND_C = 5  # partner's counter when the candidate was predicted
 PI_CROSS = 6  # crossing code: 0 = +x, 1 = -x, 2 = +y, 3 = -y, -1 none
-PI_COLS = 8  # padded: two 32-byte rows per cache line
+PI_SPECIES = 7  # species index (row of the species table ``spec``); 0 for one species
+PI_COLS = 8  # two 32-byte rows per cache line
 
 # fpar: float parameters
 F_BOX = 0  # periodic: side L; circle: container radius R
@@ -46,7 +47,12 @@ F_HIST_INVW = 13
 F_PROF_DR = 14  # radial-profile bin width
 F_STALL_RATIO = 15
 F_THRESHOLD = 16  # restitution 'threshold': slower normal approaches are elastic; 0 off
-F_COLS = 17
+# particles (mixtures, rough disks): slots 17-23
+F_MTOT = 17  # total mass (n for one species of unit mass): the c.o.m. frame of the energy
+F_BETA = 18  # tangential restitution of pair collisions (rough disks; -1 smooth)
+F_WALL_BETA = 19  # tangential restitution at the circle's wall (-1 smooth)
+# every helper's range is covered (H2: 24-27, H3: 28-45) so that merges do not collide
+F_COLS = 48
 
 # ipar: integer parameters
 I_GEOM = 0  # 0 periodic, 1 circle
@@ -58,7 +64,12 @@ I_SAMPLING = 5  # 1 while velocity sampling is on
 I_RING = 6  # 1: sample only the ring; 0: every disk
 I_STALL_BLOCK = 7  # events per stall-detection block
 I_TRACE = 8  # 1: record pair and wall events in the trace buffer
-I_COLS = 9
+# particles: slots 9-13
+I_MIXTURE = 9  # 1: per-disk radius and mass from the species table (more than one species)
+I_ROUGH = 10  # 1: rough pair collisions (beta > -1) change the angular velocities
+I_ROUGH_WALL = 11  # 1: rough wall (wall_beta > -1)
+I_KICK_MOMENTUM = 12  # uniform heating of a mixture: 0 equal velocity kicks, 1 equal momentum
+I_COLS = 32
 
 GEOM_PERIODIC = 0
 GEOM_CIRCLE = 1
@@ -79,7 +90,11 @@ A_HEAT_NEXT = 11  # time of the next uniform-heating step
 A_SAMPLE_NEXT = 12  # time of the next sampling instant
 A_BLOCK_T0 = 13  # stall detection: time at the start of the current block
 A_BLOCK_EMA = 14  # stall detection: moving average of block durations
-A_COLS = 15
+# particles: slots 15-19
+A_ROT = 15  # rotational kinetic energy sum I w^2 / 2, updated incrementally
+A_ROT_INT = 16  # time integral of A_ROT since A_MEAS_T0
+A_T_ROT = 17  # time up to which A_ROT_INT is integrated
+A_COLS = 40
 
 # cnt: int64 counters
 C_EVENTS = 0  # processed particle events (all kinds, stale ones included)
@@ -93,7 +108,7 @@ C_HEAT_STEPS = 7
 C_SAMPLES = 8  # sampling instants
 C_BLOCK_EVENTS = 9
 C_TRACE = 10  # entries written to the trace buffer
-C_COLS = 11
+C_COLS = 32
 
 # kernel exit status
 S_TIME = 0  # reached t_stop
@@ -102,6 +117,19 @@ S_BUDGET = 2  # event budget of this call used up
 S_TRACE_FULL = 3
 S_STALL = 4
 S_NONE = -1  # returned by an event handler to the loop: carry on
+
+# spec: the species table, one row per species
+SP_RADIUS = 0
+SP_MASS = 1
+SP_INERTIA = 2  # moment of inertia kappa m r^2
+SP_COLS = 4
+
+# sp_mom: per-species sums over the sampling instants (c.o.m.-frame velocities)
+SM_COUNT = 0  # velocities sampled
+SM_V2 = 1  # sum |v|^2
+SM_V4 = 2  # sum |v|^4
+SM_IW2 = 3  # sum I w^2
+SM_COLS = 4
 
 KIND_PAIR = 0
 KIND_WALL = 1

@@ -133,3 +133,139 @@ def min_gap(pos, radius, periodic, box):
                     break
             i = nxt[i]
     return best
+
+
+@nb.njit(cache=True)
+def random_sequential_radii(radii, periodic, box, max_attempts, rng, pos):
+    """Random sequential addition of disks of the given radii, in the given order.
+
+    The caller orders the disks largest first: the big ones find room while the box is empty,
+    the small ones fill the gaps. Acceptance uses a grid of cells at least one largest
+    diameter wide with linked lists, so that a trial is checked against the 3 x 3 cells around
+    it. Returns how many disks were placed (the first ``placed`` rows of ``pos``).
+    """
+    n = radii.shape[0]
+    rmax = 0.0
+    for i in range(n):
+        rmax = max(rmax, radii[i])
+    if periodic:
+        side = box
+        go = 0.0
+    else:
+        side = 2.0 * box
+        go = -box
+    g = max(1, int(side / (2.0 * rmax * (1.0 + 1e-9))))
+    if periodic and g < 3:
+        g = 1
+    gw = side / g
+    head = np.full(g * g, -1, dtype=np.int64)
+    nxt = np.full(n, -1, dtype=np.int64)
+    placed = 0
+    attempts = 0
+    while placed < n and attempts < max_attempts:
+        attempts += 1
+        r = radii[placed]
+        rw = box - r * (1.0 + 1e-9)
+        if periodic:
+            x = rng.random() * box
+            y = rng.random() * box
+        else:
+            x = (2.0 * rng.random() - 1.0) * rw
+            y = (2.0 * rng.random() - 1.0) * rw
+            if x * x + y * y > rw * rw:
+                continue
+        gx = min(max(int((x - go) / gw), 0), g - 1)
+        gy = min(max(int((y - go) / gw), 0), g - 1)
+        ok = True
+        for dy in range(-1, 2):
+            for dx in range(-1, 2):
+                cx = gx + dx
+                cy = gy + dy
+                if periodic:
+                    cx %= g
+                    cy %= g
+                elif cx < 0 or cy < 0 or cx >= g or cy >= g:
+                    continue
+                k = head[cx + g * cy]
+                while k >= 0 and ok:
+                    ddx = x - pos[k, 0]
+                    ddy = y - pos[k, 1]
+                    if periodic:
+                        ddx -= box * round(ddx / box)
+                        ddy -= box * round(ddy / box)
+                    sig = (r + radii[k]) * (1.0 + 1e-9)
+                    if ddx * ddx + ddy * ddy < sig * sig:
+                        ok = False
+                    k = nxt[k]
+                if g == 1:
+                    break
+            if g == 1:
+                break
+        if ok:
+            pos[placed, 0] = x
+            pos[placed, 1] = y
+            c = gx + g * gy
+            nxt[placed] = head[c]
+            head[c] = placed
+            placed += 1
+    return placed
+
+
+@nb.njit(cache=True)
+def min_gap_radii(pos, radii, periodic, box):
+    """Smallest surface-to-surface distance between two disks of the given radii (cell grid)."""
+    n = pos.shape[0]
+    rmax = 0.0
+    for i in range(n):
+        rmax = max(rmax, radii[i])
+    if periodic:
+        side = box
+        go = 0.0
+    else:
+        side = 2.0 * box
+        go = -box
+    g = max(1, int(side / (2.0 * rmax)))
+    if periodic and g < 3:
+        g = 1
+    gw = side / g
+    head = np.full(g * g, -1, dtype=np.int64)
+    nxt = np.full(n, -1, dtype=np.int64)
+    for i in range(n):
+        cx = min(max(int((pos[i, 0] - go) / gw), 0), g - 1)
+        cy = min(max(int((pos[i, 1] - go) / gw), 0), g - 1)
+        c = cx + g * cy
+        nxt[i] = head[c]
+        head[c] = i
+    best = np.inf
+    for c in range(g * g):
+        cx = c % g
+        cy = c // g
+        i = head[c]
+        while i >= 0:
+            for dy in range(-1, 2):
+                for dx in range(-1, 2):
+                    nx = cx + dx
+                    ny = cy + dy
+                    if periodic:
+                        nx %= g
+                        ny %= g
+                    elif nx < 0 or ny < 0 or nx >= g or ny >= g:
+                        continue
+                    j = head[nx + g * ny]
+                    while j >= 0:
+                        if j > i:
+                            ddx = pos[i, 0] - pos[j, 0]
+                            ddy = pos[i, 1] - pos[j, 1]
+                            if periodic:
+                                ddx -= box * round(ddx / box)
+                                ddy -= box * round(ddy / box)
+                            d = math.sqrt(ddx * ddx + ddy * ddy) - radii[i] - radii[j]
+                            if d < best:
+                                best = d
+                        j = nxt[j]
+                    if g == 1:
+                        break
+                if g == 1:
+                    break
+            i = nxt[i]
+    return best

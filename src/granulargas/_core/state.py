@@ -20,11 +20,22 @@ def advance(i, t, pf):
 
 
 @nb.njit(cache=True, inline="always")
-def integrate_energy(acc, t, n):
+def integrate_energy(acc, t, mtot):
     """Add the c.o.m.-frame kinetic energy held since the last velocity change to its integral.
 
-    Call it just before any velocity change, with the time of the change.
+    Call it just before any velocity change, with the time of the change; ``mtot`` is the total
+    mass (``fpar[F_MTOT]``, n for identical unit-mass disks).
     """
-    ke_com = acc[L.A_KE] - 0.5 * (acc[L.A_PX] * acc[L.A_PX] + acc[L.A_PY] * acc[L.A_PY]) / n
+    ke_com = acc[L.A_KE] - 0.5 * (acc[L.A_PX] * acc[L.A_PX] + acc[L.A_PY] * acc[L.A_PY]) / mtot
     acc[L.A_KE_INT] += ke_com * (t - acc[L.A_T_KE])
     acc[L.A_T_KE] = t
+
+
+@nb.njit(cache=True, inline="always")
+def integrate_rotation(acc, t):
+    """Add the rotational energy held since its last change to its time integral (rough disks).
+
+    Call it just before any change of an angular velocity, with the time of the change.
+    """
+    acc[L.A_ROT_INT] += acc[L.A_ROT] * (t - acc[L.A_T_ROT])
+    acc[L.A_T_ROT] = t

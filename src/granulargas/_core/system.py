@@ -17,7 +17,7 @@ from granulargas._core import layout as L
 from granulargas._core.collision import INF
 from granulargas._core.events import predict, predict_all_before
 from granulargas._core.heap import heap_build, heap_update
-from granulargas._core.heating import choose_subset, uniform_kicks
+from granulargas._core.heating import choose_subset, uniform_kicks, uniform_kicks_mix
 from granulargas._core.sampling import accumulate_rows
 from granulargas._core.state import integrate_energy
 
@@ -36,27 +36,76 @@ def next_sampling(ipar, acc):
 
 @nb.njit(cache=True, inline="always")
 def heating_step(
-    t, pf, pi, head, ev_t, heap, hkey, slot, perm, kick_buf, fpar, ipar, acc, cnt, rng
+    t,
+    pf,
+    pi,
+    head,
+    ev_t,
+    heap,
+    hkey,
+    slot,
+    perm,
+    kick_buf,
+    spec,
+    pcount,
+    fpar,
+    ipar,
+    acc,
+    cnt,
+    rng,
 ):
     """Uniform heating at time t: kick every disk (``I_HEAT`` 1) or a random subset of
     ``I_HEAT_K`` disks (``I_HEAT`` 2), then repredict the kicked disks."""
     n = pf.shape[0]
     heat_dt = fpar[L.F_HEAT_DT]
-    integrate_energy(acc, t, n)
+    integrate_energy(acc, t, fpar[L.F_MTOT])
+    mix = ipar[L.I_MIXTURE] == 1
     if ipar[L.I_HEAT] == 1:
-        uniform_kicks(perm, n, t, pf, pi, kick_buf, fpar[L.F_KICK], acc, rng)
+        if mix:
+            uniform_kicks_mix(
+                perm,
+                n,
+                t,
+                pf,
+                pi,
+                spec,
+                pcount,
+                kick_buf,
+                fpar[L.F_KICK],
+                ipar[L.I_KICK_MOMENTUM],
+                acc,
+                rng,
+            )
+        else:
+            uniform_kicks(perm, n, t, pf, pi, kick_buf, fpar[L.F_KICK], acc, rng)
         cnt[L.C_KICKS] += n
         # every prediction is now stale: redo all up to the next step, heapify
-        predict_all_before(t + heat_dt, pf, pi, head, ev_t, fpar, ipar)
+        predict_all_before(t + heat_dt, pf, pi, head, ev_t, spec, fpar, ipar)
         heap_build(heap, hkey, slot, ev_t)
     else:
         k_heat = ipar[L.I_HEAT_K]
         choose_subset(perm, k_heat, rng)
-        uniform_kicks(perm, k_heat, t, pf, pi, kick_buf, fpar[L.F_KICK], acc, rng)
+        if mix:
+            uniform_kicks_mix(
+                perm,
+                k_heat,
+                t,
+                pf,
+                pi,
+                spec,
+                pcount,
+                kick_buf,
+                fpar[L.F_KICK],
+                ipar[L.I_KICK_MOMENTUM],
+                acc,
+                rng,
+            )
+        else:
+            uniform_kicks(perm, k_heat, t, pf, pi, kick_buf, fpar[L.F_KICK], acc, rng)
         cnt[L.C_KICKS] += k_heat
         for a in range(k_heat):
             k = perm[a]
-            predict(k, pf, pi, head, ev_t, fpar, ipar)
+            predict(k, pf, pi, head, ev_t, spec, fpar, ipar)
             heap_update(heap, hkey, slot, ev_t, k)
     cnt[L.C_HEAT_STEPS] += 1
     acc[L.A_HEAT_NEXT] = t + heat_dt
@@ -105,10 +154,39 @@ def sample(t, pf, buf, hist, moments, prof, fpar, ipar):
     accumulate_rows(buf, count, 0.0, 0.0, hist, fpar[L.F_HIST_LO], fpar[L.F_HIST_INVW], moments)
 
 
+@nb.njit(cache=True)
+def sample_species(pf, pi, omega, spec, sp_mom, fpar, ipar):
+    """Per-species sums of |v|^2, |v|^4 (c.o.m. frame: mass-weighted mean velocity removed)
+    and I w^2 over every disk, added to ``sp_mom`` (mixtures and rough disks)."""
+    n = pf.shape[0]
+    mix = ipar[L.I_MIXTURE] == 1
+    cx = 0.0
+    cy = 0.0
+    for i in range(n):
+        m = spec[pi[i, L.PI_SPECIES], L.SP_MASS] if mix else 1.0
+        cx += m * pf[i, L.PF_VX]
+        cy += m * pf[i, L.PF_VY]
+    cx /= fpar[L.F_MTOT]
+    cy /= fpar[L.F_MTOT]
+    for i in range(n):
+        s = pi[i, L.PI_SPECIES]
+        vx = pf[i, L.PF_VX] - cx
+        vy = pf[i, L.PF_VY] - cy
+        v2 = vx * vx + vy * vy
+        sp_mom[s, L.SM_COUNT] += 1.0
+        sp_mom[s, L.SM_V2] += v2
+        sp_mom[s, L.SM_V4] += v2 * v2
+        sp_mom[s, L.SM_IW2] += spec[s, L.SP_INERTIA] * omega[i] * omega[i]
+
+
 @nb.njit(cache=True, inline="always")
-def sampling_instant(t, pf, buf, hist, moments, prof, fpar, ipar, acc, cnt):
+def sampling_instant(
+    t, pf, pi, omega, spec, sp_mom, buf, hist, moments, prof, fpar, ipar, acc, cnt
+):
     """A sampling instant at time t: sample, count it, set the clock on."""
     sample(t, pf, buf, hist, moments, prof, fpar, ipar)
+    if ipar[L.I_MIXTURE] + ipar[L.I_ROUGH] > 0:
+        sample_species(pf, pi, omega, spec, sp_mom, fpar, ipar)
     cnt[L.C_SAMPLES] += 1
     acc[L.A_SAMPLE_NEXT] = t + fpar[L.F_SAMPLE_DT]
 

@@ -20,18 +20,37 @@ import numbers
 import operator
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 from granulargas.errors import ParameterError
 
-__all__ = ["KINDS", "Param", "declared", "markdown_table", "param", "params_of"]
+__all__ = ["KINDS", "Param", "Species", "declared", "markdown_table", "param", "params_of"]
 
 #: The kinds of value a parameter can hold.
 #:
 #: ``int`` and ``float`` (with a range), ``choice`` (one of ``choices``), ``pair`` (two floats,
 #: written ``"A,B"`` on the command line or ``[A, B]`` in TOML), ``auto_float`` (the word
 #: ``"auto"`` or a float in the range).
-KINDS = ("int", "float", "choice", "pair", "auto_float")
+#: ``species`` (a table of :class:`Species` records ``fraction, radius, mass``: written
+#: ``"F:R:M,F:R:M"`` on the command line, ``[[species]]`` tables in TOML, a list of records or
+#: dicts in Python).
+KINDS = ("int", "float", "choice", "pair", "auto_float", "species")
+
+
+class Species(NamedTuple):
+    """One species of a mixture: number fraction, radius (relative) and mass.
+
+    In the periodic box the first species' radius is the length unit (the other radii scale
+    with it); in the circle (R = 1) all radii are scaled together to give ``phi``.
+    """
+
+    fraction: float
+    radius: float
+    mass: float
+
+
+#: Largest deviation of the sum of the species fractions from 1 that is accepted.
+FRACTION_TOL = 1e-9
 
 
 def _num(x: float | None) -> str:
@@ -109,6 +128,11 @@ class Param:
             interval = f"{'<' if self.hi_open else '<='} {_num(hi)}"
         else:
             interval = f"in {left}{_num(lo)}, {_num(hi)}{right}"
+        if self.kind == "species":
+            return (
+                "a table of species (fraction in (0, 1], radius > 0, mass > 0), "
+                "fractions summing to 1"
+            )
         if self.kind == "int":
             text = f"an integer {interval}"
         elif self.kind == "pair":
@@ -125,6 +149,8 @@ class Param:
             return self.none_means or "none"
         if self.kind == "pair":
             return ",".join(f"{x:g}" for x in self.default)
+        if self.kind == "species":
+            return ",".join(":".join(f"{x:g}" for x in sp) for sp in self.default)
         if isinstance(self.default, float):
             return _num(self.default)
         return str(self.default)
@@ -159,6 +185,38 @@ class Param:
             raise self._fail(value)
         return value
 
+    def _species(self, value) -> tuple:
+        if isinstance(value, (str, Mapping)) or not hasattr(value, "__len__") or not value:
+            raise self._fail(value)
+        out = []
+        for rec in value:
+            if isinstance(rec, Mapping):
+                if set(rec) != {"fraction", "radius", "mass"}:
+                    raise ParameterError(
+                        f"{self.name}: each species needs exactly the keys fraction, radius, "
+                        f"mass; got {sorted(rec)}"
+                    )
+                fields = (rec["fraction"], rec["radius"], rec["mass"])
+            elif isinstance(rec, str) or not hasattr(rec, "__len__") or len(rec) != 3:
+                raise self._fail(value)
+            else:
+                fields = tuple(rec)
+            nums = []
+            for x in fields:
+                if isinstance(x, bool) or not isinstance(x, numbers.Real) or not math.isfinite(x):
+                    raise self._fail(value)
+                nums.append(float(x))
+            f, r, m = nums
+            if not (0.0 < f <= 1.0 and r > 0.0 and m > 0.0):
+                raise self._fail(value)
+            out.append(Species(f, r, m))
+        total = math.fsum(sp.fraction for sp in out)
+        if abs(total - 1.0) > FRACTION_TOL:
+            raise ParameterError(
+                f"{self.name}: the fractions must sum to 1, got {total:.12g} ({value!r})"
+            )
+        return tuple(out)
+
     def check(self, value):
         """The validated value (ints as int, floats as float, pairs as tuples).
 
@@ -181,6 +239,8 @@ class Param:
             return value
         if self.kind == "auto_float":
             return "auto" if value == "auto" else self._number(value, False)
+        if self.kind == "species":
+            return self._species(value)
         # pair
         if isinstance(value, str) or not hasattr(value, "__len__") or len(value) != 2:
             raise self._fail(value)
@@ -193,6 +253,8 @@ class Param:
         other values pass through to :meth:`check`, which the parameter class calls.
         """
         if not isinstance(value, str):
+            if self.kind == "species" and isinstance(value, list):
+                return tuple(dict(v) if isinstance(v, Mapping) else tuple(v) for v in value)
             return tuple(value) if self.kind == "pair" and isinstance(value, list) else value
         text = value.strip()
         if self.kind == "choice":
@@ -200,6 +262,11 @@ class Param:
         if self.kind == "auto_float" and text == "auto":
             return "auto"
         try:
+            if self.kind == "species":
+                recs = [r.split(":") for r in text.split(",")]
+                if any(len(r) != 3 for r in recs):
+                    raise ValueError
+                return tuple(tuple(float(x) for x in r) for r in recs)
             if self.kind == "pair":
                 parts = text.replace(":", ",").split(",")
                 if len(parts) != 2:
@@ -240,6 +307,7 @@ _DOC_TYPES = {
     "float": "float",
     "pair": "tuple of float",
     "auto_float": "'auto' or float",
+    "species": "tuple of Species (or dicts)",
 }
 
 

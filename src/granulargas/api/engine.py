@@ -14,7 +14,12 @@ import numpy as np
 
 from granulargas._core import engine as _eng
 from granulargas._core import layout as L
-from granulargas._core.placement import min_gap, random_sequential
+from granulargas._core.placement import (
+    min_gap,
+    min_gap_radii,
+    random_sequential,
+    random_sequential_radii,
+)
 from granulargas.api.params import WALL_KICK_CODES, SimulationParams
 from granulargas.errors import InfeasibleRunError, ParameterError, StallError
 
@@ -30,8 +35,13 @@ def enskog_collision_rate(n_density: float, radius: float, phi: float, temperatu
 
 
 def _grid(params: SimulationParams) -> tuple[int, float, float]:
-    """Cells per side, cell width and grid origin for the geometry."""
-    r = params.radius
+    """Cells per side, cell width and grid origin for the geometry.
+
+    Cells are at least one largest diameter wide, so that disks in contact are in the same or
+    adjacent cells. In a mixture of size ratio 1:k this puts about k^2 small disks in a cell
+    where one species would have one; the cap near 2 N cells below still applies.
+    """
+    r = params.radius_max
     if params.geometry == "periodic":
         side, origin = params.box, 0.0
     else:
@@ -59,6 +69,8 @@ def place_disks(params: SimulationParams, rng: np.random.Generator) -> np.ndarra
     ``MELT_COLLISIONS_PER_DISK`` collisions per disk erases the lattice order.
     """
     periodic = params.geometry == "periodic"
+    if params.species is not None:
+        return _place_mixture(params, rng)
     r = params.radius
     pos = np.zeros((params.n, 2))
     placed = random_sequential(params.n, r, periodic, params.box, 200 * params.n + 10_000, rng, pos)
@@ -74,6 +86,39 @@ def place_disks(params: SimulationParams, rng: np.random.Generator) -> np.ndarra
     engine = Engine.create(melt, rng, positions=lattice)
     engine.run_until(collision_target=MELT_COLLISIONS_PER_DISK * params.n // 2)
     return engine.positions()
+
+
+def species_of_disks(params: SimulationParams) -> np.ndarray:
+    """Species index of each disk before any reordering: the first n_0 disks species 0, ..."""
+    return np.repeat(np.arange(len(params.species_counts)), params.species_counts)
+
+
+def _place_mixture(params: SimulationParams, rng: np.random.Generator) -> np.ndarray:
+    """Random sequential addition of a mixture, the largest disks first.
+
+    Returns positions in the order of :func:`species_of_disks`. Mixtures have no lattice
+    fallback: a packing too dense for random addition is refused.
+    """
+    radii = np.asarray(params.species_radii)[species_of_disks(params)]
+    order = np.argsort(-radii, kind="stable")
+    pos = np.zeros((params.n, 2))
+    placed = random_sequential_radii(
+        radii[order],
+        params.geometry == "periodic",
+        params.box,
+        200 * params.n + 10_000,
+        rng,
+        pos,
+    )
+    if placed < params.n:
+        raise InfeasibleRunError(
+            f"phi={params.phi} cannot be placed for this mixture of n={params.n} in the "
+            f"{params.geometry} geometry (random sequential addition placed {placed}); use a "
+            "smaller phi"
+        )
+    out = np.empty_like(pos)
+    out[order] = pos
+    return out
 
 
 def _lattice(params: SimulationParams, rng: np.random.Generator) -> np.ndarray | None:
@@ -128,11 +173,22 @@ def _lattice(params: SimulationParams, rng: np.random.Generator) -> np.ndarray |
     return pts
 
 
-def maxwellian(n: int, temperature: float, rng: np.random.Generator) -> np.ndarray:
-    """Gaussian velocities with zero total momentum and kinetic energy exactly n * temperature."""
+def maxwellian(
+    n: int, temperature: float, rng: np.random.Generator, masses: np.ndarray | None = None
+) -> np.ndarray:
+    """Gaussian velocities with zero total momentum and kinetic energy exactly n * temperature.
+
+    With ``masses`` (per disk) each velocity is drawn at temperature / m, the mass-weighted
+    mean is removed and sum m v^2 / 2 is scaled to n * temperature.
+    """
     vel = rng.standard_normal((n, 2))
-    vel -= vel.mean(axis=0)
-    vel *= math.sqrt(temperature / (0.5 * np.sum(vel**2) / n))
+    if masses is None:
+        vel -= vel.mean(axis=0)
+        vel *= math.sqrt(temperature / (0.5 * np.sum(vel**2) / n))
+        return vel
+    vel /= np.sqrt(masses)[:, None]
+    vel -= (masses[:, None] * vel).sum(axis=0) / masses.sum()
+    vel *= math.sqrt(temperature / (0.5 * np.sum(masses[:, None] * vel**2) / n))
     return vel
 
 
@@ -150,6 +206,10 @@ _STATE_ARRAYS = (
     "hist",
     "moments",
     "prof",
+    "omega",
+    "spec",
+    "sp_mom",
+    "pcount",
     "fpar",
     "ipar",
     "acc",
@@ -181,6 +241,10 @@ class Engine:
     hist: np.ndarray
     moments: np.ndarray
     prof: np.ndarray
+    omega: np.ndarray
+    spec: np.ndarray
+    sp_mom: np.ndarray
+    pcount: np.ndarray
     fpar: np.ndarray
     ipar: np.ndarray
     acc: np.ndarray
@@ -212,10 +276,19 @@ class Engine:
         rng: np.random.Generator,
         positions: np.ndarray | None = None,
         velocities: np.ndarray | None = None,
+        omegas: np.ndarray | None = None,
     ) -> Engine:
-        """A new engine with random (or given) positions and a Maxwellian at ``temperature``."""
+        """A new engine with random (or given) positions and a Maxwellian at ``temperature``.
+
+        In a mixture, given positions belong to the disks in the order of
+        :func:`species_of_disks` (species 0 first), and so do given velocities. Rough disks
+        (``params.rough``) start with angular velocities drawn at ``temperature``
+        (I w^2 ~ T), after the velocities, unless ``omegas`` are given; smooth disks start with
+        none and draw nothing, so that their random stream is that of today's engine.
+        """
         n = params.n
         m, w, origin = _grid(params)
+        sp_of = species_of_disks(params)
         if positions is None:
             positions = place_disks(params, rng)
             # Number the disks along the cell grid (row by row, serpentine) so that neighbours
@@ -223,19 +296,38 @@ class Engine:
             cx = ((positions[:, 0] - origin) / w).astype(np.int64)
             cy = ((positions[:, 1] - origin) / w).astype(np.int64)
             cx = np.where(cy % 2 == 1, m - 1 - cx, cx)
-            positions = positions[np.lexsort((cx, cy))]
+            order = np.lexsort((cx, cy))
+            positions = positions[order]
+            sp_of = sp_of[order]
         else:
             positions = np.array(positions, dtype=np.float64)
             if positions.shape != (n, 2):
                 raise ParameterError(f"positions must have shape ({n}, 2), got {positions.shape}")
             _check_inside(params, positions)
+        s_count = len(params.species_counts)
+        radii = np.asarray(params.species_radii)
+        masses = np.asarray(params.species_masses)
+        disk_mass = masses[sp_of] if params.species is not None else None
         if velocities is None:
-            velocities = maxwellian(n, params.temperature, rng)
+            velocities = maxwellian(n, params.temperature, rng, disk_mass)
         else:
             velocities = np.array(velocities, dtype=np.float64)
             if velocities.shape != (n, 2):
                 raise ParameterError(f"velocities must have shape ({n}, 2), got {velocities.shape}")
+        spec = np.zeros((s_count, L.SP_COLS))
+        spec[:, L.SP_RADIUS] = radii
+        spec[:, L.SP_MASS] = masses
+        spec[:, L.SP_INERTIA] = params.inertia * masses * radii**2
+        if omegas is not None:
+            omega = np.array(omegas, dtype=np.float64)
+            if omega.shape != (n,):
+                raise ParameterError(f"omegas must have shape ({n},), got {omega.shape}")
+        elif params.rough:
+            omega = rng.standard_normal(n) * np.sqrt(params.temperature / spec[sp_of, L.SP_INERTIA])
+        else:
+            omega = np.zeros(n)
         pf, tlast, pi, head = _eng.new_tables(n, m)
+        pi[:, L.PI_SPECIES] = sp_of
         pf[:, L.PF_X : L.PF_Y + 1] = positions
         pf[:, L.PF_VX : L.PF_VY + 1] = velocities
         arrays = dict(
@@ -252,6 +344,10 @@ class Engine:
             hist=np.zeros(1, dtype=np.int64),
             moments=np.zeros(10),
             prof=np.zeros((0, 2)),
+            omega=omega,
+            spec=spec,
+            sp_mom=np.zeros((s_count, L.SM_COLS)),
+            pcount=np.zeros((s_count, s_count + 1), dtype=np.int64),
             fpar=np.zeros(L.F_COLS),
             ipar=np.zeros(L.I_COLS, dtype=np.int64),
             acc=np.zeros(L.A_COLS),
@@ -279,6 +375,9 @@ class Engine:
         fp[L.F_HIST_INVW] = 1.0
         fp[L.F_PROF_DR] = p.box / p.profile_bins
         fp[L.F_STALL_RATIO] = p.stall_ratio
+        fp[L.F_MTOT] = float(n) if p.species is None else float(np.sum(masses[sp_of]))
+        fp[L.F_BETA] = p.beta
+        fp[L.F_WALL_BETA] = p.wall_beta
         fp[L.F_SAMPLE_DT] = np.inf
         ip[L.I_GEOM] = L.GEOM_PERIODIC if p.geometry == "periodic" else L.GEOM_CIRCLE
         ip[L.I_M] = m
@@ -288,6 +387,10 @@ class Engine:
         ip[L.I_WALL_KICK] = 0 if p.heating != "boundary" else WALL_KICK_CODES[p.wall_kick]
         ip[L.I_RING] = 1 if p.heating == "boundary" else 0
         ip[L.I_STALL_BLOCK] = max(10_000, 20 * n)
+        ip[L.I_MIXTURE] = 1 if p.species is not None else 0
+        ip[L.I_ROUGH] = 1 if p.beta > -1.0 else 0
+        ip[L.I_ROUGH_WALL] = 1 if p.wall_beta > -1.0 and p.geometry == "circle" else 0
+        ip[L.I_KICK_MOMENTUM] = 1 if p.kick_scaling == "momentum" else 0
         acc = arrays["acc"]
         acc[L.A_HEAT_NEXT] = p.dt if p.heating == "uniform" else np.inf
         acc[L.A_SAMPLE_NEXT] = np.inf
@@ -301,6 +404,7 @@ class Engine:
             engine.heap,
             engine.hkey,
             engine.slot,
+            engine.spec,
             engine.fpar,
             engine.ipar,
             engine.acc,
@@ -347,6 +451,10 @@ class Engine:
             self.moments,
             self.prof,
             self.trace,
+            self.omega,
+            self.spec,
+            self.sp_mom,
+            self.pcount,
             self.fpar,
             self.ipar,
             self.acc,
@@ -384,8 +492,16 @@ class Engine:
     def reset_energy_sums(self) -> None:
         """Restart the measurement window: energy integral, virial and wall impulse."""
         acc = self.acc
-        acc[L.A_KE] = 0.5 * float(np.sum(self.vel**2))
-        acc[L.A_PX], acc[L.A_PY] = self.vel.sum(axis=0)
+        if self.params.species is None:
+            acc[L.A_KE] = 0.5 * float(np.sum(self.vel**2))
+            acc[L.A_PX], acc[L.A_PY] = self.vel.sum(axis=0)
+        else:
+            m = self.masses()
+            acc[L.A_KE] = 0.5 * float(np.sum(m[:, None] * self.vel**2))
+            acc[L.A_PX], acc[L.A_PY] = (m[:, None] * self.vel).sum(axis=0)
+        acc[L.A_ROT] = self.rotational_energy()
+        acc[L.A_ROT_INT] = 0.0
+        acc[L.A_T_ROT] = acc[L.A_TIME]
         acc[L.A_KE_INT] = 0.0
         acc[L.A_T_KE] = acc[L.A_TIME]
         acc[L.A_MEAS_T0] = acc[L.A_TIME]
@@ -410,9 +526,54 @@ class Engine:
         _eng.positions_at(self.pf, self.time, self.fpar, self.ipar, out)
         return out
 
+    def species_index(self) -> np.ndarray:
+        """(N,) species of each disk (rows of :attr:`spec`; all 0 for one species)."""
+        return self.pi[:, L.PI_SPECIES].astype(np.int64)
+
+    def masses(self) -> np.ndarray:
+        """(N,) mass of each disk."""
+        return self.spec[self.species_index(), L.SP_MASS]
+
+    def radii(self) -> np.ndarray:
+        """(N,) radius of each disk."""
+        return self.spec[self.species_index(), L.SP_RADIUS]
+
+    def inertias(self) -> np.ndarray:
+        """(N,) moment of inertia of each disk."""
+        return self.spec[self.species_index(), L.SP_INERTIA]
+
     def kinetic_energy(self, com_frame: bool = True) -> float:
-        v = self.vel - self.vel.mean(axis=0) if com_frame else self.vel
-        return 0.5 * float(np.sum(v**2))
+        """Translational kinetic energy sum m v^2 / 2 (by default in the c.o.m. frame)."""
+        if self.params.species is None:
+            v = self.vel - self.vel.mean(axis=0) if com_frame else self.vel
+            return 0.5 * float(np.sum(v**2))
+        m = self.masses()
+        v = self.vel
+        if com_frame:
+            v = v - (m[:, None] * v).sum(axis=0) / m.sum()
+        return 0.5 * float(np.sum(m[:, None] * v**2))
+
+    def rotational_energy(self) -> float:
+        """Rotational kinetic energy sum I w^2 / 2."""
+        return 0.5 * float(np.sum(self.inertias() * self.omega**2))
+
+    def mean_rotational_temperature(self) -> float:
+        """Time average of I w^2 per disk since the measurement window started."""
+        acc = self.acc
+        span = acc[L.A_TIME] - acc[L.A_MEAS_T0]
+        if span <= 0:
+            return 2.0 * self.rotational_energy() / self.n
+        rot_int = acc[L.A_ROT_INT] + acc[L.A_ROT] * (acc[L.A_TIME] - acc[L.A_T_ROT])
+        return float(2.0 * rot_int / span / self.n)
+
+    def species_temperatures(self) -> np.ndarray:
+        """(S,) m <v^2> / 2 of each species now, in the (mass-weighted) c.o.m. frame."""
+        m = self.masses()
+        v = self.vel - (m[:, None] * self.vel).sum(axis=0) / m.sum()
+        sp = self.species_index()
+        s_count = self.spec.shape[0]
+        ke = np.bincount(sp, weights=0.5 * m * np.sum(v**2, axis=1), minlength=s_count)
+        return ke / np.bincount(sp, minlength=s_count)
 
     def temperature(self) -> float:
         """Kinetic energy per disk in the centre-of-mass frame."""
@@ -425,12 +586,21 @@ class Engine:
         if span <= 0:
             return self.temperature()
         ke_int = acc[L.A_KE_INT] + (
-            acc[L.A_KE] - 0.5 * (acc[L.A_PX] ** 2 + acc[L.A_PY] ** 2) / self.n
+            acc[L.A_KE] - 0.5 * (acc[L.A_PX] ** 2 + acc[L.A_PY] ** 2) / self.fpar[L.F_MTOT]
         ) * (acc[L.A_TIME] - acc[L.A_T_KE])
         return float(ke_int / span / self.n)
 
     def min_gap(self) -> float:
         """Smallest surface gap between two disks now (negative means overlap)."""
+        if self.params.species is not None:
+            return float(
+                min_gap_radii(
+                    self.positions(),
+                    self.radii(),
+                    self.params.geometry == "periodic",
+                    self.params.box,
+                )
+            )
         return float(
             min_gap(
                 self.positions(),
@@ -443,6 +613,10 @@ class Engine:
     def max_radius(self) -> float:
         """Largest distance of a disk centre from the origin (circle)."""
         return float(np.max(np.hypot(*self.positions().T)))
+
+    def wall_clearance(self) -> float:
+        """Smallest R - r_i - |x_i| over the disks (circle; negative means an escape)."""
+        return float(np.min(self.params.box - self.radii() - np.hypot(*self.positions().T)))
 
     # -- event trace -------------------------------------------------------------------------
     def enable_trace(self, capacity: int) -> None:
@@ -484,6 +658,7 @@ class Engine:
         """
         self.hist = np.zeros(nbins, dtype=np.int64)
         self.moments = np.zeros(10)
+        self.sp_mom = np.zeros_like(self.sp_mom)
         self.fpar[L.F_HIST_LO] = -vmax
         self.fpar[L.F_HIST_INVW] = nbins / (2.0 * vmax)
         self.fpar[L.F_SAMPLE_DT] = sample_dt
@@ -494,13 +669,20 @@ class Engine:
 
 
 def _check_inside(params: SimulationParams, positions: np.ndarray) -> None:
+    radii = np.asarray(params.species_radii)[species_of_disks(params)]
     if params.geometry == "circle":
-        rmax = float(np.max(np.hypot(positions[:, 0], positions[:, 1])))
-        if rmax > params.box - params.radius:
-            raise ParameterError(f"positions: a disk centre lies at r = {rmax:.6g} > R - r")
+        excess = float(np.max(np.hypot(positions[:, 0], positions[:, 1]) + radii - params.box))
+        if excess > 0:
+            raise ParameterError(
+                f"positions: a disk reaches beyond the wall (by {excess:.3g}): need |x| <= R - r"
+            )
     elif np.any(positions < 0) or np.any(positions >= params.box):
         raise ParameterError(f"positions must lie in [0, L) with L = {params.box:.6g}")
-    gap = min_gap(positions, params.radius, params.geometry == "periodic", params.box)
+    periodic = params.geometry == "periodic"
+    if params.species is not None:
+        gap = min_gap_radii(positions, radii, periodic, params.box)
+    else:
+        gap = min_gap(positions, params.radius, periodic, params.box)
     if gap < -1e-9 * params.radius:  # contacts to round-off are fine, overlaps are not
         raise ParameterError(f"positions: disks overlap (smallest gap {gap:.3g})")
 

@@ -7,7 +7,7 @@ import math
 from dataclasses import dataclass
 from typing import ClassVar
 
-from granulargas.api.declare import Param, check_fields, declared, param
+from granulargas.api.declare import Param, Species, check_fields, declared, param  # noqa: F401
 from granulargas.errors import ParameterError
 
 GEOMETRIES = ("periodic", "circle")
@@ -16,6 +16,7 @@ WALL_KICKS = ("halfnormal", "fixed", "exponential", "thermal")
 #: The engine's code of each wall rule (``_core.layout.I_WALL_KICK``; 0 is the elastic wall).
 WALL_KICK_CODES = {"halfnormal": 1, "fixed": 2, "exponential": 3, "thermal": 4}
 RESTITUTIONS = ("constant", "threshold")
+KICK_SCALINGS = ("velocity", "momentum")
 #: Largest area fraction accepted at all (hexagonal close packing is pi / sqrt(12) = 0.9069).
 PHI_MAX = 0.85
 #: The ways to give the length of the sampling phase; at most one may be given.
@@ -49,7 +50,7 @@ class SimulationParams:
     phi: float = param(
         0.05,
         "float",
-        "Area fraction: N pi r^2 / L^2 (periodic) or N r^2 / R^2 (circle).",
+        "Area fraction: sum of pi r_i^2 / L^2 (periodic) or of r_i^2 / R^2 (circle).",
         lo=0.0,
         hi=PHI_MAX,
         lo_open=True,
@@ -256,6 +257,45 @@ class SimulationParams:
         "Position/velocity snapshots spread evenly over the sampling phase (the last at its end).",
         lo=0,
     )
+    species: tuple | None = param(
+        None,
+        "species",
+        "Mixture: species as fraction:radius:mass records (TOML [[species]] tables); counts "
+        "by largest remainder of fraction * n; periodic: radii in units of the first "
+        "species' radius; circle: radii scaled together to give phi.",
+        none_means="one species, radius 1 (periodic length unit), mass 1",
+    )
+    kick_scaling: str = param(
+        "velocity",
+        "choice",
+        "Uniform heating of disks of unequal mass: equal velocity kicks (std kick), or equal "
+        "momentum kicks (velocity kick std kick / m).",
+        choices=KICK_SCALINGS,
+        applies={"heating": ("uniform",)},
+    )
+    beta: float = param(
+        -1.0,
+        "float",
+        "Tangential restitution of rough disks: -1 smooth (no spin), +1 perfectly rough.",
+        lo=-1.0,
+        hi=1.0,
+    )
+    inertia: float = param(
+        0.5,
+        "float",
+        "Moment of inertia of a disk in units of m r^2 (kappa; 1/2 for a uniform disk).",
+        lo=0.0,
+        hi=1.0,
+        lo_open=True,
+    )
+    wall_beta: float = param(
+        -1.0,
+        "float",
+        "Tangential restitution at the circle's wall: -1 smooth, +1 perfectly rough.",
+        lo=-1.0,
+        hi=1.0,
+        applies={"geometry": ("circle",)},
+    )
     stall_ratio: float = param(
         1e-7,
         "float",
@@ -268,6 +308,28 @@ class SimulationParams:
 
     def __post_init__(self):
         check_fields(self)
+        if self.kick_scaling != "velocity" and self.species is None:
+            raise ParameterError(
+                "kick_scaling='momentum' applies only with species (disks of unequal mass): "
+                "leave it out"
+            )
+        if self.inertia != 0.5 and self.beta == -1.0 and self.wall_beta == -1.0:
+            raise ParameterError(
+                f"inertia applies only to rough disks (beta > -1 or wall_beta > -1), got "
+                f"inertia={self.inertia!r}: leave it out"
+            )
+        if self.wall_beta != -1.0 and self.wall_kick == "thermal" and self.heating == "boundary":
+            raise ParameterError(
+                "wall_beta applies only to reflecting walls, not to the thermal wall "
+                "(wall_kick='thermal'): leave it out"
+            )
+        if self.species is not None:
+            counts = self.species_counts
+            if min(counts) < 1:
+                raise ParameterError(
+                    f"species: every species needs at least one disk, got counts {counts} "
+                    f"for n={self.n}; increase n or the small fractions"
+                )
         if self.heating != "none" and self.eta == 1.0 and self.wall_kick != "thermal":
             raise ParameterError(
                 "heating with eta = 1 has no steady state (the energy grows without bound): "
@@ -299,10 +361,11 @@ class SimulationParams:
                 f"ring inner radius must be < R - r = {self.box_radius - self.radius:.6g} "
                 f"(no disk centre lies beyond it), got {r_in}"
             )
-        if self.geometry == "periodic" and self.box < 6.0 * self.radius * (1.0 + 1e-9):
+        if self.geometry == "periodic" and self.box < 6.0 * self.radius_max * (1.0 + 1e-9):
             raise ParameterError(
                 f"periodic box too small for its cell list: L = {self.box:.3g} r, need "
-                f"L >= 6 r; increase n (now {self.n}) or decrease phi (now {self.phi})"
+                f"L >= 6 r_max = {6.0 * self.radius_max:.3g}; increase n (now {self.n}) or "
+                f"decrease phi (now {self.phi})"
             )
         lengths = [k for k in RUN_LENGTHS if getattr(self, k) is not None]
         if len(lengths) > 1:
@@ -311,15 +374,65 @@ class SimulationParams:
     # -- derived geometry ---------------------------------------------------------------------
     @property
     def radius(self) -> float:
-        """Disk radius r that gives the requested area fraction."""
+        """Disk radius r that gives the requested area fraction (mixture: the first species')."""
+        if self.species is not None:
+            return self.species_radii[0]
         if self.geometry == "periodic":
             return 1.0  # length unit of the periodic box
         return self.box_radius * math.sqrt(self.phi / self.n)
 
     @property
+    def species_counts(self) -> tuple[int, ...]:
+        """Disks per species: floor(fraction * n), the remaining disks going one each to the
+        largest remainders (ties: the earlier species); one species: (n,)."""
+        if self.species is None:
+            return (self.n,)
+        exact = [sp.fraction * self.n for sp in self.species]
+        counts = [math.floor(x) for x in exact]
+        left = self.n - sum(counts)
+        order = sorted(range(len(exact)), key=lambda k: (-(exact[k] - counts[k]), k))
+        for k in order[: max(left, 0)]:
+            counts[k] += 1
+        return tuple(counts)
+
+    @property
+    def species_radii(self) -> tuple[float, ...]:
+        """Radius of each species in the simulation's units."""
+        if self.species is None:
+            return (self.radius,)
+        rel = [sp.radius / self.species[0].radius for sp in self.species]
+        if self.geometry == "periodic":
+            return tuple(rel)
+        area = sum(c * r * r for c, r in zip(self.species_counts, rel, strict=True))
+        scale = self.box_radius * math.sqrt(self.phi / area)
+        return tuple(scale * r for r in rel)
+
+    @property
+    def species_masses(self) -> tuple[float, ...]:
+        """Mass of each species (1 without species)."""
+        if self.species is None:
+            return (1.0,)
+        return tuple(sp.mass for sp in self.species)
+
+    @property
+    def radius_max(self) -> float:
+        """Largest disk radius."""
+        return max(self.species_radii)
+
+    @property
+    def rough(self) -> bool:
+        """Whether angular velocities matter (rough pair collisions or a rough wall)."""
+        return self.beta > -1.0 or self.wall_beta > -1.0
+
+    @property
     def box(self) -> float:
         """Side L of the periodic box, or radius R of the circle."""
         if self.geometry == "periodic":
+            if self.species is not None:
+                area = sum(
+                    c * r * r for c, r in zip(self.species_counts, self.species_radii, strict=True)
+                )
+                return math.sqrt(math.pi * area / self.phi)
             return math.sqrt(self.n * math.pi / self.phi) * self.radius
         return self.box_radius
 
@@ -341,6 +454,8 @@ class SimulationParams:
         """Plain dict of the fields and the derived geometry, for result files and summaries."""
         out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.init}
         out["ring"] = list(self.ring)
+        if self.species is not None:
+            out["species"] = [sp._asdict() for sp in self.species]
         out["radius"] = self.radius
         out["box"] = self.box
         out["box_area"] = self.box_area

@@ -34,6 +34,8 @@ def _metavar(p: Param) -> str | None:
         return "[" + "|".join(p.choices) + "]"
     if p.kind == "pair":
         return "A,B"
+    if p.kind == "species":
+        return "F:R:M,F:R:M"
     if p.kind == "auto_float":
         return "auto|FLOAT"
     return None
