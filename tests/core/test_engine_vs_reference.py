@@ -12,9 +12,9 @@ import pytest
 
 from granulargas._core import engine as _eng
 from granulargas._core import layout as L
-from granulargas.api.engine import Engine
+from granulargas.api.engine import Engine, species_of_disks
 from granulargas.api.params import SimulationParams
-from tests.reference.edmd_reference import random_state, run_reference
+from tests.reference.edmd_reference import random_state, random_state_radii, run_reference
 
 N_EVENTS = 150
 
@@ -156,3 +156,92 @@ def test_heating_step_shortcut_equals_rebuilding_every_prediction(fraction):
     assert fast.counter(L.C_HEAT_STEPS) > 20  # many heating steps inside the compared events
     np.testing.assert_array_equal(fast.trace[:n_events, 1:], plain.trace[:n_events, 1:])
     np.testing.assert_allclose(fast.trace[:n_events, 0], plain.trace[:n_events, 0], rtol=1e-8)
+
+
+MIXTURE = ((0.5, 1.0, 1.0), (0.5, 2.0, 4.0))  # size ratio 1:2, mass ratio 1:4
+# Measured (N = 24): relative event-time differences up to 1e-11 after 100 events, but the
+# elastic periodic mixture reaches 1e-7 by event 150 (its large disks amplify round-off
+# faster), so 100 events are compared.
+N_PARTICLE_EVENTS = 100
+
+
+def _particle_case(geometry, eta, beta, species, wall_beta=-1.0, seed=5, n=24):
+    phi = 0.25 if geometry == "periodic" else 0.2
+    params = SimulationParams(
+        n=n, phi=phi, eta=eta, geometry=geometry, species=species, beta=beta, wall_beta=wall_beta
+    )
+    sp = species_of_disks(params)
+    radii = np.asarray(params.species_radii)[sp]
+    masses = np.asarray(params.species_masses)[sp]
+    pos, vel = random_state_radii(radii, masses, geometry, params.box, seed=seed)
+    omegas = np.random.default_rng(seed + 1).normal(size=n) if params.rough else None
+    return params, radii, masses, pos, vel, omegas
+
+
+@pytest.mark.parametrize("geometry", ["periodic", "circle"])
+@pytest.mark.parametrize(
+    "eta,beta,species,wall_beta",
+    [
+        (1.0, -1.0, MIXTURE, -1.0),  # binary mixture, elastic
+        (0.7, -1.0, MIXTURE, -1.0),  # binary mixture, inelastic
+        (0.8, -0.5, None, -1.0),  # rough disks
+        (1.0, 0.0, None, -1.0),
+        (1.0, 1.0, None, -1.0),  # perfectly rough and elastic: energy conserved
+        (0.9, 0.5, MIXTURE, 0.3),  # rough mixture; rough wall in the circle
+    ],
+)
+def test_mixtures_and_rough_disks_event_by_event_as_reference(
+    geometry, eta, beta, species, wall_beta
+):
+    if geometry == "periodic" and wall_beta != -1.0:
+        wall_beta = -1.0
+    params, radii, masses, pos, vel, omegas = _particle_case(
+        geometry, eta, beta, species, wall_beta
+    )
+    ref = run_reference(
+        pos,
+        vel,
+        params.radius,
+        geometry,
+        params.box,
+        eta=eta,
+        n_events=N_PARTICLE_EVENTS,
+        radii=radii,
+        masses=masses,
+        omegas=omegas,
+        beta=beta,
+        wall_beta=wall_beta,
+        inertia=params.inertia,
+    )
+    e = Engine.create(
+        params, np.random.default_rng(0), positions=pos, velocities=vel, omegas=omegas
+    )
+    e.fpar[L.F_TC] = 0.0
+    e.enable_trace(N_PARTICLE_EVENTS)
+    e0 = e.kinetic_energy(com_frame=False) + e.rotational_energy()
+    e.run_until()
+    ev = ref["events"]
+    assert len(ev) == N_PARTICLE_EVENTS
+    if geometry == "circle":
+        assert np.count_nonzero(ev[:, 1] == 1) > 5  # the wall is exercised
+    np.testing.assert_array_equal(e.trace[:, 1:], ev[:, 1:])
+    np.testing.assert_allclose(e.trace[:, 0], ev[:, 0], rtol=1e-8, atol=1e-12)
+    np.testing.assert_allclose(e.vel, ref["velocities"], rtol=0, atol=1e-6)
+    np.testing.assert_allclose(e.omega, ref["omegas"], rtol=0, atol=1e-6)
+    d = e.positions() - ref["positions"]
+    if geometry == "periodic":
+        d -= params.box * np.round(d / params.box)
+    assert np.max(np.abs(d)) < 1e-6
+    assert e.acc[L.A_DISSIPATED] == pytest.approx(ref["energy_lost"], rel=1e-8, abs=1e-10)
+    # bookkeeping: translational + rotational + dissipated is the initial energy to round-off
+    e1 = e.kinetic_energy(com_frame=False) + e.rotational_energy()
+    assert e1 + e.acc[L.A_DISSIPATED] == pytest.approx(e0, rel=1e-12)
+    assert e.acc[L.A_KE] == pytest.approx(e.kinetic_energy(com_frame=False), rel=1e-12)
+    assert e.acc[L.A_ROT] == pytest.approx(e.rotational_energy(), rel=1e-12, abs=1e-12)
+    if eta == 1.0 and beta in (-1.0, 1.0) and wall_beta in (-1.0, 1.0):
+        assert abs(e.acc[L.A_DISSIPATED]) < 1e-12 * e0
+    # the counts per species pair add up to the collisions (pcount is symmetric)
+    pc = e.pcount[:, : e.spec.shape[0]]
+    assert np.array_equal(pc, pc.T)
+    assert np.trace(pc) + np.triu(pc, 1).sum() == ref["collisions"]
+    assert e.min_gap() > -1e-9

@@ -39,6 +39,20 @@ Event order
     event of disk ``i`` has the key ``(i, -1)`` (so it precedes every pair ``(i, j)``).
     All disks are advanced to the event time.
 
+Disks of several sizes and masses, rough disks
+----------------------------------------------
+With ``radii``, ``masses`` (per disk) the contact distance of a pair is ``r_i + r_j`` and the
+wall radius of disk i is ``R - r_i``. With ``beta > -1`` (pair) or ``wall_beta > -1`` (circle
+wall) disks carry angular velocities ``omega`` and moments of inertia ``I = inertia m r^2``.
+A collision is then computed generically, without the closed forms of the engine: the
+velocity of each contact point is ``v + omega z x a`` (``a`` the arm from the centre to the
+contact point, in 3D with numpy cross products), the 2 x 2 matrix ``K`` that maps an impulse
+``J`` on disk i (``-J`` on j; a wall takes nothing) to the change of the relative contact
+velocity is built column by column from unit impulses along ``n`` and ``t = z x n``, and
+``J`` solves ``K J = -(1 + e) g_n n - (1 + beta) g_t t`` (``np.linalg.solve``). Equal radii,
+unit masses and ``beta = -1`` reduce this to the rule above. The energy loss is the change of
+the total (translational + rotational) kinetic energy.
+
 Periodic images
 ---------------
 Predicting only with the minimum image at the current time would miss a collision that
@@ -60,6 +74,7 @@ import numpy as np
 
 __all__ = [
     "GEOMETRIES",
+    "collide_general",
     "collide_pair",
     "kinetic_energy",
     "min_pair_distance",
@@ -67,6 +82,7 @@ __all__ = [
     "minimum_image",
     "pair_collision_time",
     "random_state",
+    "random_state_radii",
     "run_reference",
     "wall_collision_time",
 ]
@@ -317,6 +333,81 @@ def collide_pair(
     return v_i - dp, v_j + dp, 0.25 * (1.0 - e * e) * g_n * g_n
 
 
+def _cross_z(w: float, a: np.ndarray) -> np.ndarray:
+    """(w z) x a for a 2D vector a, through numpy's 3D cross product."""
+    return np.cross(np.array([0.0, 0.0, w]), np.array([a[0], a[1], 0.0]))[:2]
+
+
+def _torque_z(a: np.ndarray, j: np.ndarray) -> float:
+    """z component of a x J."""
+    return float(np.cross(np.array([a[0], a[1], 0.0]), np.array([j[0], j[1], 0.0]))[2])
+
+
+def collide_general(
+    bodies: list[tuple[np.ndarray, float, float, float, np.ndarray, float]],
+    nhat: np.ndarray,
+    e: float,
+    beta: float,
+) -> tuple[list[tuple[np.ndarray, float]], float]:
+    """Impulsive collision of one or two bodies at one contact point (see the module docs).
+
+    Parameters
+    ----------
+    bodies : list
+        One (a wall collision) or two entries ``(v, omega, m, I, arm, sign)``: velocity,
+        angular velocity, mass, moment of inertia (``inf`` for no rotation), arm from the
+        centre to the contact point and the sign with which the body receives ``J``.
+    nhat : ndarray (2,)
+        Contact normal; the relative contact velocity is that of body 0 minus that of
+        body 1 (or minus 0 for a wall).
+    e, beta : float
+        Normal and tangential restitution.
+
+    Returns
+    -------
+    new : list of (v', omega')
+    loss : float
+        Kinetic energy (translational + rotational) lost.
+    """
+    t_hat = np.array([-nhat[1], nhat[0]])
+
+    def contact_velocity(state):
+        g = np.zeros(2)
+        for (_, _, _, _, arm, sign), (v, w) in zip(bodies, state, strict=True):
+            g += sign * (v + _cross_z(w, arm))
+        return g
+
+    def apply(state, jvec):
+        out = []
+        for (_, _, m, inertia, arm, sign), (v, w) in zip(bodies, state, strict=True):
+            out.append((v + sign * jvec / m, w + sign * _torque_z(arm, jvec) / inertia))
+        return out
+
+    state = [(b[0].copy(), float(b[1])) for b in bodies]
+    g = contact_velocity(state)
+    zero = contact_velocity([(np.zeros(2), 0.0) for _ in bodies])
+    k = np.column_stack(
+        [
+            contact_velocity(apply([(np.zeros(2), 0.0) for _ in bodies], u)) - zero
+            for u in (nhat, t_hat)
+        ]
+    )
+    target = -(1.0 + e) * np.dot(g, nhat) * nhat - (1.0 + beta) * np.dot(g, t_hat) * t_hat
+    coef = np.linalg.solve(k, target)
+    jvec = coef[0] * nhat + coef[1] * t_hat
+    new = apply(state, jvec)
+
+    def energy(st):
+        tot = 0.0
+        for (_, _, m, inertia, _, _), (v, w) in zip(bodies, st, strict=True):
+            tot += 0.5 * m * float(np.dot(v, v))
+            if np.isfinite(inertia):
+                tot += 0.5 * inertia * w * w
+        return tot
+
+    return new, energy(state) - energy(new)
+
+
 def random_state(
     n: int,
     radius: float,
@@ -394,6 +485,51 @@ def random_state(
     return pos, vel
 
 
+def random_state_radii(
+    radii: np.ndarray,
+    masses: np.ndarray,
+    geometry: str,
+    box: float,
+    seed: int | None,
+    temperature: float = 1.0,
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`random_state` for disks of the given radii and masses (per disk).
+
+    Disks are placed in the given order by rejection (surface gap >= ``1e-9``) and get
+    velocities of variance ``temperature / m`` per component, with the mass-weighted mean
+    removed.
+    """
+    radii = np.asarray(radii, dtype=np.float64)
+    masses = np.asarray(masses, dtype=np.float64)
+    n = radii.size
+    rng = np.random.default_rng(seed)
+    pos = np.empty((n, 2), dtype=np.float64)
+    placed = attempts = 0
+    while placed < n:
+        attempts += 1
+        if attempts > 1000 * n + 10000:
+            raise RuntimeError(f"could only place {placed} of {n} disks")
+        r = radii[placed]
+        if geometry == "periodic":
+            p = rng.uniform(0.0, box, size=2)
+        else:
+            rho = (box - r - PLACEMENT_GAP) * np.sqrt(rng.uniform())
+            ang = rng.uniform(0.0, 2.0 * np.pi)
+            p = np.array([rho * np.cos(ang), rho * np.sin(ang)])
+        if placed:
+            d = pos[:placed] - p
+            if geometry == "periodic":
+                d = minimum_image(d, box)
+            gap = np.sqrt(np.sum(d * d, axis=1)) - radii[:placed] - r
+            if np.min(gap) < PLACEMENT_GAP:
+                continue
+        pos[placed] = p
+        placed += 1
+    vel = rng.normal(0.0, 1.0, size=(n, 2)) * np.sqrt(temperature / masses)[:, None]
+    vel -= (masses[:, None] * vel).sum(axis=0) / masses.sum()
+    return pos, vel
+
+
 def _wrap(x: np.ndarray, box: float) -> np.ndarray:
     """Wrap positions into ``[0, L)`` in place (guarding ``mod`` returning ``L``).
 
@@ -428,6 +564,12 @@ def run_reference(
     record: bool = False,
     max_idle_steps: int = 10_000,
     max_zero_time_events: int = 10_000,
+    radii: np.ndarray | None = None,
+    masses: np.ndarray | None = None,
+    omegas: np.ndarray | None = None,
+    beta: float = -1.0,
+    wall_beta: float = -1.0,
+    inertia: float = 0.5,
 ) -> dict:
     """Run brute-force event-driven dynamics of hard disks for ``n_events`` events.
 
@@ -465,6 +607,14 @@ def run_reference(
     max_zero_time_events : int, optional
         Raise if more than this many consecutive events occur at ``dt = 0`` (guards
         against a round-off livelock).
+    radii, masses : ndarray (N,), optional
+        Per-disk radius and mass (default: ``radius`` and 1 for every disk).
+    omegas : ndarray (N,), optional
+        Initial angular velocities (default 0).
+    beta, wall_beta : float, optional
+        Tangential restitution of pair and wall collisions (-1: smooth, the default).
+    inertia : float, optional
+        Moment of inertia in units of ``m r^2``.
 
     Returns
     -------
@@ -485,6 +635,8 @@ def run_reference(
         ``t_last`` : ndarray (N,), time of the last pair collision of each disk
         (``-inf`` if none).
         ``idle_steps`` : int, horizon steps taken (periodic only).
+        ``omegas`` : ndarray (N,), angular velocities after the last event.
+        ``rotational_energy`` : float, sum of ``I omega^2 / 2`` after the last event.
         If ``record``: ``event_positions``, ``event_velocities`` : ndarray (K, N, 2).
 
     Raises
@@ -507,16 +659,34 @@ def run_reference(
     periodic = geometry == "periodic"
     if wall_kick is not None and periodic:
         raise ValueError("wall_kick requires the circle geometry")
-    sigma = 2.0 * radius
-    r_wall = box - radius
-    if periodic:
-        _wrap(x, box)
-    elif n and min_wall_distance(x, radius, box) < -1e-9:
-        raise ValueError("a disk starts outside the container")
-    if min_pair_distance(x, radius, geometry, box) < -1e-9:
-        raise ValueError("initial configuration has overlapping disks")
+    rad = np.full(n, float(radius)) if radii is None else np.asarray(radii, dtype=np.float64)
+    mass = np.ones(n) if masses is None else np.asarray(masses, dtype=np.float64)
+    w = np.zeros(n) if omegas is None else np.array(omegas, dtype=np.float64, copy=True)
+    inert = inertia * mass * rad * rad
+    general = radii is not None or masses is not None or beta > -1.0 or wall_beta > -1.0
+    if radii is None:
+        if periodic:
+            _wrap(x, box)
+        elif n and min_wall_distance(x, radius, box) < -1e-9:
+            raise ValueError("a disk starts outside the container")
+        if min_pair_distance(x, radius, geometry, box) < -1e-9:
+            raise ValueError("initial configuration has overlapping disks")
+    else:
+        if periodic:
+            _wrap(x, box)
+        elif n and np.max(np.sqrt(np.sum(x * x, axis=1)) + rad) - box > 1e-9:
+            raise ValueError("a disk starts outside the container")
+    r_wall = box - rad
 
     pi, pj = np.triu_indices(n, 1)
+    sigma = rad[pi] + rad[pj]
+    if radii is not None:
+        dr0 = x[pi] - x[pj]
+        if periodic:
+            dr0 = minimum_image(dr0, box)
+        if n > 1 and np.min(np.sqrt(np.sum(dr0 * dr0, axis=1)) - sigma) < -1e-9:
+            raise ValueError("initial configuration has overlapping disks")
+    sigma_max = float(sigma.max()) if sigma.size else 2.0 * radius
     # Candidate keys for tie-breaking: pairs (i, j), then walls (i, -1).
     if periodic:
         key_i, key_j = pi, pj
@@ -548,7 +718,7 @@ def run_reference(
             v_max = float(np.sqrt(np.max(np.sum(v * v, axis=1)))) if n else 0.0
             if n < 2 or v_max == 0.0:
                 break
-            horizon = 0.9 * (0.5 * box - sigma) / (2.0 * v_max)
+            horizon = 0.9 * (0.5 * box - sigma_max) / (2.0 * v_max)
             if t_min > horizon:
                 idle_run += 1
                 if idle_run > max_idle_steps:
@@ -581,7 +751,17 @@ def run_reference(
             rhat = d / np.sqrt(np.dot(d, d))
             tc_fired = (t - t_last[i] < tc) or (t - t_last[j] < tc)
             e = 1.0 if tc_fired else eta
-            v[i], v[j], loss = collide_pair(v[i].copy(), v[j].copy(), rhat, e)
+            if general:
+                bodies = [
+                    (v[i].copy(), w[i], mass[i], inert[i], -rad[i] * rhat, 1.0),
+                    (v[j].copy(), w[j], mass[j], inert[j], rad[j] * rhat, -1.0),
+                ]
+                loss = 0.0
+                if np.dot(v[i] - v[j], rhat) < 0.0:  # a receding pair keeps its velocities
+                    new, loss = collide_general(bodies, rhat, e, beta)
+                    (v[i], w[i]), (v[j], w[j]) = new
+            else:
+                v[i], v[j], loss = collide_pair(v[i].copy(), v[j].copy(), rhat, e)
             energy_lost += loss
             tc_events += int(tc_fired)
             collisions += 1
@@ -590,6 +770,17 @@ def run_reference(
         else:
             nhat = x[i] / np.sqrt(np.dot(x[i], x[i]))
             v[i] = v[i] - 2.0 * np.dot(v[i], nhat) * nhat
+            if wall_beta > -1.0:
+                # the normal part is reflected already; e = -1 keeps it (no normal impulse),
+                # so that only the tangential rule acts
+                new, wall_loss = collide_general(
+                    [(v[i].copy(), w[i], mass[i], inert[i], rad[i] * nhat, 1.0)],
+                    nhat,
+                    -1.0,
+                    wall_beta,
+                )
+                (v[i], w[i]) = new[0]
+                energy_lost += wall_loss
             if wall_kick is not None:
                 ke0 = 0.5 * float(np.dot(v[i], v[i]))
                 kick = float(wall_kick(i, nhat.copy()))
@@ -615,6 +806,8 @@ def run_reference(
         "wall_collisions": wall_collisions,
         "t_last": t_last.copy(),
         "idle_steps": idle_steps,
+        "omegas": w.copy(),
+        "rotational_energy": float(0.5 * np.sum(inert * w * w)),
     }
     if record:
         out["event_positions"] = np.array(rec_x, dtype=np.float64).reshape(-1, n, 2)
