@@ -25,6 +25,13 @@ def _context(model: str, p: Param) -> dict:
     """Other parameters a value of ``p`` needs to be valid (where it applies)."""
     ctx: dict = {}
     if model == "meanfield":
+        # the particle models' parameters (the only ones with conditions)
+        if "restitution" in p.applies:
+            ctx["restitution"] = p.applies["restitution"][0]
+        if p.name == "restitution":  # its valid value below is "viscoelastic"
+            ctx["delta"] = 0.5
+        if p.name == "inertia":
+            ctx["beta"] = 0.5
         return ctx
     heating = p.applies.get("heating", ("none",))[0]
     geometry = p.applies.get("geometry", (None,))[0]

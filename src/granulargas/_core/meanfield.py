@@ -98,7 +98,8 @@ FST_CY = 3
 FST_S2 = 4  # S^2: upper bound on |v_k - c|^2 for every particle k
 FST_INJECTED = 5  # energy injected by kicks, centre-of-mass frame
 FST_DISSIPATED = 6  # energy lost in collisions (the same in every frame)
-N_FSTATE = 7
+FST_TIME = 7  # model time (the particle-model kernel of meanfield_models only)
+N_FSTATE = 8
 
 # ``series``: one row per sampling frame
 SER_COLLISIONS = 0

@@ -24,15 +24,23 @@ import numpy as np
 
 from granulargas import __version__
 from granulargas._core import meanfield as _k
+from granulargas._core import meanfield_models as _km
 from granulargas._core import sampling as _s
 from granulargas.api.declare import Param, check_fields, declared, param
 from granulargas.api.feasibility import check_meanfield
 from granulargas.api.histogram import VelocityHistogram
-from granulargas.api.params import SEED
+from granulargas.api.params import RESTITUTIONS, SEED
+from granulargas.api.restitution import viscoelastic_table
 from granulargas.api.result import Result
 from granulargas.errors import ParameterError
 
 KERNELS = {"maxwell": _k.KERNEL_MAXWELL, "hard-disk": _k.KERNEL_HARD_DISK}
+#: The normal restitution laws (the names of the engine's ``restitution``).
+LAWS = {
+    "constant": _km.LAW_CONSTANT,
+    "threshold": _km.LAW_THRESHOLD,
+    "viscoelastic": _km.LAW_VISCOELASTIC,
+}
 INITIAL_STATES = ("gaussian", "monokinetic")
 
 # Above this q the collision probability per event, 1 / (1 + 2q), is too small to be worth
@@ -60,8 +68,13 @@ class MeanFieldParams:
 
     Declared once, like :class:`granulargas.SimulationParams`: the section below, the options
     of ``granulargas meanfield``, the sweep keys and ``docs/parameters.md`` come from the
-    declarations. ``q = 0`` is allowed only with ``eta = 1`` (the undriven elastic gas);
-    ``eta = 1`` with ``q > 0`` has no steady state and is refused.
+    declarations. ``q = 0`` is the undriven gas: elastic (``eta = 1``) or freely cooling
+    (homogeneous cooling state: the series records its decay); ``eta = 1`` with ``q > 0`` has
+    no steady state and is refused.
+
+    The particle models (``restitution``, ``beta``/``inertia``, ``species``) share the
+    engine's names and meanings; any of them selects the particle-model kernel
+    (:mod:`granulargas._core.meanfield_models`), the defaults keep the paper's kernel.
     """
 
     #: The declarations of the fields, by name (set by :func:`~granulargas.api.declare.declared`).
@@ -137,24 +150,125 @@ class MeanFieldParams:
         lo=0.0,
         hi=1e200,
         lo_open=True,
-        none_means="the predicted steady temperature",
+        none_means="the predicted steady temperature (1 without a prediction)",
         unit="energy",
+    )
+    restitution: str = param(
+        "constant",
+        "choice",
+        "Restitution law: eta for every collision, or 'threshold': collisions whose normal "
+        "relative speed is below threshold_speed are elastic, or 'viscoelastic': "
+        "eps(delta g_n^(1/5)) of viscoelastic disks (Brilliantov et al. 1996), eta unused.",
+        choices=RESTITUTIONS,
+    )
+    threshold_speed: float | None = param(
+        None,
+        "float",
+        "Normal relative speed below which a collision is elastic (restitution='threshold').",
+        lo=0.0,
+        hi=1e200,
+        lo_open=True,
+        unit="velocity",
+        none_means="required with restitution='threshold'",
+        applies={"restitution": ("threshold",)},
+    )
+    delta: float | None = param(
+        None,
+        "float",
+        "Dissipative constant delta of viscoelastic restitution: eps = 1 - C1 x + C2 x^2 - ... "
+        "with x = delta g_n^(1/5) (units velocity^(-1/5)); 0 is elastic.",
+        lo=0.0,
+        hi=1e100,
+        none_means="required with restitution='viscoelastic'",
+        applies={"restitution": ("viscoelastic",)},
+    )
+    beta: float = param(
+        -1.0,
+        "float",
+        "Tangential restitution of rough disks: -1 smooth (no spin), +1 perfectly rough.",
+        lo=-1.0,
+        hi=1.0,
+    )
+    inertia: float = param(
+        0.5,
+        "float",
+        "Moment of inertia of a disk in units of m r^2 (kappa; 1/2 for a uniform disk).",
+        lo=0.0,
+        hi=1.0,
+        lo_open=True,
+    )
+    species: tuple | None = param(
+        None,
+        "species",
+        "Mixture: species as fraction:radius:mass records (TOML [[species]] tables); counts "
+        "by largest remainder of fraction * n; radii relative to the first species' (a "
+        "pair's collision rate is proportional to r_i + r_j).",
+        none_means="one species, radius 1, mass 1",
     )
 
     def __post_init__(self):
         check_fields(self)
-        if self.q == 0.0 and self.eta < 1.0:
-            raise ParameterError(
-                f"q must be in (0, {Q_MAX:g}] (q = 0 is allowed only with eta = 1, the undriven "
-                f"elastic gas), got {self.q!r}"
-            )
-        if self.q > 0.0 and self.eta == 1.0:
+        if self.q > 0.0 and self.elastic:
             raise ParameterError(
                 f"eta = 1 with q = {self.q!r} > 0 has no steady state (the energy grows without "
-                "bound); use eta in [0, 1), or q = 0 for the undriven elastic gas"
+                "bound); use eta in [0, 1), or q = 0 for the undriven gas"
+            )
+        if self.restitution == "threshold" and self.threshold_speed is None:
+            raise ParameterError("restitution='threshold' needs threshold_speed (a speed > 0)")
+        if self.inertia != 0.5 and self.beta == -1.0:
+            raise ParameterError(
+                f"inertia applies only to rough disks (beta > -1), got inertia={self.inertia!r}: "
+                "leave it out"
+            )
+        if self.restitution == "viscoelastic":
+            if self.delta is None:
+                raise ParameterError("restitution='viscoelastic' needs delta (a number >= 0)")
+            if self.eta != self.PARAMS["eta"].default:
+                raise ParameterError(
+                    "eta does not apply with restitution='viscoelastic' (delta sets the "
+                    f"restitution): leave eta at {self.PARAMS['eta'].default}, got {self.eta}"
+                )
+        if self.species is not None and min(self.species_counts) < 1:
+            raise ParameterError(
+                f"species: every species needs at least one particle, got counts "
+                f"{self.species_counts} for n={self.n}; increase n or the small fractions"
             )
 
     # -- derived values ----------------------------------------------------------------------
+    @property
+    def elastic(self) -> bool:
+        """Whether every collision conserves energy (eta = 1 or delta = 0, and beta = +-1)."""
+        normal = self.delta == 0.0 if self.restitution == "viscoelastic" else self.eta == 1.0
+        return normal and abs(self.beta) == 1.0
+
+    @property
+    def models(self) -> bool:
+        """Whether a particle model is on (then the particle-model kernel runs)."""
+        return self.restitution != "constant" or self.beta > -1.0 or self.species is not None
+
+    @property
+    def species_counts(self) -> tuple[int, ...]:
+        """Particles per species: floor(fraction * n), the remainder by largest remainders
+        (ties: the earlier species), as the engine's; one species: (n,)."""
+        if self.species is None:
+            return (self.n,)
+        exact = [sp.fraction * self.n for sp in self.species]
+        counts = [math.floor(x) for x in exact]
+        order = sorted(range(len(exact)), key=lambda k: (-(exact[k] - counts[k]), k))
+        for k in order[: max(self.n - sum(counts), 0)]:
+            counts[k] += 1
+        return tuple(counts)
+
+    @property
+    def species_table(self) -> np.ndarray:
+        """(S, 3) mass, radius (first species' = 1), moment of inertia kappa m r^2."""
+        if self.species is None:
+            rows = [(1.0, 1.0)]
+        else:
+            r0 = self.species[0].radius
+            rows = [(sp.mass, sp.radius / r0) for sp in self.species]
+        return np.array([(m, r, self.inertia * m * r * r) for m, r in rows], dtype=np.float64)
+
     @property
     def q_pair(self) -> float:
         """Heatings per pair collision, ``2 q`` (the paper's ``H / C``)."""
@@ -179,6 +293,8 @@ class MeanFieldParams:
     def warmup_resolved(self) -> int:
         if self.warmup_collisions is not None:
             return self.warmup_collisions
+        if self.q == 0.0 and not self.elastic:
+            return 0  # free cooling: the decay from the initial state is what is sampled
         per_particle = float(MIN_WARMUP_PER_PARTICLE)
         if self.eta < 1.0:
             per_particle = max(per_particle, WARMUP_RELAXATION_TIMES * 3.0 / (1.0 - self.eta**2))
@@ -192,7 +308,7 @@ class MeanFieldParams:
     @property
     def temperature_theory(self) -> float:
         """Predicted steady temperature: exact for "maxwell", first Sonine for "hard-disk"."""
-        if self.q == 0.0:
+        if self.q == 0.0 or self.models:
             return float("nan")
         if self.kernel == "maxwell":
             return steady_temperature(self.n, self.eta, self.q, self.kick)
@@ -216,6 +332,12 @@ class MeanFieldParams:
             "initial": self.initial,
             "initial_temperature": self.initial_temperature,
             "bound_every": self.bound_every,
+            "restitution": self.restitution,
+            "threshold_speed": self.threshold_speed,
+            "delta": self.delta,
+            "beta": self.beta,
+            "inertia": self.inertia,
+            "species": None if self.species is None else [sp._asdict() for sp in self.species],
         }
 
 
@@ -442,12 +564,59 @@ def meanfield(
     frames = -(-collisions // every)  # ceil: frames at warmup + k * every < warmup + collisions
     series = np.zeros((frames, _k.N_SERIES), dtype=np.float64)
 
-    vel = initial_velocities(params, rng)
-    ke_initial = float(_s.kinetic_energy_com(vel))
-    istate, fstate = _k.new_state()
+    models = params.models
     kernel = KERNELS[params.kernel]
+    istate, fstate = _k.new_state()
+    if models:
+        spec = params.species_table
+        sp = np.repeat(np.arange(spec.shape[0], dtype=np.int64), params.species_counts)
+        series = np.zeros((frames, _km.n_series(spec.shape[0])), dtype=np.float64)
+        vel, omega = initial_state_models(params, sp, spec, rng)
+        ebuf = np.zeros(spec.shape[0] + 1)
+        _km.energies(vel, omega, sp, spec, int(params.beta > -1.0), ebuf)
+        ke_initial = float(ebuf[1:].sum())
+        rot_initial = float(ebuf[0])
+        law = LAWS[params.restitution]
+        mpar = np.zeros(_km.N_MPAR)
+        mpar[_km.MP_ETA] = params.eta
+        mpar[_km.MP_THRESHOLD] = params.threshold_speed or 0.0
+        mpar[_km.MP_DELTA] = params.delta or 0.0
+        mpar[_km.MP_BETA] = params.beta
+        vtab = viscoelastic_table() if law == _km.LAW_VISCOELASTIC else np.zeros(1)
+        rough = int(params.beta > -1.0)
+    else:
+        vel = initial_velocities(params, rng)
+        ke_initial = float(_s.kinetic_energy_com(vel))
+        rot_initial = 0.0
 
     def kernel_call(count: int) -> None:
+        if models:
+            _km.run_events_models(
+                vel,
+                omega,
+                sp,
+                spec,
+                rng,
+                count,
+                params.p_heat,
+                params.kick,
+                kernel,
+                law,
+                rough,
+                mpar,
+                vtab,
+                params.bound_every,
+                every,
+                istate,
+                fstate,
+                hist.counts,
+                hist.lo,
+                hist.inv_width,
+                hist.moments,
+                series,
+                ebuf,
+            )
+            return
         _k.run_events(
             vel,
             rng,
@@ -481,7 +650,10 @@ def meanfield(
 
     # First calls compile or load the kernels from Numba's cache: timed apart.
     t0 = time.perf_counter()
-    _k.init_state(vel, istate, fstate, -1, params.bound_every)
+    if models:
+        _km.init_state_models(vel, sp, spec, istate, fstate, -1, params.bound_every)
+    else:
+        _k.init_state(vel, istate, fstate, -1, params.bound_every)
     kernel_call(0)
     compile_time = time.perf_counter() - t0
 
@@ -538,6 +710,19 @@ def meanfield(
         "collisions_per_s": total_collisions / kernel_time if kernel_time > 0 else float("nan"),
         "kernel_time_s": kernel_time,
     }
+    extra_series = {}
+    if models:
+        # the mass-weighted c.o.m. kinetic energy per particle (the histogram's moments are
+        # unweighted)
+        if frames:
+            scalars["temperature"] = float(series[:, _k.SER_KINETIC_ENERGY].mean() / n)
+        scalars.update(_model_scalars(params, vel, omega, sp, spec, series, fstate, rot_initial))
+        scalars["kinetic_energy_final"] = float(_km.energies(vel, omega, sp, spec, 1, ebuf))
+        extra_series = {
+            "time": series[:, _km.SER_TIME].copy(),
+            "rotational_energy": series[:, _km.SER_ROTATIONAL].copy(),
+            "species_kinetic_energy": series[:, _km.SER_SPECIES :].copy(),
+        }
     wall = time.perf_counter() - t_start
     scalars["wall_time_s"] = wall
     return Result(
@@ -550,8 +735,9 @@ def meanfield(
             "heatings": series[:, _k.SER_HEATINGS].astype(np.int64),
             "kinetic_energy": series[:, _k.SER_KINETIC_ENERGY].copy(),
             "sum_v4": series[:, _k.SER_SUM_V4].copy(),
+            **extra_series,
         },
-        state={"velocities": vel},
+        state={"velocities": vel, **({"omega": omega, "species": sp} if models else {})},
         meta={
             "version": __version__,
             "created": datetime.now(UTC).isoformat(timespec="seconds"),
@@ -561,6 +747,71 @@ def meanfield(
             "numpy_version": np.__version__,
         },
     )
+
+
+def initial_state_models(
+    params: MeanFieldParams, sp: np.ndarray, spec: np.ndarray, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    """Velocities (n, 2) and spins (n,) of the particle-model kernel.
+
+    Every species at the initial temperature T0 (Gaussian with variance T0 / m per component,
+    or one speed sqrt(2 T0 / m) in random directions), zero total momentum sum m v, rescaled
+    to the c.o.m. kinetic energy n T0 exactly; rough disks get Gaussian spins with I<w^2> = T0
+    (equipartition), drawn after the velocities; smooth disks zero spins (never used).
+    """
+    n = params.n
+    t0 = params.initial_temperature
+    if t0 is None:
+        t0 = 1.0
+    m = spec[sp, 0]
+    if params.initial == "gaussian":
+        vel = rng.standard_normal((n, 2)) / np.sqrt(m)[:, None]
+    else:
+        phi = 2.0 * np.pi * rng.random(n)
+        vel = np.column_stack((np.cos(phi), np.sin(phi))) / np.sqrt(m)[:, None]
+    vel -= (m[:, None] * vel).sum(axis=0) / m.sum()
+    ke = 0.5 * float(np.sum(m[:, None] * vel * vel))
+    if ke > 0.0:
+        vel *= math.sqrt(n * t0 / ke)
+    omega = np.zeros(n)
+    if params.beta > -1.0:
+        inertia = spec[sp, 2]
+        omega = rng.standard_normal(n) * np.sqrt(t0 / inertia)
+    return np.ascontiguousarray(vel, dtype=np.float64), omega
+
+
+def _model_scalars(params, vel, omega, sp, spec, series, fstate, rot_initial) -> dict:
+    """Summary keys of the particle models (the engine's names)."""
+    frames = series.shape[0]
+    rough = params.beta > -1.0
+    ebuf = np.zeros(spec.shape[0] + 1)
+    _km.energies(vel, omega, sp, spec, 1, ebuf)
+    counts = params.species_counts
+    out: dict = {
+        "time": float(fstate[_k.FST_TIME]),
+        "rotational_energy_initial": rot_initial,
+        "rotational_energy_final": float(ebuf[0]),
+        # I<w^2> per rotational degree of freedom (one per disk), mean over frames
+        "temperature_rotational": float(
+            2.0 * series[:, _km.SER_ROTATIONAL].mean() / params.n if frames and rough else "nan"
+        ),
+        "temperature_rotational_final": 2.0 * float(ebuf[0]) / params.n if rough else math.nan,
+    }
+    rows = []
+    for s in range(spec.shape[0]):
+        e_s = series[:, _km.SER_SPECIES + s]
+        rows.append(
+            {
+                "n": int(counts[s]),
+                "radius": float(spec[s, 1]),
+                "mass": float(spec[s, 0]),
+                # m<|v - V|^2>/2 of the species per particle (kinetic energy per particle)
+                "temperature": float(e_s.mean() / counts[s]) if frames else math.nan,
+                "temperature_final": float(ebuf[1 + s] / counts[s]),
+            }
+        )
+    out["species"] = rows
+    return out
 
 
 def _numba_version() -> str:
