@@ -658,7 +658,9 @@ class Engine:
         """
         self.hist = np.zeros(nbins, dtype=np.int64)
         self.moments = np.zeros(10)
+        # the per-species sums and pair counts cover the sampling phase
         self.sp_mom = np.zeros_like(self.sp_mom)
+        self.pcount[:] = 0
         self.fpar[L.F_HIST_LO] = -vmax
         self.fpar[L.F_HIST_INVW] = nbins / (2.0 * vmax)
         self.fpar[L.F_SAMPLE_DT] = sample_dt

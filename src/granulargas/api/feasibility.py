@@ -25,8 +25,9 @@ from granulargas.errors import InfeasibleRunError
 #: Most heating steps, pair collisions or mean-field events a run may need.
 MAX_STEPS = 1e12
 #: Bytes per disk of the engine's tables: ``pf`` and ``pi`` rows, ``tlast``, the event times,
-#: the heap's keys and slots, the heating permutation and the kick buffer (api/engine.py).
-ENGINE_BYTES_PER_DISK = 8 * L.PF_COLS + 4 * L.PI_COLS + 8 * 6 + 16
+#: the heap's keys and slots, the heating permutation, the kick buffer and the angular
+#: velocities (api/engine.py).
+ENGINE_BYTES_PER_DISK = 8 * L.PF_COLS + 4 * L.PI_COLS + 8 * 7 + 16
 #: Bytes per disk held besides the tables: positions and velocities at placement and in the
 #: result's final state.
 STATE_BYTES_PER_DISK = 4 * 16
@@ -59,7 +60,7 @@ def simulation_memory(params) -> int:
     """
     n, r = params.n, params.radius
     side = params.box if params.geometry == "periodic" else 2.0 * params.box
-    cells = min(int(side / (2.0 * r)), int(math.sqrt(2.0 * n)) + 1) ** 2
+    cells = min(int(side / (2.0 * params.radius_max)), int(math.sqrt(2.0 * n)) + 1) ** 2
     running = (
         n * (ENGINE_BYTES_PER_DISK + STATE_BYTES_PER_DISK)
         + 8 * cells

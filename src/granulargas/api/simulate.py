@@ -334,6 +334,8 @@ class Simulation:
         d.snapshots["time"].append(e.time)
         d.snapshots["positions"].append(e.positions())
         d.snapshots["velocities"].append(e.vel.copy())
+        if self.params.rough:
+            d.snapshots.setdefault("omega", []).append(e.omega.copy())
         d.snap_index += 1
 
     def step(self, event_budget: int = 2_000_000) -> bool:
@@ -376,6 +378,23 @@ class Simulation:
         while d.phase == "sampling" and d.snap_index < self.params.snapshots:
             self._record_snapshot()  # run-length by samples: snapshots at the end
         d.phase = "done"
+
+    def _state_arrays(self) -> dict[str, np.ndarray]:
+        """The final state; with species or rough disks also the per-disk species index,
+        radius, mass, moment of inertia and angular velocity (for the result file and GSD)."""
+        e, p = self.engine, self.params
+        out = {
+            "positions": e.positions(),
+            "velocities": e.vel.copy(),
+            "time": np.array(e.time),
+        }
+        if p.species is not None or p.rough:
+            out["species"] = e.species_index()
+            out["radii"] = e.radii()
+            out["masses"] = e.masses()
+            out["inertias"] = e.inertias()
+            out["omega"] = e.omega.copy()
+        return out
 
     @property
     def progress(self) -> tuple[float, float]:
@@ -436,6 +455,12 @@ class Simulation:
             scalars["q_pair"] = q_pair
             scalars["heatings_sampled"] = kicks_s
             scalars["heating_rate"] = kicks_s / (p.n * span) if span > 0 else math.nan
+        if p.rough:
+            scalars["rotational_energy_final"] = e.rotational_energy()
+            scalars["temperature_rotational"] = e.mean_rotational_temperature()
+            scalars["temperature_rotational_final"] = 2.0 * e.rotational_energy() / p.n
+        if p.species is not None:
+            scalars.update(_species_scalars(p, e))
         if p.geometry == "periodic":
             pressure = (
                 (p.n * t_mean + e.acc[L.A_VIRIAL] / (2.0 * span)) / area if span > 0 else math.nan
@@ -464,10 +489,13 @@ class Simulation:
             counts = e.prof[:, 0]
             ring_area = np.pi * np.diff(edges**2)
             with np.errstate(invalid="ignore", divide="ignore"):
+                # a mixture's profile counts disks of every size: its area fraction takes the
+                # mean r^2 (exact where the composition is uniform)
+                mean_r2 = float(np.mean(e.radii() ** 2)) if p.species is not None else p.radius**2
                 profiles = {
                     "r_edges": edges,
                     "counts": counts.copy(),
-                    "area_fraction": counts * np.pi * p.radius**2 / (hist.frames * ring_area),
+                    "area_fraction": counts * np.pi * mean_r2 / (hist.frames * ring_area),
                     "temperature": 0.5 * e.prof[:, 1] / counts,
                 }
         series = {k: np.asarray(v) for k, v in d.series.items()}
@@ -491,14 +519,51 @@ class Simulation:
             histogram=hist,
             series=series,
             profiles=profiles,
-            state={
-                "positions": e.positions(),
-                "velocities": e.vel.copy(),
-                "time": np.array(e.time),
-            },
+            state=self._state_arrays(),
             snapshots=snaps,
             meta=meta,
         )
+
+
+def _species_scalars(p: SimulationParams, e: Engine) -> dict[str, Any]:
+    """The per-species observables of a mixture (JSON summary key ``species`` and friends).
+
+    ``temperature`` of a species is the mean over the sampling instants of m_s <v^2>_s / 2 (c.o.m.
+    frame: the mass-weighted mean velocity removed), ``temperature_final`` the same now;
+    ``a2`` = <v^4> / (2 <v^2>^2) - 1 and ``kurtosis`` = 3 (1 + a2) (the component kurtosis of an
+    isotropic distribution) from the same samples. ``collisions`` counts the sampling phase's
+    collisions of the species' disks (a collision of two of its disks counts twice) and ``q``
+    its kicks per disk collision.
+    """
+    s_count = len(p.species_counts)
+    pc = e.pcount[:, :s_count]
+    kicks = e.pcount[:, s_count]
+    final = e.species_temperatures()
+    rows = []
+    for s, (sp, n_s) in enumerate(zip(p.species, p.species_counts, strict=True)):
+        count, v2, v4, iw2 = (float(x) for x in e.sp_mom[s, : L.SM_COLS])
+        mean_v2 = v2 / count if count > 0 else math.nan
+        a2 = (v4 / count) / (2.0 * mean_v2**2) - 1.0 if count > 0 else math.nan
+        disk_coll = int(pc[s].sum() + pc[s, s])
+        row = {
+            "n": int(n_s),
+            "fraction": sp.fraction,
+            "radius": float(e.spec[s, L.SP_RADIUS]),
+            "mass": float(e.spec[s, L.SP_MASS]),
+            "temperature": 0.5 * sp.mass * mean_v2,
+            "temperature_final": float(final[s]),
+            "a2": a2,
+            "kurtosis": 3.0 * (1.0 + a2),
+            "samples": int(count),
+            "collisions": disk_coll,
+        }
+        if p.rough:
+            row["temperature_rotational"] = iw2 / count if count > 0 else math.nan
+        if p.heating != "none":
+            row["heatings"] = int(kicks[s])
+            row["q"] = int(kicks[s]) / disk_coll if disk_coll > 0 else math.inf
+        rows.append(row)
+    return {"species": rows, "species_pair_collisions": pc.tolist()}
 
 
 @contextmanager

@@ -28,9 +28,16 @@ def print_summary(summary: dict, as_json: bool, title: str = "summary") -> None:
     if as_json:
         click.echo(json.dumps(summary, allow_nan=True, sort_keys=False))
         return
-    width = max((len(k) for k in summary), default=0)
-    click.echo(title)
+    rows = []
     for key, value in summary.items():
+        if isinstance(value, list) and value and all(isinstance(v, dict) for v in value):
+            # a table of records (a mixture's species): one row per field of each record
+            rows += [(f"{key}[{k}].{f}", x) for k, rec in enumerate(value) for f, x in rec.items()]
+        else:
+            rows.append((key, value))
+    width = max((len(k) for k, _ in rows), default=0)
+    click.echo(title)
+    for key, value in rows:
         click.echo(f"  {key:<{width}}  {fmt_value(value)}")
 
 

@@ -2,7 +2,8 @@
 
 OVITO, freud, HOOMD-blue and the ``gsd`` package read these files as 2D systems with no fix-up:
 ``configuration.dimensions = 2`` and a box with ``Lz = 0`` (HOOMD's convention for 2D), disks
-in the plane z = 0 with their diameters, velocities and a type per species.
+in the plane z = 0 with their diameters, velocities and a type per species; mixtures and rough
+disks also carry masses, moments of inertia and angular momenta (``angmom``).
 
 Geometry. GSD boxes are periodic and centred on the origin. The periodic box of side L is
 written as it is, the positions shifted by -L/2 into [-L/2, L/2) (image flags zero: the engine
@@ -28,7 +29,7 @@ from granulargas.io.atomic import atomic_path
 
 __all__ = ["read_gsd", "write_gsd"]
 
-#: Type name of the disks (one species today).
+#: Type name of the disks (one species; a mixture's types are disk0, disk1, ...).
 TYPE_NAME = "disk"
 
 
@@ -75,6 +76,9 @@ def write_gsd(result, path: str | os.PathLike) -> Path:
     side, shift = _box(p)
     n = pos.shape[1]
     diameter = np.full(n, 2.0 * float(p["radius"]), dtype=np.float32)
+    types, typeid, mass, inertia, omegas = _particle_data(result, n, pos.shape[0])
+    if "radii" in (result.state or {}):
+        diameter = (2.0 * np.asarray(result.state["radii"])).astype(np.float32)
     path = Path(path)
     try:
         with atomic_path(path) as tmp:
@@ -85,8 +89,17 @@ def write_gsd(result, path: str | os.PathLike) -> Path:
                     frame.configuration.dimensions = 2
                     frame.configuration.box = [side, side, 0.0, 0.0, 0.0, 0.0]
                     frame.particles.N = n
-                    frame.particles.types = [TYPE_NAME]
-                    frame.particles.typeid = np.zeros(n, dtype=np.uint32)
+                    frame.particles.types = types
+                    frame.particles.typeid = typeid
+                    if mass is not None:
+                        frame.particles.mass = mass
+                    if inertia is not None and omegas is not None:
+                        # HOOMD's angular momentum is the quaternion p = 2 q (0, L_body); with
+                        # the orientation q = 1 of a disk in the plane: (0, 0, 0, 2 I w)
+                        frame.particles.moment_inertia = inertia
+                        am = np.zeros((n, 4), dtype=np.float32)
+                        am[:, 3] = 2.0 * inertia[:, 2] * omegas[k]
+                        frame.particles.angmom = am
                     xyz = np.zeros((n, 3), dtype=np.float32)
                     xyz[:, :2] = pos[k] + shift
                     # GSD stores float32: a disk just below L/2 can round onto the box's edge,
@@ -121,6 +134,28 @@ def write_gsd(result, path: str | os.PathLike) -> Path:
     return path
 
 
+def _particle_data(result, n: int, frames: int):
+    """(types, typeid, mass, moment_inertia (N, 3), angular velocities (frames, N)) of a result;
+    None where the run had one species of unit mass or smooth disks."""
+    st = result.state or {}
+    if "species" not in st:
+        return [TYPE_NAME], np.zeros(n, dtype=np.uint32), None, None, None
+    species = np.asarray(st["species"], dtype=np.int64)
+    n_types = int(species.max()) + 1
+    types = [TYPE_NAME] if n_types == 1 else [f"{TYPE_NAME}{s}" for s in range(n_types)]
+    mass = np.asarray(st["masses"], dtype=np.float32)
+    inertia = np.zeros((n, 3), dtype=np.float32)
+    inertia[:, 2] = np.asarray(st["inertias"])
+    snaps = result.snapshots or {}
+    if snaps.get("omega") is not None and len(snaps["omega"]) == frames:
+        omegas = np.asarray(snaps["omega"], dtype=np.float64)
+    elif frames == 1:
+        omegas = np.asarray(st["omega"], dtype=np.float64)[None]
+    else:
+        omegas = None
+    return types, species.astype(np.uint32), mass, inertia, omegas
+
+
 def read_gsd(path: str | os.PathLike) -> list[dict]:
     """The frames of a GSD file: ``time``, ``box`` (6,), ``positions`` (N, 3), ``velocities``,
     ``diameters`` (N,), ``dimensions``, read with the ``gsd`` package (as other tools do)."""
@@ -139,6 +174,10 @@ def read_gsd(path: str | os.PathLike) -> list[dict]:
                     "velocities": np.asarray(frame.particles.velocity, dtype=float),
                     "diameters": np.asarray(frame.particles.diameter, dtype=float),
                     "types": list(frame.particles.types),
+                    "typeid": np.asarray(frame.particles.typeid, dtype=np.int64),
+                    "mass": np.asarray(frame.particles.mass, dtype=float),
+                    "angmom": np.asarray(frame.particles.angmom, dtype=float),
+                    "moment_inertia": np.asarray(frame.particles.moment_inertia, dtype=float),
                 }
             )
     return frames
