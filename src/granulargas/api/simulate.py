@@ -540,7 +540,8 @@ def _species_scalars(p: SimulationParams, e: Engine) -> dict[str, Any]:
     kicks = e.pcount[:, s_count]
     final = e.species_temperatures()
     rows = []
-    for s, (sp, n_s) in enumerate(zip(p.species, p.species_counts, strict=True)):
+    species = p.species or ()
+    for s, (sp, n_s) in enumerate(zip(species, p.species_counts, strict=True)):
         count, v2, v4, iw2 = (float(x) for x in e.sp_mom[s, : L.SM_COLS])
         mean_v2 = v2 / count if count > 0 else math.nan
         a2 = (v4 / count) / (2.0 * mean_v2**2) - 1.0 if count > 0 else math.nan
