@@ -54,6 +54,7 @@ nav:
       - "Driven gases: heating, warm-up, sampling": driven.md
       - The mean-field model: meanfield.md
       - Parameter sweeps: sweeps.md
+      - "Particle models: mixtures, rough disks": particles.md
       - Reproducing the figures: figures.md
   - Reproduction:
       - The figures: paper-figures.md

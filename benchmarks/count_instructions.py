@@ -81,6 +81,11 @@ CASES = {
     "subset": lambda: _engine(
         350, 0.05, 0.8, 50_000, heating="uniform", dt=0.05, kick=0.1, fraction=0.2
     ),
+    # particle models (the cost of each against "dense"): binary mixtures of size ratio 1:2
+    # and 1:4 (equal numbers, mass ~ area), rough disks
+    "mix12": lambda: _engine(1000, 0.4, 0.8, 100_000, species=((0.5, 1, 1), (0.5, 2, 4))),
+    "mix14": lambda: _engine(1000, 0.4, 0.8, 100_000, species=((0.5, 1, 1), (0.5, 4, 16))),
+    "rough": lambda: _engine(1000, 0.4, 0.8, 100_000, beta=0.5),
     "mf-maxwell": lambda: _meanfield("maxwell", 10_000, 1_000_000),
     "mf-hard": lambda: _meanfield("hard-disk", 10_000, 1_000_000),
 }

@@ -8,6 +8,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 import bench_driven
 import bench_engine
 import bench_meanfield
+import bench_particles
 
 if __name__ == "__main__":
     quick = "--quick" in sys.argv[1:]
@@ -15,5 +16,7 @@ if __name__ == "__main__":
     bench_engine.main(["--quick"] if quick else [])
     print("\n## driven runs")
     bench_driven.main()
+    print("\n## particle models (elastic, periodic, N = 10^4)")
+    bench_particles.main(["--per-disk", "5"] if quick else [])
     print("\n## mean-field model")
     bench_meanfield.main(["--quick"] if quick else [])
