@@ -71,7 +71,8 @@ def write_extxyz(result, path: str | os.PathLike, species: str = "D") -> Path:
     path : str or path-like
         Output file (conventionally ``*.xyz``); written to a temporary name and renamed.
     species : str
-        Species name written for every disk.
+        Species name written for every disk; in a mixture the name of species s is this name
+        followed by s (``D0``, ``D1``, ...), and each disk gets its own radius.
 
     Returns
     -------
@@ -90,8 +91,15 @@ def write_extxyz(result, path: str | os.PathLike, species: str = "D") -> Path:
     times, pos, vel = frames_of(result)
     p = result.params
     lattice, origin, pbc = _cell(p)
-    r = float(p["radius"])
     n = pos.shape[1]
+    st = result.state or {}
+    if "radii" in st:
+        radii = np.asarray(st["radii"], dtype=float)
+        kinds = np.asarray(st["species"])
+        names = [f"{species}{s}" for s in kinds] if kinds.max() > 0 else [species] * n
+    else:
+        radii = np.full(n, float(p["radius"]))
+        names = [species] * n
     path = Path(path)
     lat = f"{lattice[0]:.15g} 0 0 0 {lattice[1]:.15g} 0 0 0 {lattice[2]:.15g}"
     org = " ".join(f"{x:.15g}" for x in origin)
@@ -111,10 +119,13 @@ def write_extxyz(result, path: str | os.PathLike, species: str = "D") -> Path:
                         vel[k, :, 0],
                         vel[k, :, 1],
                         np.zeros(n),
-                        np.full(n, r),
+                        radii,
                     ]
                 )
-                lines = [species + " " + " ".join(f"{x:.15g}" for x in row) for row in block]
+                lines = [
+                    name + " " + " ".join(f"{x:.15g}" for x in row)
+                    for name, row in zip(names, block, strict=True)
+                ]
                 f.write("\n".join(lines) + "\n")
     except OSError as exc:
         raise ResultFileError(f"{path}: cannot write the trajectory ({exc})") from exc
