@@ -224,3 +224,27 @@ def test_gsd_has_types_masses_and_angular_momenta(tmp_path):
 def test_species_of_disks_is_in_input_order():
     p = SimulationParams(n=7, species=((0.25, 1, 1), (0.75, 2, 4)))
     assert species_of_disks(p).tolist() == [0, 0, 1, 1, 1, 1, 1]
+
+
+def test_a_sweep_grid_over_species_and_beta():
+    from granulargas.sweep.spec import SweepSpec
+
+    mix = [{"fraction": 0.5, "radius": 1, "mass": 1}, {"fraction": 0.5, "radius": 2, "mass": 4}]
+    spec = SweepSpec.from_dict(
+        {
+            "model": "edmd",
+            "root_seed": 1,
+            "fixed": {"n": 40},
+            "grid": {"species": [mix, [[1.0, 1.0, 2.0]]], "beta": [-1.0, 0.5]},
+        }
+    )
+    built = [
+        SimulationParams(**{k: SimulationParams.PARAMS[k].convert(v) for k, v in t.params.items()})
+        for t in spec.tasks()
+    ]
+    assert sorted((p.species_counts, p.beta) for p in built) == [
+        ((20, 20), -1.0),
+        ((20, 20), 0.5),
+        ((40,), -1.0),
+        ((40,), 0.5),
+    ]
