@@ -55,6 +55,7 @@ nav:
       - The mean-field model: meanfield.md
       - Parameter sweeps: sweeps.md
       - "Particle models: mixtures, rough disks": particles.md
+      - "Restitution laws, mean-field particle models, kinetic theory": restitution.md
       - Reproducing the figures: figures.md
   - Reproduction:
       - The figures: paper-figures.md

@@ -679,7 +679,9 @@ def meanfield(
     q_pair = heatings / collisions if collisions > 0 else float("nan")
     temperature = hist.temperature if hist.samples > 0 else float("nan")
     candidates = int(istate[_k.IST_CANDIDATES])
-    if params.q == 0.0:
+    if params.q == 0.0 and not params.elastic:
+        a2_theory = float("nan")  # free cooling: frames of a cooling gas, no steady a2
+    elif params.q == 0.0:
         a2_theory = 0.0  # the undriven elastic gas relaxes to a Maxwellian
     elif params.kernel == "maxwell":
         a2_theory = maxwell_a2(params.eta, params.q)
