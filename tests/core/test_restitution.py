@@ -144,3 +144,58 @@ def test_viscoelastic_parameters_are_validated():
     with pytest.raises(ParameterError, match="eta = 1"):
         SimulationParams(restitution="viscoelastic", delta=0.0, heating="uniform", dt=0.1)
     SimulationParams(restitution="viscoelastic", delta=0.1, heating="uniform", dt=0.1)
+
+
+@pytest.mark.parametrize("geometry", ["periodic", "circle"])
+@pytest.mark.parametrize(
+    ("beta", "species"),
+    [(-1.0, None), (0.5, ((0.5, 1.0, 1.0), (0.5, 2.0, 4.0)))],  # smooth; rough mixture
+)
+def test_engine_viscoelastic_event_by_event_as_reference(geometry, beta, species):
+    # the reference takes eps from the contact ODE per collision (not the kernel's table; the
+    # two differ by < 1e-12); tolerances as in tests/core/test_engine_vs_reference.py (chaotic
+    # growth of round-off over 100 events)
+    from tests.reference.edmd_reference import random_state_radii, run_reference
+
+    from granulargas.api.engine import species_of_disks
+
+    delta, n, n_events = 0.3, 24, 100
+    phi = 0.25 if geometry == "periodic" else 0.2
+    p = SimulationParams(
+        n=n,
+        phi=phi,
+        geometry=geometry,
+        restitution="viscoelastic",
+        delta=delta,
+        beta=beta,
+        species=species,
+    )
+    sp = species_of_disks(p)
+    radii = np.asarray(p.species_radii)[sp]
+    masses = np.asarray(p.species_masses)[sp]
+    pos, vel = random_state_radii(radii, masses, geometry, p.box, seed=11)
+    omegas = np.random.default_rng(12).normal(size=n) if p.rough else None
+    ref = run_reference(
+        pos,
+        vel,
+        p.radius,
+        geometry,
+        p.box,
+        n_events=n_events,
+        radii=radii,
+        masses=masses,
+        omegas=omegas,
+        beta=beta,
+        inertia=p.inertia,
+        restitution=lambda g: R.contact(delta * g**0.2)[0],
+    )
+    e = Engine.create(p, np.random.default_rng(0), positions=pos, velocities=vel, omegas=omegas)
+    e.fpar[L.F_TC] = 0.0
+    e.enable_trace(n_events)
+    e.run_until()
+    ev = ref["events"]
+    assert len(ev) == n_events and ref["energy_lost"] > 0.0
+    np.testing.assert_array_equal(e.trace[:, 1:], ev[:, 1:])
+    np.testing.assert_allclose(e.trace[:, 0], ev[:, 0], rtol=1e-8, atol=1e-12)
+    np.testing.assert_allclose(e.vel, ref["velocities"], rtol=0, atol=1e-6)
+    assert e.acc[L.A_DISSIPATED] == pytest.approx(ref["energy_lost"], rel=1e-8, abs=1e-10)

@@ -570,6 +570,7 @@ def run_reference(
     beta: float = -1.0,
     wall_beta: float = -1.0,
     inertia: float = 0.5,
+    restitution: Callable[[float], float] | None = None,
 ) -> dict:
     """Run brute-force event-driven dynamics of hard disks for ``n_events`` events.
 
@@ -615,6 +616,10 @@ def run_reference(
         Tangential restitution of pair and wall collisions (-1: smooth, the default).
     inertia : float, optional
         Moment of inertia in units of ``m r^2``.
+    restitution : callable, optional
+        ``restitution(g_n) -> e``: the normal restitution as a function of the normal
+        approach speed ``g_n >= 0`` (velocity-dependent laws); replaces ``eta`` where the TC
+        rule does not fire.
 
     Returns
     -------
@@ -751,6 +756,8 @@ def run_reference(
             rhat = d / np.sqrt(np.dot(d, d))
             tc_fired = (t - t_last[i] < tc) or (t - t_last[j] < tc)
             e = 1.0 if tc_fired else eta
+            if restitution is not None and not tc_fired:
+                e = float(restitution(max(-float(np.dot(v[i] - v[j], rhat)), 0.0)))
             if general:
                 bodies = [
                     (v[i].copy(), w[i], mass[i], inert[i], -rad[i] * rhat, 1.0),
