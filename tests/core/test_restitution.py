@@ -155,9 +155,8 @@ def test_engine_viscoelastic_event_by_event_as_reference(geometry, beta, species
     # the reference takes eps from the contact ODE per collision (not the kernel's table; the
     # two differ by < 1e-12); tolerances as in tests/core/test_engine_vs_reference.py (chaotic
     # growth of round-off over 100 events)
-    from tests.reference.edmd_reference import random_state_radii, run_reference
-
     from granulargas.api.engine import species_of_disks
+    from tests.reference.edmd_reference import random_state_radii, run_reference
 
     delta, n, n_events = 0.3, 24, 100
     phi = 0.25 if geometry == "periodic" else 0.2
