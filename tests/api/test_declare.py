@@ -32,6 +32,8 @@ def _context(model: str, p: Param) -> dict:
             ctx["delta"] = 0.5
         if p.name == "inertia":
             ctx["beta"] = 0.5
+        if p.name == "kick_scaling":  # 'momentum' needs particles of unequal mass
+            ctx["species"] = MIXTURE
         return ctx
     heating = p.applies.get("heating", ("none",))[0]
     geometry = p.applies.get("geometry", (None,))[0]

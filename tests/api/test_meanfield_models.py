@@ -230,3 +230,33 @@ def test_viscoelastic_free_cooling_follows_the_gaussian_theory():
     late = slice(len(t) // 2, None)
     slope = np.polyfit(np.log(t[late]), np.log(temp[late]), 1)[0]
     assert slope == pytest.approx(-5.0 / 3.0, abs=0.03)
+
+
+@pytest.mark.parametrize("scaling", ["velocity", "momentum"])
+def test_kick_scaling_sets_the_energy_each_species_receives(scaling):
+    # the energy injected per kick on species s is m_s k_s^2 (1 - m_s/M) on average,
+    # k_s = kick (velocity) or kick / m_s (momentum)
+    n, kick = 400, 0.2
+    r = meanfield(
+        n=n,
+        eta=0.5,
+        q=2.0,
+        kick=kick,
+        species=MIX,
+        kick_scaling=scaling,
+        kernel="maxwell",
+        collisions=40_000,
+        warmup_collisions=0,
+        seed=3,
+    )
+    m = np.array([1.0, 3.0])
+    mtot = 200 * m.sum()
+    k2 = kick**2 if scaling == "velocity" else (kick / m) ** 2
+    per_kick = np.mean(m * k2 * (1 - m / mtot))  # equal numbers: species picked equally often
+    heatings = r.scalars["heatings"] + r.scalars["warmup_heatings"]
+    # the u.d term averages to zero; its scatter, sqrt(2 T / m) / k_s ~ 2 times the mean per
+    # kick at this steady T, gives a relative standard error ~ 2 / sqrt(1.6e5) = 0.5 %: 2 % is
+    # four of them
+    assert r.scalars["energy_injected"] / heatings == pytest.approx(per_kick, rel=0.02)
+    with pytest.raises(ValueError, match="kick_scaling"):
+        MeanFieldParams(kick_scaling="momentum")

@@ -48,7 +48,7 @@ candidate process. For one species of hard disks the collision rate per particle
 ``1 / (2 n sigma chi)``. For the Maxwell kernel it is collisions per particle.
 
 Heating: a Gaussian kick of standard deviation ``kick`` per velocity component (equal velocity
-kicks for every species), translational only. Frames record, besides the one-species columns,
+kicks for every species) or ``kick / m`` (equal momentum kicks), translational only. Frames record, besides the one-species columns,
 the time, the rotational energy and each species' translational energy (centre-of-mass frame,
 mass-weighted centre of mass).
 """
@@ -284,6 +284,7 @@ def run_events_models(
     moments,
     series,
     ebuf,
+    momentum,
 ):
     """Run events until ``max_collisions`` more pair collisions (module docstring).
 
@@ -315,6 +316,9 @@ def run_events_models(
         One row per frame.
     ebuf : (S + 1,) float64 ndarray
         Scratch space for the frame energies.
+    momentum : int
+        0: heating kicks of standard deviation ``kick`` per velocity component for every
+        species (equal velocity kicks); 1: ``kick / m`` (equal momentum kicks).
     """
     n = vel.shape[0]
     nf = float(n)
@@ -360,8 +364,9 @@ def run_events_models(
         if x < p_heat:
             kp, _ = _m._index(x if reuse_h else rng.random(), scale_h, n)
             m = spec[sp[kp], SPC_MASS]
-            dx = kick * rng.standard_normal()
-            dy = kick * rng.standard_normal()
+            kv = kick / m if momentum == 1 else kick
+            dx = kv * rng.standard_normal()
+            dy = kv * rng.standard_normal()
             # energy change in the c.o.m. frame: m u.d + m |d|^2 (1 - m / M) / 2
             ux = vel[kp, 0] - px / mtot
             uy = vel[kp, 1] - py / mtot

@@ -29,7 +29,7 @@ from granulargas._core import sampling as _s
 from granulargas.api.declare import Param, check_fields, declared, param
 from granulargas.api.feasibility import check_meanfield
 from granulargas.api.histogram import VelocityHistogram
-from granulargas.api.params import RESTITUTIONS, SEED
+from granulargas.api.params import KICK_SCALINGS, RESTITUTIONS, SEED
 from granulargas.api.restitution import viscoelastic_table
 from granulargas.api.result import Result
 from granulargas.errors import ParameterError
@@ -206,8 +206,21 @@ class MeanFieldParams:
         none_means="one species, radius 1, mass 1",
     )
 
+    kick_scaling: str = param(
+        "velocity",
+        "choice",
+        "Heating of particles of unequal mass: equal velocity kicks (std kick), or equal "
+        "momentum kicks (velocity kick std kick / m).",
+        choices=KICK_SCALINGS,
+    )
+
     def __post_init__(self):
         check_fields(self)
+        if self.kick_scaling != "velocity" and self.species is None:
+            raise ParameterError(
+                "kick_scaling='momentum' applies only with species (particles of unequal "
+                "mass): leave it out"
+            )
         if self.q > 0.0 and self.elastic:
             raise ParameterError(
                 f"eta = 1 with q = {self.q!r} > 0 has no steady state (the energy grows without "
@@ -615,6 +628,7 @@ def meanfield(
                 hist.moments,
                 series,
                 ebuf,
+                int(params.kick_scaling == "momentum"),
             )
             return
         _k.run_events(
