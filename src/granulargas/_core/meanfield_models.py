@@ -48,9 +48,9 @@ candidate process. For one species of hard disks the collision rate per particle
 ``1 / (2 n sigma chi)``. For the Maxwell kernel it is collisions per particle.
 
 Heating: a Gaussian kick of standard deviation ``kick`` per velocity component (equal velocity
-kicks for every species) or ``kick / m`` (equal momentum kicks), translational only. Frames record, besides the one-species columns,
-the time, the rotational energy and each species' translational energy (centre-of-mass frame,
-mass-weighted centre of mass).
+kicks for every species) or ``kick / m`` (equal momentum kicks), translational only. Frames
+record, besides the one-species columns, the time, the rotational energy and each species'
+translational energy (centre-of-mass frame, mass-weighted centre of mass).
 """
 
 import numba as nb
