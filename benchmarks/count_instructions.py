@@ -73,6 +73,32 @@ def _meanfield(kernel, n, collisions):
     return istate.copy()
 
 
+def _visco_table():
+    from granulargas._core import restitution as R
+
+    return R.build_table()[:3]
+
+
+def _meanfield_models(kernel, n, collisions):
+    """The particle-model mean-field kernel with viscoelastic restitution and rough disks."""
+    from granulargas.api.meanfield import meanfield
+
+    r = meanfield(
+        n=n,
+        q=2.0,
+        kernel=kernel,
+        restitution="viscoelastic",
+        delta=0.05,
+        beta=0.5,
+        collisions=collisions,
+        warmup_collisions=0,
+        sample_every=collisions,
+        initial_temperature=1.0,
+        seed=1,
+    )
+    return np.array([r.scalars["collisions"], r.scalars["heatings"]])
+
+
 CASES = {
     "dense": lambda: _engine(1000, 0.4, 0.8, 100_000),
     "dilute": lambda: _engine(1000, 0.1, 1.0, 100_000),
@@ -86,6 +112,14 @@ CASES = {
     "mix12": lambda: _engine(1000, 0.4, 0.8, 100_000, species=((0.5, 1, 1), (0.5, 2, 4))),
     "mix14": lambda: _engine(1000, 0.4, 0.8, 100_000, species=((0.5, 1, 1), (0.5, 4, 16))),
     "rough": lambda: _engine(1000, 0.4, 0.8, 100_000, beta=0.5),
+    # restitution laws (H2): the viscoelastic table's one-off construction is its own case,
+    # to be subtracted from "viscoelastic" and "mf-models"
+    "visco-table": lambda: _visco_table(),
+    "viscoelastic": lambda: _engine(
+        1000, 0.4, 1.0, 100_000, restitution="viscoelastic", delta=0.05
+    ),
+    "mf-models-maxwell": lambda: _meanfield_models("maxwell", 10_000, 1_000_000),
+    "mf-models-hard": lambda: _meanfield_models("hard-disk", 10_000, 1_000_000),
     "mf-maxwell": lambda: _meanfield("maxwell", 10_000, 1_000_000),
     "mf-hard": lambda: _meanfield("hard-disk", 10_000, 1_000_000),
 }
@@ -97,6 +131,13 @@ def main(argv):
     warm_up_compiler()
     _meanfield("maxwell", 10, 10)  # compile or load it too, so no counted call compiles
     _meanfield("hard-disk", 10, 10)
+    if any(a.startswith("mf-models") for a in argv or list(CASES)):
+        # the particle-model kernel, compiled without the viscoelastic table (whose one-off
+        # construction is the case "visco-table"); only when asked, so that the other cases
+        # count what they always did
+        from granulargas.api.meanfield import meanfield
+
+        meanfield(n=10, q=2.0, beta=0.5, collisions=10, seed=1)
     for name in argv or list(CASES):
         t = time.perf_counter()
         out = CASES[name]()
