@@ -130,7 +130,8 @@ class MeanFieldParams:
     vmax_sigma: float = param(
         10.0,
         "float",
-        "Histogram half-range in units of the predicted sigma_x = sqrt(T).",
+        "Histogram half-range in units of the predicted sigma_x = sqrt(T) (particle models: "
+        "the T after the warm-up, or the initial T in free cooling).",
         lo=0.0,
         hi=1e6,
         lo_open=True,
@@ -679,6 +680,11 @@ def meanfield(
     try:
         kernel_time = run(warmup, bar)
         warmup_heatings = int(istate[_k.IST_HEATINGS])
+        if models and params.q > 0.0 and warmup > 0:
+            # no predicted steady temperature: the histogram's range from the warmed-up one
+            t_warm = float(_km.energies(vel, omega, sp, spec, 0, ebuf)) / n
+            if t_warm > 0.0:
+                hist = VelocityHistogram.empty(params.vmax_sigma * math.sqrt(t_warm), params.nbins)
         istate[_k.IST_NEXT_SAMPLE] = istate[_k.IST_COLLISIONS] if collisions > 0 else -1
         kernel_time += run(collisions, bar)
     finally:
