@@ -147,7 +147,6 @@ def test_heating_step_shortcut_equals_rebuilding_every_prediction(fraction):
             plain.heap,
             plain.hkey,
             plain.slot,
-            plain.spec,
             plain.fpar,
             plain.ipar,
             plain.acc,

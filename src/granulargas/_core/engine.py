@@ -42,7 +42,7 @@ from granulargas._core.walls import wall_hit
 
 
 @nb.njit(cache=True)
-def build(pf, pi, head, ev_t, heap, hkey, slot, spec, fpar, ipar, acc):
+def build(pf, pi, head, ev_t, heap, hkey, slot, fpar, ipar, acc):
     """(Re)build cells, all predictions and the heap for positions valid at ``acc[A_TIME]``."""
     n = pf.shape[0]
     m = ipar[L.I_M]
@@ -53,7 +53,7 @@ def build(pf, pi, head, ev_t, heap, hkey, slot, spec, fpar, ipar, acc):
         pf[i, L.PF_TLOC] = t
         cell_insert(pi, head, i, cell_of(pf[i, L.PF_X], pf[i, L.PF_Y], fpar[L.F_ORIGIN], inv_w, m))
     for i in range(n):
-        predict(i, pf, pi, head, ev_t, spec, fpar, ipar)
+        predict(i, pf, pi, head, ev_t, fpar, ipar)
     heap_build(heap, hkey, slot, ev_t)
 
 
@@ -100,7 +100,7 @@ def interaction_event(
     advance(i, t, pf)
     if j < 0 or pi[j, L.PI_COUNT] != pi[i, L.PI_CAND_C]:
         cnt[L.C_STALE] += 1
-        predict(i, pf, pi, head, ev_t, spec, fpar, ipar)
+        predict(i, pf, pi, head, ev_t, fpar, ipar)
         heap_update(heap, hkey, slot, ev_t, i)
         return L.S_NONE
     advance(j, t, pf)
@@ -108,9 +108,9 @@ def interaction_event(
     pi[i, L.PI_COUNT] += 1
     pi[j, L.PI_COUNT] += 1
     cnt[L.C_COLLISIONS] += 1
-    predict(i, pf, pi, head, ev_t, spec, fpar, ipar)
+    predict(i, pf, pi, head, ev_t, fpar, ipar)
     heap_update(heap, hkey, slot, ev_t, i)
-    predict(j, pf, pi, head, ev_t, spec, fpar, ipar)
+    predict(j, pf, pi, head, ev_t, fpar, ipar)
     heap_update(heap, hkey, slot, ev_t, j)
     if ipar[L.I_TRACE] == 1 and trace_full(trace, cnt, t, L.KIND_PAIR, min(i, j), max(i, j)):
         return L.S_TRACE_FULL
@@ -143,7 +143,7 @@ def local_event(
     """Disk i hits the wall at t."""
     advance(i, t, pf)
     wall_hit(i, t, pf, pi, omega, spec, pcount, fpar, ipar, acc, cnt, rng)
-    predict(i, pf, pi, head, ev_t, spec, fpar, ipar)
+    predict(i, pf, pi, head, ev_t, fpar, ipar)
     heap_update(heap, hkey, slot, ev_t, i)
     if ipar[L.I_TRACE] == 1 and trace_full(trace, cnt, t, L.KIND_WALL, i, -1):
         return L.S_TRACE_FULL
@@ -151,13 +151,13 @@ def local_event(
 
 
 @nb.njit(cache=True, inline="always")
-def global_event(i, t, pf, pi, head, ev_t, heap, hkey, slot, spec, fpar, ipar, cnt):
+def global_event(i, t, pf, pi, head, ev_t, heap, hkey, slot, fpar, ipar, cnt):
     """Disk i leaves its cell at t: move it to the next cell, scan the cells now adjacent."""
     code = pi[i, L.PI_CROSS]
     advance(i, t, pf)
     move_cell(i, code, pf, pi, head, fpar, ipar)
     cnt[L.C_CROSSINGS] += 1
-    rescan_after_crossing(i, code, pf, pi, head, ev_t, spec, fpar, ipar)
+    rescan_after_crossing(i, code, pf, pi, head, ev_t, fpar, ipar)
     heap_update(heap, hkey, slot, ev_t, i)
 
 
@@ -386,7 +386,7 @@ def run_events(
                 rng,
             )
         else:
-            global_event(i, t, pf, pi, head, ev_t, heap, hkey, slot, spec, fpar, ipar, cnt)
+            global_event(i, t, pf, pi, head, ev_t, heap, hkey, slot, fpar, ipar, cnt)
             status = L.S_NONE
         if status != L.S_NONE:
             return status

@@ -1,8 +1,11 @@
 """Event prediction: pair contacts from the cell neighbourhood, cell crossings, wall hits.
 
-In a mixture (``ipar[I_MIXTURE]``) the contact distance of a pair is r_i + r_k, read from the
-species table ``spec`` through each disk's ``PI_SPECIES``; the cells are then at least one
-largest diameter wide (see :func:`granulargas.api.engine._grid`).
+In a mixture (``ipar[I_MIXTURE]``) the contact distance of a pair is r_i + r_k, the radius of
+species s being ``fpar[F_SPECIES_R + s]`` (s = ``PI_SPECIES``); the cells are then at least
+one largest diameter wide (see :func:`granulargas.api.engine._grid`). Every prediction has a
+one-species and a mixture copy, chosen once per call, so that the one-species scans are the
+code they were before mixtures existed (measured: the smooth case's instructions per event
+change by less than 1 %, see ``benchmarks/count_instructions.py``).
 
 Each disk keeps exactly one pending event, the earliest of three parts kept separately: its best
 pair candidate, its next cell crossing and (in the circle) its next wall hit. Keeping the parts
@@ -63,7 +66,7 @@ def scan_cell(i, c, shx, shy, t, xi, yi, vxi, vyi, pf, pi, head, diam2, best_t, 
 
 
 @nb.njit(cache=True, inline="always")
-def scan_cell_mix(i, c, shx, shy, t, xi, yi, vxi, vyi, ri, pf, pi, head, spec, best_t, best_p):
+def scan_cell_mix(i, c, shx, shy, t, xi, yi, vxi, vyi, ri, pf, pi, head, fpar, best_t, best_p):
     """:func:`scan_cell` for a mixture: the contact distance r_i + r_k from the species table.
 
     A separate copy, not a branch inside :func:`scan_cell`, so that the one-species scan (the
@@ -77,7 +80,7 @@ def scan_cell_mix(i, c, shx, shy, t, xi, yi, vxi, vyi, ri, pf, pi, head, spec, b
             vyk = pf[k, L.PF_VY]
             dx = xi - (pf[k, L.PF_X] + vxk * dtk + shx)
             dy = yi - (pf[k, L.PF_Y] + vyk * dtk + shy)
-            sig = ri + spec[pi[k, L.PI_SPECIES], L.SP_RADIUS]
+            sig = ri + fpar[L.F_SPECIES_R + pi[k, L.PI_SPECIES]]
             tc = t + pair_predict(dx, dy, vxi - vxk, vyi - vyk, sig * sig)
             if tc < best_t:
                 best_t = tc
@@ -87,10 +90,10 @@ def scan_cell_mix(i, c, shx, shy, t, xi, yi, vxi, vyi, ri, pf, pi, head, spec, b
 
 
 @nb.njit(cache=True, inline="always")
-def disk_radius(i, pi, spec, fpar, ipar):
-    """Radius of disk i: from the species table in a mixture, else the one radius."""
+def disk_radius(i, pi, fpar, ipar):
+    """Radius of disk i: from the species radii in a mixture, else the one radius."""
     if ipar[L.I_MIXTURE] == 1:
-        return spec[pi[i, L.PI_SPECIES], L.SP_RADIUS]
+        return fpar[L.F_SPECIES_R + pi[i, L.PI_SPECIES]]
     return fpar[L.F_RADIUS]
 
 
@@ -152,9 +155,23 @@ def event_time(i, pf):
     return t
 
 
+@nb.njit(cache=True, inline="always")
+def predict(i, pf, pi, head, ev_t, fpar, ipar):
+    """Recompute every part of disk i's next event from scratch (i must be at its local time).
+
+    One species and mixtures have their own compiled copy (:func:`predict_one`,
+    :func:`predict_mix`), chosen here, so that the one-species prediction is the same code as
+    before mixtures existed.
+    """
+    if ipar[L.I_MIXTURE] == 1:
+        predict_mix(i, pf, pi, head, ev_t, fpar, ipar)
+    else:
+        predict_one(i, pf, pi, head, ev_t, fpar, ipar)
+
+
 @nb.njit(cache=True)
-def predict(i, pf, pi, head, ev_t, spec, fpar, ipar):
-    """Recompute every part of disk i's next event from scratch (i must be at its local time)."""
+def predict_one(i, pf, pi, head, ev_t, fpar, ipar):
+    """:func:`predict` for one species."""
     t = pf[i, L.PF_TLOC]
     m = ipar[L.I_M]
     periodic = ipar[L.I_GEOM] == L.GEOM_PERIODIC
@@ -170,34 +187,42 @@ def predict(i, pf, pi, head, ev_t, spec, fpar, ipar):
     cy = c // m
     best_t = INF
     best_p = -1
-    mix = ipar[L.I_MIXTURE] == 1
-    ri = spec[pi[i, L.PI_SPECIES], L.SP_RADIUS] if mix else r
     for dy in range(-1, 2):
         for dx in range(-1, 2):
             nc, shx, shy = neighbour_cell(cx, cy, dx, dy, m, periodic, box)
-            if nc < 0:
-                continue
-            if mix:
-                best_t, best_p = scan_cell_mix(
-                    i, nc, shx, shy, t, xi, yi, vxi, vyi, ri, pf, pi, head, spec, best_t, best_p
-                )
-            else:
+            if nc >= 0:
                 best_t, best_p = scan_cell(
-                    i,
-                    nc,
-                    shx,
-                    shy,
-                    t,
-                    xi,
-                    yi,
-                    vxi,
-                    vyi,
-                    pf,
-                    pi,
-                    head,
-                    diam2,
-                    best_t,
-                    best_p,
+                    i, nc, shx, shy, t, xi, yi, vxi, vyi, pf, pi, head, diam2, best_t, best_p
+                )
+    _store_candidate(i, best_t, best_p, pf, pi)
+    predict_crossing(i, t, pf, pi, fpar, ipar)
+    pf[i, L.PF_WALL_T] = wall_predict(t, xi, yi, vxi, vyi, r, fpar, ipar)
+    ev_t[i] = event_time(i, pf)
+
+
+@nb.njit(cache=True)
+def predict_mix(i, pf, pi, head, ev_t, fpar, ipar):
+    """:func:`predict` for a mixture: contact distances r_i + r_k."""
+    t = pf[i, L.PF_TLOC]
+    m = ipar[L.I_M]
+    periodic = ipar[L.I_GEOM] == L.GEOM_PERIODIC
+    box = fpar[L.F_BOX]
+    xi = pf[i, L.PF_X]
+    yi = pf[i, L.PF_Y]
+    vxi = pf[i, L.PF_VX]
+    vyi = pf[i, L.PF_VY]
+    c = pi[i, L.PI_CELL]
+    cx = c % m
+    cy = c // m
+    best_t = INF
+    best_p = -1
+    ri = fpar[L.F_SPECIES_R + pi[i, L.PI_SPECIES]]
+    for dy in range(-1, 2):
+        for dx in range(-1, 2):
+            nc, shx, shy = neighbour_cell(cx, cy, dx, dy, m, periodic, box)
+            if nc >= 0:
+                best_t, best_p = scan_cell_mix(
+                    i, nc, shx, shy, t, xi, yi, vxi, vyi, ri, pf, pi, head, fpar, best_t, best_p
                 )
     _store_candidate(i, best_t, best_p, pf, pi)
     predict_crossing(i, t, pf, pi, fpar, ipar)
@@ -206,16 +231,20 @@ def predict(i, pf, pi, head, ev_t, spec, fpar, ipar):
 
 
 @nb.njit(cache=True)
-def rescan_after_crossing(i, code, pf, pi, head, ev_t, spec, fpar, ipar):
+def rescan_after_crossing(i, code, pf, pi, head, ev_t, fpar, ipar):
     """Update disk i's prediction after it entered a new cell through face ``code``.
 
     Only the three cells that have just become adjacent are scanned, unless the stored pair
     candidate went stale (its partner changed velocity), in which case the full prediction is
     redone: the stale candidate may have hidden the true next contact among the old cells.
+    Mixtures have their own copy, :func:`rescan_mix`.
     """
+    if ipar[L.I_MIXTURE] == 1:
+        rescan_mix(i, code, pf, pi, head, ev_t, fpar, ipar)
+        return
     p = pi[i, L.PI_CAND_P]
     if p >= 0 and pi[p, L.PI_COUNT] != pi[i, L.PI_CAND_C]:
-        predict(i, pf, pi, head, ev_t, spec, fpar, ipar)
+        predict_one(i, pf, pi, head, ev_t, fpar, ipar)
         return
     t = pf[i, L.PF_TLOC]
     m = ipar[L.I_M]
@@ -232,8 +261,6 @@ def rescan_after_crossing(i, code, pf, pi, head, ev_t, spec, fpar, ipar):
     cy = c // m
     best_t = pf[i, L.PF_CAND_T]
     best_p = p
-    mix = ipar[L.I_MIXTURE] == 1
-    ri = spec[pi[i, L.PI_SPECIES], L.SP_RADIUS] if mix else r
     for s in range(-1, 2):
         if code == 0:
             dx, dy = 1, s
@@ -244,29 +271,54 @@ def rescan_after_crossing(i, code, pf, pi, head, ev_t, spec, fpar, ipar):
         else:
             dx, dy = s, -1
         nc, shx, shy = neighbour_cell(cx, cy, dx, dy, m, periodic, box)
-        if nc < 0:
-            continue
-        if mix:
-            best_t, best_p = scan_cell_mix(
-                i, nc, shx, shy, t, xi, yi, vxi, vyi, ri, pf, pi, head, spec, best_t, best_p
-            )
-        else:
+        if nc >= 0:
             best_t, best_p = scan_cell(
-                i,
-                nc,
-                shx,
-                shy,
-                t,
-                xi,
-                yi,
-                vxi,
-                vyi,
-                pf,
-                pi,
-                head,
-                diam2,
-                best_t,
-                best_p,
+                i, nc, shx, shy, t, xi, yi, vxi, vyi, pf, pi, head, diam2, best_t, best_p
+            )
+    _store_candidate(i, best_t, best_p, pf, pi)
+    predict_crossing(i, t, pf, pi, fpar, ipar)
+    ev_t[i] = event_time(i, pf)
+
+
+@nb.njit(cache=True, inline="always")
+def _face_cell(code, s):
+    """Offset of the s-th (-1, 0, 1) cell that became adjacent through face ``code``."""
+    if code == 0:
+        return 1, s
+    if code == 1:
+        return -1, s
+    if code == 2:
+        return s, 1
+    return s, -1
+
+
+@nb.njit(cache=True)
+def rescan_mix(i, code, pf, pi, head, ev_t, fpar, ipar):
+    """:func:`rescan_after_crossing` for a mixture."""
+    p = pi[i, L.PI_CAND_P]
+    if p >= 0 and pi[p, L.PI_COUNT] != pi[i, L.PI_CAND_C]:
+        predict_mix(i, pf, pi, head, ev_t, fpar, ipar)
+        return
+    t = pf[i, L.PF_TLOC]
+    m = ipar[L.I_M]
+    periodic = ipar[L.I_GEOM] == L.GEOM_PERIODIC
+    box = fpar[L.F_BOX]
+    xi = pf[i, L.PF_X]
+    yi = pf[i, L.PF_Y]
+    vxi = pf[i, L.PF_VX]
+    vyi = pf[i, L.PF_VY]
+    c = pi[i, L.PI_CELL]
+    cx = c % m
+    cy = c // m
+    best_t = pf[i, L.PF_CAND_T]
+    best_p = p
+    ri = fpar[L.F_SPECIES_R + pi[i, L.PI_SPECIES]]
+    for s in range(-1, 2):
+        dx, dy = _face_cell(code, s)
+        nc, shx, shy = neighbour_cell(cx, cy, dx, dy, m, periodic, box)
+        if nc >= 0:
+            best_t, best_p = scan_cell_mix(
+                i, nc, shx, shy, t, xi, yi, vxi, vyi, ri, pf, pi, head, fpar, best_t, best_p
             )
     _store_candidate(i, best_t, best_p, pf, pi)
     predict_crossing(i, t, pf, pi, fpar, ipar)
@@ -274,7 +326,7 @@ def rescan_after_crossing(i, code, pf, pi, head, ev_t, spec, fpar, ipar):
 
 
 @nb.njit(cache=True)
-def predict_all_before(horizon, pf, pi, head, ev_t, spec, fpar, ipar):
+def predict_all_before(horizon, pf, pi, head, ev_t, fpar, ipar):
     """Predict every disk's events afresh, ignoring anything later than ``horizon``.
 
     Used right after a heating step that kicked every disk: all old predictions are stale, and
@@ -283,13 +335,28 @@ def predict_all_before(horizon, pf, pi, head, ev_t, spec, fpar, ipar):
     once (a half shell of neighbour cells), and cell crossings after the horizon are not
     scheduled at all. Every disk must be at the current local time.
     """
+    if ipar[L.I_MIXTURE] == 1:
+        predict_all_before_mix(horizon, pf, pi, head, ev_t, fpar, ipar)
+    else:
+        _all_before(horizon, pf, pi, head, ev_t, fpar, ipar, False)
+
+
+@nb.njit(cache=True)
+def predict_all_before_mix(horizon, pf, pi, head, ev_t, fpar, ipar):
+    """:func:`predict_all_before` for a mixture."""
+    _all_before(horizon, pf, pi, head, ev_t, fpar, ipar, True)
+
+
+@nb.njit(cache=True, inline="always")
+def _all_before(horizon, pf, pi, head, ev_t, fpar, ipar, mix):
+    """The body of :func:`predict_all_before`; ``mix`` is a constant in each caller, so the
+    compiled one-species copy has no trace of the mixture branch."""
     n = pf.shape[0]
     m = ipar[L.I_M]
     periodic = ipar[L.I_GEOM] == L.GEOM_PERIODIC
     box = fpar[L.F_BOX]
     r = fpar[L.F_RADIUS]
     diam2 = 4.0 * r * r
-    mix = ipar[L.I_MIXTURE] == 1
     for i in range(n):
         pf[i, L.PF_CAND_T] = INF
         pi[i, L.PI_CAND_P] = -1
@@ -303,7 +370,7 @@ def predict_all_before(horizon, pf, pi, head, ev_t, spec, fpar, ipar):
             yi = pf[i, L.PF_Y]
             vxi = pf[i, L.PF_VX]
             vyi = pf[i, L.PF_VY]
-            ri = spec[pi[i, L.PI_SPECIES], L.SP_RADIUS] if mix else r
+            ri = fpar[L.F_SPECIES_R + pi[i, L.PI_SPECIES]] if mix else r
             # the rest of the own cell, then the cells E, NE, N, NW: each pair exactly once
             for s in range(5):
                 if s == 0:
@@ -325,7 +392,7 @@ def predict_all_before(horizon, pf, pi, head, ev_t, spec, fpar, ipar):
                     ddy = yi - (pf[k, L.PF_Y] + vyk * dtk + shy)
                     d2 = diam2
                     if mix:
-                        sig = ri + spec[pi[k, L.PI_SPECIES], L.SP_RADIUS]
+                        sig = ri + fpar[L.F_SPECIES_R + pi[k, L.PI_SPECIES]]
                         d2 = sig * sig
                     tc = t + pair_predict(ddx, ddy, vxi - vxk, vyi - vyk, d2)
                     if tc < horizon:
@@ -350,7 +417,7 @@ def predict_all_before(horizon, pf, pi, head, ev_t, spec, fpar, ipar):
             pf[i, L.PF_Y],
             pf[i, L.PF_VX],
             pf[i, L.PF_VY],
-            disk_radius(i, pi, spec, fpar, ipar),
+            disk_radius(i, pi, fpar, ipar),
             fpar,
             ipar,
         )

@@ -53,6 +53,9 @@ F_BETA = 18  # tangential restitution of pair collisions (rough disks; -1 smooth
 F_WALL_BETA = 19  # tangential restitution at the circle's wall (-1 smooth)
 # every helper's range is covered (H2: 24-27, H3: 28-45) so that merges do not collide
 F_COLS = 48
+#: fpar has F_COLS + S entries: F_SPECIES_R + s holds the radius of species s (mixtures), so
+#: that the predictions need no species table of their own
+F_SPECIES_R = F_COLS
 
 # ipar: integer parameters
 I_GEOM = 0  # 0 periodic, 1 circle

@@ -80,7 +80,7 @@ def heating_step(
             uniform_kicks(perm, n, t, pf, pi, kick_buf, fpar[L.F_KICK], acc, rng)
         cnt[L.C_KICKS] += n
         # every prediction is now stale: redo all up to the next step, heapify
-        predict_all_before(t + heat_dt, pf, pi, head, ev_t, spec, fpar, ipar)
+        predict_all_before(t + heat_dt, pf, pi, head, ev_t, fpar, ipar)
         heap_build(heap, hkey, slot, ev_t)
     else:
         k_heat = ipar[L.I_HEAT_K]
@@ -105,7 +105,7 @@ def heating_step(
         cnt[L.C_KICKS] += k_heat
         for a in range(k_heat):
             k = perm[a]
-            predict(k, pf, pi, head, ev_t, spec, fpar, ipar)
+            predict(k, pf, pi, head, ev_t, fpar, ipar)
             heap_update(heap, hkey, slot, ev_t, k)
     cnt[L.C_HEAT_STEPS] += 1
     acc[L.A_HEAT_NEXT] = t + heat_dt

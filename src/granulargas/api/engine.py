@@ -348,7 +348,7 @@ class Engine:
             spec=spec,
             sp_mom=np.zeros((s_count, L.SM_COLS)),
             pcount=np.zeros((s_count, s_count + 1), dtype=np.int64),
-            fpar=np.zeros(L.F_COLS),
+            fpar=np.zeros(L.F_COLS + s_count),
             ipar=np.zeros(L.I_COLS, dtype=np.int64),
             acc=np.zeros(L.A_COLS),
             cnt=np.zeros(L.C_COLS, dtype=np.int64),
@@ -378,6 +378,7 @@ class Engine:
         fp[L.F_MTOT] = float(n) if p.species is None else float(np.sum(masses[sp_of]))
         fp[L.F_BETA] = p.beta
         fp[L.F_WALL_BETA] = p.wall_beta
+        fp[L.F_SPECIES_R : L.F_SPECIES_R + s_count] = radii
         fp[L.F_SAMPLE_DT] = np.inf
         ip[L.I_GEOM] = L.GEOM_PERIODIC if p.geometry == "periodic" else L.GEOM_CIRCLE
         ip[L.I_M] = m
@@ -404,7 +405,6 @@ class Engine:
             engine.heap,
             engine.hkey,
             engine.slot,
-            engine.spec,
             engine.fpar,
             engine.ipar,
             engine.acc,
