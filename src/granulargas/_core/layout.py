@@ -57,6 +57,9 @@ F_DELTA = 24  # restitution 'viscoelastic': delta of eps(delta g_n^(1/5)); 0 off
 # restitution='viscoelastic', fpar[F_COLS:] holds the eps table of _core.restitution
 # (TABLE_LEN floats); otherwise fpar has exactly F_COLS entries.
 F_COLS = 48
+#: fpar has F_COLS + S entries: F_SPECIES_R + s holds the radius of species s (mixtures), so
+#: that the predictions need no species table of their own
+F_SPECIES_R = F_COLS
 
 # ipar: integer parameters
 I_GEOM = 0  # 0 periodic, 1 circle
