@@ -41,7 +41,7 @@ def restitution(i, j, t, gn, tlast, fpar, cnt):
     when the approach is slower than ``F_THRESHOLD`` (``restitution="threshold"``; 0 with
     ``"constant"``, which no approaching pair, ``gn < 0``, is below), or, with
     ``restitution="viscoelastic"`` (``F_DELTA > 0``), eps(delta |g_n|^(1/5)) from the table
-    at ``fpar[F_COLS:]`` (:mod:`granulargas._core.restitution`).
+    at ``fpar[fpar[F_VTAB]:]`` (:mod:`granulargas._core.restitution`).
     """
     tc = fpar[L.F_TC]
     if tc > 0.0 and (t - tlast[i] < tc or t - tlast[j] < tc):
@@ -53,7 +53,7 @@ def restitution(i, j, t, gn, tlast, fpar, cnt):
     if delta > 0.0:
         # a receding pair (gn >= 0, round-off at grazing contact) is not changed by the caller
         x = delta * max(-gn, 0.0) ** 0.2
-        return R.eps_table(x, fpar, L.F_COLS, R.XMAX, R.K, R.D)
+        return R.eps_table(x, fpar, int(fpar[L.F_VTAB]), R.XMAX, R.K, R.D)
     return fpar[L.F_ETA]
 
 

@@ -53,9 +53,10 @@ F_BETA = 18  # tangential restitution of pair collisions (rough disks; -1 smooth
 F_WALL_BETA = 19  # tangential restitution at the circle's wall (-1 smooth)
 # restitution / mean-field (H2): 24-27
 F_DELTA = 24  # restitution 'viscoelastic': delta of eps(delta g_n^(1/5)); 0 off
+F_VTAB = 25  # restitution 'viscoelastic': index in fpar where the eps table starts
 # Every helper's slot range is covered (box, H3: 28-45) so that merges do not collide. With
-# restitution='viscoelastic', fpar[F_COLS:] holds the eps table of _core.restitution
-# (TABLE_LEN floats); otherwise fpar has exactly F_COLS entries.
+# restitution='viscoelastic', fpar[fpar[F_VTAB]:] holds the eps table of _core.restitution
+# (TABLE_LEN floats), appended after every other entry of fpar (species radii included).
 F_COLS = 48
 #: fpar has F_COLS + S entries: F_SPECIES_R + s holds the radius of species s (mixtures), so
 #: that the predictions need no species table of their own

@@ -383,6 +383,8 @@ class Engine:
             # delta = 0 is elastic: eta (at its default 1) then applies, the table is not read
             fp[L.F_ETA] = 1.0
             fp[L.F_DELTA] = p.delta
+            # the table goes after everything else fpar holds (the species radii)
+            fp[L.F_VTAB] = fp.shape[0]
             fp = arrays["fpar"] = np.concatenate([fp, viscoelastic_table()])
         fp[L.F_RING_IN2] = p.ring[0] ** 2
         fp[L.F_RING_OUT2] = p.ring[1] ** 2
