@@ -248,3 +248,30 @@ def test_a_sweep_grid_over_species_and_beta():
         ((40,), -1.0),
         ((40,), 0.5),
     ]
+
+
+@pytest.mark.parametrize("species", [None, BINARY])
+def test_half_shell_prediction_after_a_heating_step_equals_full_prediction(species):
+    """predict_all_before (each pair once, horizon-limited) against predict for every disk."""
+    from granulargas._core.events import predict, predict_all_before
+
+    p = SimulationParams(n=200, phi=0.3, species=species)
+    e = Engine.create(p, np.random.default_rng(8))
+    e.run_until(collision_target=2000)
+    e.pf[:, L.PF_X : L.PF_Y + 1] = e.positions()
+    e.pf[:, L.PF_TLOC] = e.time
+    # the cell lists still hold: positions_at wraps exactly as the crossings do, and every
+    # disk stays in its cell
+    horizon = e.time + 0.3
+    half, full = e.pf.copy(), e.pf.copy()
+    pi_half, pi_full = e.pi.copy(), e.pi.copy()
+    predict_all_before(horizon, half, pi_half, e.head, e.ev_t.copy(), e.fpar, e.ipar)
+    for i in range(p.n):
+        predict(i, full, pi_full, e.head, e.ev_t.copy(), e.fpar, e.ipar)
+    due = full[:, L.PF_CAND_T] < horizon
+    assert due.sum() > 20  # many contacts inside the horizon are compared
+    # the half shell tests each pair from one side: r_i - r_k instead of r_k - r_i, which
+    # changes the last bit of some contact times
+    np.testing.assert_allclose(half[due, L.PF_CAND_T], full[due, L.PF_CAND_T], rtol=1e-13)
+    np.testing.assert_array_equal(pi_half[due, L.PI_CAND_P], pi_full[due, L.PI_CAND_P])
+    assert np.all(half[~due, L.PF_CAND_T] >= horizon)

@@ -90,14 +90,6 @@ def scan_cell_mix(i, c, shx, shy, t, xi, yi, vxi, vyi, ri, pf, pi, head, fpar, b
 
 
 @nb.njit(cache=True, inline="always")
-def disk_radius(i, pi, fpar, ipar):
-    """Radius of disk i: from the species radii in a mixture, else the one radius."""
-    if ipar[L.I_MIXTURE] == 1:
-        return fpar[L.F_SPECIES_R + pi[i, L.PI_SPECIES]]
-    return fpar[L.F_RADIUS]
-
-
-@nb.njit(cache=True, inline="always")
 def _store_candidate(i, best_t, best_p, pf, pi):
     pf[i, L.PF_CAND_T] = best_t
     pi[i, L.PI_CAND_P] = best_p
@@ -417,7 +409,7 @@ def _all_before(horizon, pf, pi, head, ev_t, fpar, ipar, mix):
             pf[i, L.PF_Y],
             pf[i, L.PF_VX],
             pf[i, L.PF_VY],
-            disk_radius(i, pi, fpar, ipar),
+            fpar[L.F_SPECIES_R + pi[i, L.PI_SPECIES]] if mix else r,
             fpar,
             ipar,
         )
