@@ -129,7 +129,25 @@ def velocities_at(pf, t, fpar, out):
 
 @nb.njit(cache=True, inline="always")
 def interaction_event(
-    i, t, pf, tlast, pi, head, ev_t, heap, hkey, slot, trace, fpar, ipar, acc, cnt, collision_target
+    i,
+    t,
+    pf,
+    tlast,
+    pi,
+    omega,
+    spec,
+    pcount,
+    head,
+    ev_t,
+    heap,
+    hkey,
+    slot,
+    trace,
+    fpar,
+    ipar,
+    acc,
+    cnt,
+    collision_target,
 ):
     """Disk i's pair candidate is due at t: collide, or repredict i if the partner moved on."""
     j = pi[i, L.PI_CAND_P]
@@ -140,7 +158,7 @@ def interaction_event(
         heap_update(heap, hkey, slot, ev_t, i)
         return L.S_NONE
     advance(j, t, pf)
-    pair_collide(i, j, t, pf, tlast, fpar, ipar, acc, cnt)
+    pair_collide(i, j, t, pf, tlast, pi, omega, spec, pcount, fpar, ipar, acc, cnt)
     pi[i, L.PI_COUNT] += 1
     pi[j, L.PI_COUNT] += 1
     cnt[L.C_COLLISIONS] += 1
@@ -156,10 +174,29 @@ def interaction_event(
 
 
 @nb.njit(cache=True, inline="always")
-def local_event(i, t, pf, pi, head, ev_t, heap, hkey, slot, trace, fpar, ipar, acc, cnt, rng):
+def local_event(
+    i,
+    t,
+    pf,
+    pi,
+    omega,
+    spec,
+    pcount,
+    head,
+    ev_t,
+    heap,
+    hkey,
+    slot,
+    trace,
+    fpar,
+    ipar,
+    acc,
+    cnt,
+    rng,
+):
     """Disk i hits the wall at t."""
     advance(i, t, pf)
-    wall_hit(i, t, pf, pi, fpar, ipar, acc, cnt, rng)
+    wall_hit(i, t, pf, pi, omega, spec, pcount, fpar, ipar, acc, cnt, rng)
     predict(i, pf, pi, head, ev_t, fpar, ipar)
     heap_update(heap, hkey, slot, ev_t, i)
     if ipar[L.I_TRACE] == 1 and trace_full(trace, cnt, t, L.KIND_WALL, i, -1):
@@ -195,6 +232,10 @@ def system_event(
     hist,
     moments,
     prof,
+    omega,
+    spec,
+    sp_mom,
+    pcount,
     fpar,
     ipar,
     acc,
@@ -204,10 +245,28 @@ def system_event(
     """The earlier of the heating step (at t_heat) and the sampling instant (at t_samp), at t;
     sampling first when both fall together."""
     if t_samp <= t_heat:
-        sampling_instant(t, pf, kick_buf, hist, moments, prof, fpar, ipar, acc, cnt)
+        sampling_instant(
+            t, pf, pi, omega, spec, sp_mom, kick_buf, hist, moments, prof, fpar, ipar, acc, cnt
+        )
     else:
         heating_step(
-            t, pf, pi, head, ev_t, heap, hkey, slot, perm, kick_buf, fpar, ipar, acc, cnt, rng
+            t,
+            pf,
+            pi,
+            head,
+            ev_t,
+            heap,
+            hkey,
+            slot,
+            perm,
+            kick_buf,
+            spec,
+            pcount,
+            fpar,
+            ipar,
+            acc,
+            cnt,
+            rng,
         )
 
 
@@ -230,6 +289,10 @@ def run_events(
     moments,
     prof,
     trace,
+    omega,
+    spec,
+    sp_mom,
+    pcount,
     fpar,
     ipar,
     acc,
@@ -258,6 +321,15 @@ def run_events(
         Velocity histogram and power sums, radial profile (0 rows when unused).
     trace : (K, 4) float64 ndarray
         Event trace buffer (time, kind, i, j), used when ``ipar[I_TRACE]`` is 1.
+    omega : (N,) float64 ndarray
+        Angular velocity of each disk (changed only by rough collisions).
+    spec : (S, SP_COLS) float64 ndarray
+        Species table: radius, mass, moment of inertia of each species (``PI_SPECIES``).
+    sp_mom : (S, SM_COLS) float64 ndarray
+        Per-species sums over the sampling instants (mixtures and rough disks).
+    pcount : (S, S + 1) int64 ndarray
+        Pair collisions per species pair (symmetric) and, in the last column, kicks per
+        species (mixtures only; one species leaves it alone).
     fpar, ipar, acc, cnt : ndarray
         Parameters, running sums and counters.
     rng : numpy.random.Generator
@@ -302,6 +374,10 @@ def run_events(
                 hist,
                 moments,
                 prof,
+                omega,
+                spec,
+                sp_mom,
+                pcount,
                 fpar,
                 ipar,
                 acc,
@@ -327,6 +403,9 @@ def run_events(
                 pf,
                 tlast,
                 pi,
+                omega,
+                spec,
+                pcount,
                 head,
                 ev_t,
                 heap,
@@ -341,7 +420,24 @@ def run_events(
             )
         elif t == pf[i, L.PF_WALL_T]:
             status = local_event(
-                i, t, pf, pi, head, ev_t, heap, hkey, slot, trace, fpar, ipar, acc, cnt, rng
+                i,
+                t,
+                pf,
+                pi,
+                omega,
+                spec,
+                pcount,
+                head,
+                ev_t,
+                heap,
+                hkey,
+                slot,
+                trace,
+                fpar,
+                ipar,
+                acc,
+                cnt,
+                rng,
             )
         else:
             global_event(i, t, pf, pi, head, ev_t, heap, hkey, slot, fpar, ipar, cnt)
@@ -356,7 +452,25 @@ def run_events(
 
 @nb.njit(cache=True, inline="always")
 def interaction_event_box(
-    i, t, pf, tlast, pi, head, ev_t, heap, hkey, slot, trace, fpar, ipar, acc, cnt, collision_target
+    i,
+    t,
+    pf,
+    tlast,
+    pi,
+    omega,
+    spec,
+    pcount,
+    head,
+    ev_t,
+    heap,
+    hkey,
+    slot,
+    trace,
+    fpar,
+    ipar,
+    acc,
+    cnt,
+    collision_target,
 ):
     """:func:`interaction_event` in the box (parabolic flights, the box's predictors)."""
     j = pi[i, L.PI_CAND_P]
@@ -367,7 +481,7 @@ def interaction_event_box(
         heap_update(heap, hkey, slot, ev_t, i)
         return L.S_NONE
     advance_field(j, t, pf, fpar, ipar)
-    pair_collide(i, j, t, pf, tlast, fpar, ipar, acc, cnt)
+    pair_collide(i, j, t, pf, tlast, pi, omega, spec, pcount, fpar, ipar, acc, cnt)
     pi[i, L.PI_COUNT] += 1
     pi[j, L.PI_COUNT] += 1
     cnt[L.C_COLLISIONS] += 1
@@ -422,6 +536,10 @@ def run_events_box(
     moments,
     prof,
     trace,
+    omega,
+    spec,
+    sp_mom,
+    pcount,
     fpar,
     ipar,
     acc,
@@ -431,7 +549,8 @@ def run_events_box(
     collision_target,
     event_budget,
 ):
-    """:func:`run_events` for the box (``GEOM_BOX``): the same loop with the box's handlers.
+    """:func:`run_events` for the box (``GEOM_BOX``): the same loop with the box's handlers,
+    and the same arguments.
 
     A separate compiled variant, selected once per call by the Python layer, so that the
     periodic box and the circle keep their instructions: the box's predictors (``mx x my``
@@ -466,6 +585,10 @@ def run_events_box(
                 hist,
                 moments,
                 prof,
+                omega,
+                spec,
+                sp_mom,
+                pcount,
                 fpar,
                 ipar,
                 acc,
@@ -491,6 +614,9 @@ def run_events_box(
                 pf,
                 tlast,
                 pi,
+                omega,
+                spec,
+                pcount,
                 head,
                 ev_t,
                 heap,

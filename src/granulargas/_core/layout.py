@@ -26,7 +26,8 @@ PI_PREV = 3
 PI_CAND_P = 4  # partner of the best pair candidate (-1 none)
 PI_CAND_C = 5  # partner's counter when the candidate was predicted
 PI_CROSS = 6  # crossing code: 0 = +x, 1 = -x, 2 = +y, 3 = -y, -1 none
-PI_COLS = 8  # padded: two 32-byte rows per cache line
+PI_SPECIES = 7  # species index (row of the species table ``spec``); 0 for one species
+PI_COLS = 8  # two 32-byte rows per cache line
 
 # fpar: float parameters
 F_BOX = 0  # periodic: side L; circle: container radius R
@@ -61,7 +62,20 @@ F_BAND_LO = 41  # velocity sampling band along the profile axis (box)
 F_BAND_HI = 42
 F_PROF_INVW = 43  # 1 / profile bin width along the profile axis (box)
 F_VIB_RISE = 44  # vibrating sides, triangle wave: fraction of the period spent rising
+# particles (mixtures, rough disks): slots 17-23
+F_MTOT = 17  # total mass (n for one species of unit mass): the c.o.m. frame of the energy
+F_BETA = 18  # tangential restitution of pair collisions (rough disks; -1 smooth)
+F_WALL_BETA = 19  # tangential restitution at the circle's wall (-1 smooth)
+# restitution / mean-field (H2): 24-27
+F_DELTA = 24  # restitution 'viscoelastic': delta of eps(delta g_n^(1/5)); 0 off
+F_VTAB = 25  # restitution 'viscoelastic': index in fpar where the eps table starts
+# Every helper's slot range is covered (box, H3: 28-45) so that merges do not collide. With
+# restitution='viscoelastic', fpar[fpar[F_VTAB]:] holds the eps table of _core.restitution
+# (TABLE_LEN floats), appended after every other entry of fpar (species radii included).
 F_COLS = 48
+#: fpar has F_COLS + S entries: F_SPECIES_R + s holds the radius of species s (mixtures), so
+#: that the predictions need no species table of their own
+F_SPECIES_R = F_COLS
 
 # ipar: integer parameters
 I_GEOM = 0  # 0 periodic, 1 circle
@@ -84,6 +98,11 @@ I_PROF_AXIS = 25  # box profiles along 0 = x, 1 = y
 I_BAND = 26  # 1: velocity sampling only in the band F_BAND_LO < z <= F_BAND_HI (box)
 I_VIB_WAVE = 27  # vibrating sides' waveform: 0 sine, 1 triangle (_core.vibration.WAVE_*)
 I_VIB = 28  # 1: the box has a vibrating side (its wall time is re-predicted after a crossing)
+# particles: slots 9-13
+I_MIXTURE = 9  # 1: per-disk radius and mass from the species table (more than one species)
+I_ROUGH = 10  # 1: rough pair collisions (beta > -1) change the angular velocities
+I_ROUGH_WALL = 11  # 1: rough wall (wall_beta > -1)
+I_KICK_MOMENTUM = 12  # uniform heating of a mixture: 0 equal velocity kicks, 1 equal momentum
 I_COLS = 32
 
 GEOM_PERIODIC = 0
@@ -124,6 +143,10 @@ A_GX = 20  # copies of gravity for the helpers that see only acc (integrate_ener
 A_GY = 21
 A_SIDE_INJ = 22  # 22-25: energy given by side s (negative: taken)
 A_SIDE_IMP = 26  # 26-29: |normal momentum| given by side s (its pressure)
+# particles: slots 15-19
+A_ROT = 15  # rotational kinetic energy sum I w^2 / 2, updated incrementally
+A_ROT_INT = 16  # time integral of A_ROT since A_MEAS_T0
+A_T_ROT = 17  # time up to which A_ROT_INT is integrated
 A_COLS = 40
 
 # cnt: int64 counters
@@ -149,6 +172,19 @@ S_BUDGET = 2  # event budget of this call used up
 S_TRACE_FULL = 3
 S_STALL = 4
 S_NONE = -1  # returned by an event handler to the loop: carry on
+
+# spec: the species table, one row per species
+SP_RADIUS = 0
+SP_MASS = 1
+SP_INERTIA = 2  # moment of inertia kappa m r^2
+SP_COLS = 4
+
+# sp_mom: per-species sums over the sampling instants (c.o.m.-frame velocities)
+SM_COUNT = 0  # velocities sampled
+SM_V2 = 1  # sum |v|^2
+SM_V4 = 2  # sum |v|^4
+SM_IW2 = 3  # sum I w^2
+SM_COLS = 4
 
 KIND_PAIR = 0
 KIND_WALL = 1

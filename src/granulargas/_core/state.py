@@ -54,24 +54,35 @@ def flight(x, y, vx, vy, dt, gx, gy):
 
 
 @nb.njit(cache=True, inline="always")
-def integrate_energy(acc, t, n):
+def integrate_energy(acc, t, mtot):
     """Add the c.o.m.-frame kinetic energy held since the last velocity change to its integral.
 
-    Call it just before any velocity change, with the time of the change. Under gravity
-    (``A_GX``, ``A_GY`` not both 0) the lab-frame kinetic energy and momentum change between
-    events, KE += g.P tau + n g^2 tau^2 / 2 and P += n g tau, and are brought to t here; the
-    c.o.m.-frame kinetic energy KE - P^2 / 2n does not change in a uniform field (every disk
-    gains the same g tau), so its integral is exact.
+    Call it just before any velocity change, with the time of the change; ``mtot`` is the total
+    mass (``fpar[F_MTOT]``, n for identical unit-mass disks). Under gravity (``A_GX``, ``A_GY``
+    not both 0) the lab-frame kinetic energy and momentum change between events,
+    KE += g.P tau + M g^2 tau^2 / 2 and P += M g tau, and are brought to t here; the c.o.m.-frame
+    kinetic energy KE - P^2 / 2M does not change in a uniform field (every disk gains the same
+    g tau), so its integral is exact.
     """
-    ke_com = acc[L.A_KE] - 0.5 * (acc[L.A_PX] * acc[L.A_PX] + acc[L.A_PY] * acc[L.A_PY]) / n
+    ke_com = acc[L.A_KE] - 0.5 * (acc[L.A_PX] * acc[L.A_PX] + acc[L.A_PY] * acc[L.A_PY]) / mtot
     tau = t - acc[L.A_T_KE]
     acc[L.A_KE_INT] += ke_com * tau
     gx = acc[L.A_GX]
     gy = acc[L.A_GY]
     if gx != 0.0 or gy != 0.0:
-        acc[L.A_KE] += (gx * acc[L.A_PX] + gy * acc[L.A_PY]) * tau + 0.5 * n * (
+        acc[L.A_KE] += (gx * acc[L.A_PX] + gy * acc[L.A_PY]) * tau + 0.5 * mtot * (
             gx * gx + gy * gy
         ) * tau * tau
-        acc[L.A_PX] += n * gx * tau
-        acc[L.A_PY] += n * gy * tau
+        acc[L.A_PX] += mtot * gx * tau
+        acc[L.A_PY] += mtot * gy * tau
     acc[L.A_T_KE] = t
+
+
+@nb.njit(cache=True, inline="always")
+def integrate_rotation(acc, t):
+    """Add the rotational energy held since its last change to its time integral (rough disks).
+
+    Call it just before any change of an angular velocity, with the time of the change.
+    """
+    acc[L.A_ROT_INT] += acc[L.A_ROT] * (t - acc[L.A_T_ROT])
+    acc[L.A_T_ROT] = t

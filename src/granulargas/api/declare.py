@@ -20,11 +20,11 @@ import numbers
 import operator
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 from granulargas.errors import ParameterError
 
-__all__ = ["KINDS", "Param", "declared", "markdown_table", "param", "params_of"]
+__all__ = ["KINDS", "Param", "Species", "declared", "markdown_table", "param", "params_of"]
 
 #: The kinds of value a parameter can hold.
 #:
@@ -33,8 +33,11 @@ __all__ = ["KINDS", "Param", "declared", "markdown_table", "param", "params_of"]
 #: ``"auto"`` or a float in the range), ``walls`` (a kind from ``choices`` for each side of a
 #: box: ``"x=periodic,bottom=thermal,top=elastic"`` on the command line, a table
 #: ``{x = "periodic", bottom = "thermal"}`` in TOML; held as the canonical text, see
-#: :func:`canonical_walls`).
-KINDS = ("int", "float", "choice", "pair", "auto_float", "walls")
+#: :func:`canonical_walls`) and
+#: ``species`` (a table of :class:`Species` records ``fraction, radius, mass``: written
+#: ``"F:R:M,F:R:M"`` on the command line, ``[[species]]`` tables in TOML, a list of records or
+#: dicts in Python).
+KINDS = ("int", "float", "choice", "pair", "auto_float", "walls", "species")
 
 #: The keys of a ``walls`` value: the two sides of an axis together (x: left and right,
 #: y: bottom and top) or one side.
@@ -111,6 +114,22 @@ def walls_sides(text: str) -> dict[str, str]:
         for side in WALL_KEYS.get(key, (key,)):
             out[side] = kind
     return out
+
+
+class Species(NamedTuple):
+    """One species of a mixture: number fraction, radius (relative) and mass.
+
+    In the periodic box the first species' radius is the length unit (the other radii scale
+    with it); in the circle (R = 1) all radii are scaled together to give ``phi``.
+    """
+
+    fraction: float
+    radius: float
+    mass: float
+
+
+#: Largest deviation of the sum of the species fractions from 1 that is accepted.
+FRACTION_TOL = 1e-9
 
 
 def _num(x: float | None) -> str:
@@ -194,6 +213,11 @@ class Param:
             interval = f"{'<' if self.hi_open else '<='} {_num(hi)}"
         else:
             interval = f"in {left}{_num(lo)}, {_num(hi)}{right}"
+        if self.kind == "species":
+            return (
+                "a table of species (fraction in (0, 1], radius > 0, mass > 0), "
+                "fractions summing to 1"
+            )
         if self.kind == "int":
             text = f"an integer {interval}"
         elif self.kind == "pair":
@@ -210,6 +234,8 @@ class Param:
             return self.none_means or "none"
         if self.kind == "pair":
             return ",".join(f"{x:g}" for x in self.default)
+        if self.kind == "species":
+            return ",".join(":".join(f"{x:g}" for x in sp) for sp in self.default)
         if isinstance(self.default, float):
             return _num(self.default)
         return str(self.default)
@@ -244,6 +270,38 @@ class Param:
             raise self._fail(value)
         return value
 
+    def _species(self, value) -> tuple:
+        if isinstance(value, (str, Mapping)) or not hasattr(value, "__len__") or not value:
+            raise self._fail(value)
+        out = []
+        for rec in value:
+            if isinstance(rec, Mapping):
+                if set(rec) != {"fraction", "radius", "mass"}:
+                    raise ParameterError(
+                        f"{self.name}: each species needs exactly the keys fraction, radius, "
+                        f"mass; got {sorted(rec)}"
+                    )
+                fields = (rec["fraction"], rec["radius"], rec["mass"])
+            elif isinstance(rec, str) or not hasattr(rec, "__len__") or len(rec) != 3:
+                raise self._fail(value)
+            else:
+                fields = tuple(rec)
+            nums = []
+            for x in fields:
+                if isinstance(x, bool) or not isinstance(x, numbers.Real) or not math.isfinite(x):
+                    raise self._fail(value)
+                nums.append(float(x))
+            f, r, m = nums
+            if not (0.0 < f <= 1.0 and r > 0.0 and m > 0.0):
+                raise self._fail(value)
+            out.append(Species(f, r, m))
+        total = math.fsum(sp.fraction for sp in out)
+        if abs(total - 1.0) > FRACTION_TOL:
+            raise ParameterError(
+                f"{self.name}: the fractions must sum to 1, got {total:.12g} ({value!r})"
+            )
+        return tuple(out)
+
     def check(self, value):
         """The validated value (ints as int, floats as float, pairs as tuples).
 
@@ -268,6 +326,8 @@ class Param:
             return "auto" if value == "auto" else self._number(value, False)
         if self.kind == "walls":
             return canonical_walls(self.name, value, self.choices)
+        if self.kind == "species":
+            return self._species(value)
         # pair
         if isinstance(value, str) or not hasattr(value, "__len__") or len(value) != 2:
             raise self._fail(value)
@@ -280,6 +340,8 @@ class Param:
         other values pass through to :meth:`check`, which the parameter class calls.
         """
         if not isinstance(value, str):
+            if self.kind == "species" and isinstance(value, list):
+                return tuple(dict(v) if isinstance(v, Mapping) else tuple(v) for v in value)
             return tuple(value) if self.kind == "pair" and isinstance(value, list) else value
         text = value.strip()
         if self.kind in ("choice", "walls"):
@@ -287,6 +349,11 @@ class Param:
         if self.kind == "auto_float" and text == "auto":
             return "auto"
         try:
+            if self.kind == "species":
+                recs = [r.split(":") for r in text.split(",")]
+                if any(len(r) != 3 for r in recs):
+                    raise ValueError
+                return tuple(tuple(float(x) for x in r) for r in recs)
             if self.kind == "pair":
                 parts = text.replace(":", ",").split(",")
                 if len(parts) != 2:
@@ -328,6 +395,7 @@ _DOC_TYPES = {
     "pair": "tuple of float",
     "auto_float": "'auto' or float",
     "walls": "str or dict",
+    "species": "tuple of Species (or dicts)",
 }
 
 

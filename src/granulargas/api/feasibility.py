@@ -25,8 +25,9 @@ from granulargas.errors import InfeasibleRunError
 #: Most heating steps, pair collisions or mean-field events a run may need.
 MAX_STEPS = 1e12
 #: Bytes per disk of the engine's tables: ``pf`` and ``pi`` rows, ``tlast``, the event times,
-#: the heap's keys and slots, the heating permutation and the kick buffer (api/engine.py).
-ENGINE_BYTES_PER_DISK = 8 * L.PF_COLS + 4 * L.PI_COLS + 8 * 6 + 16
+#: the heap's keys and slots, the heating permutation, the kick buffer and the angular
+#: velocities (api/engine.py).
+ENGINE_BYTES_PER_DISK = 8 * L.PF_COLS + 4 * L.PI_COLS + 8 * 7 + 16
 #: Bytes per disk held besides the tables: positions and velocities at placement and in the
 #: result's final state.
 STATE_BYTES_PER_DISK = 4 * 16
@@ -59,7 +60,7 @@ def simulation_memory(params) -> int:
     """
     n, r = params.n, params.radius
     side = params.length if params.geometry == "periodic" else 2.0 * params.length
-    cells = min(int(side / (2.0 * r)), int(math.sqrt(2.0 * n)) + 1) ** 2
+    cells = min(int(side / (2.0 * params.radius_max)), int(math.sqrt(2.0 * n)) + 1) ** 2
     running = (
         n * (ENGINE_BYTES_PER_DISK + STATE_BYTES_PER_DISK)
         + 8 * cells
@@ -98,7 +99,16 @@ def uniform_heating_steps(params) -> float:
         return 0.0
     log_dt = math.log(params.dt)
     f = params.heated_per_step / params.n
-    loss = 1.0 - params.eta**2  # > 0: heating with eta = 1 is refused by the parameters
+    if params.restitution == "viscoelastic":
+        # eps at the typical normal speed of the initial temperature (delta = 0, elastic, is
+        # refused with heating by the parameters)
+        from granulargas.api.restitution import viscoelastic_restitution
+
+        g = math.sqrt(2.0 * params.temperature)
+        loss = 1.0 - float(viscoelastic_restitution(g, params.delta)[0]) ** 2
+        loss = max(loss, 1e-300)
+    else:
+        loss = 1.0 - params.eta**2  # > 0: heating with eta = 1 is refused by the parameters
     log_rate_1 = _log_collision_rate(params, 0.0)
     log_t_steady = (2.0 / 3.0) * (
         math.log(2.0 * f) + 2.0 * math.log(params.kick) - log_dt - math.log(loss) - log_rate_1
