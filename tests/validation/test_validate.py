@@ -7,7 +7,7 @@ import pytest
 from click.testing import CliRunner
 
 from granulargas.cli.main import cli
-from granulargas.validation import checks
+from granulargas.validation import checks, registry
 from granulargas.validation.checks import CHECKS, Outcome, Row, Settings
 from granulargas.validation.report import run_validation, write_report
 
@@ -52,7 +52,7 @@ def test_a_failing_check_is_reported_and_exits_1(tmp_path, monkeypatch):
     def bad(settings):
         return Outcome([Row("made_up", "a number", 1.0, "nobody", 2.0, 0.1, 0.3, "fails")])
 
-    monkeypatch.setitem(checks.CHECKS, "made_up", bad)
+    monkeypatch.setitem(registry.CHECKS, "made_up", bad)
     res = CliRunner().invoke(cli, ["validate", "-o", str(tmp_path), "--only", "made_up"])
     assert res.exit_code == 1, res.output
     assert "0 of 1 checks pass" in res.output
@@ -67,3 +67,16 @@ def test_bad_arguments_are_one_line_errors(tmp_path):
     res = CliRunner().invoke(cli, ["validate", "-o", str(tmp_path), "--only", "nonsense"])
     assert res.exit_code == 2 and "unknown check" in res.output
     assert "Traceback" not in res.output
+
+
+def test_the_report_runs_every_topic_s_checks():
+    from granulargas.validation import (
+        checks_containers,
+        checks_models,
+        checks_particles,
+        checks_vibration,
+    )
+
+    modules = (checks, checks_particles, checks_models, checks_containers, checks_vibration)
+    names = [name for m in modules for name in m.CHECKS]
+    assert list(registry.CHECKS) == names

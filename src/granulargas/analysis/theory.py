@@ -156,6 +156,8 @@ def barometric_profile(z, n_per_length: float, g: float, temperature: float, rad
         else:
             hi = mid
     return profile(math.sqrt(lo * hi))
+
+
 # -- rough disks: homogeneous cooling (Huthmann & Zippelius 1997; Luding et al. 1998) ------------
 
 

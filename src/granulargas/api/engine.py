@@ -176,6 +176,8 @@ def _place_beside_plates(params: SimulationParams, rng: np.random.Generator) -> 
     pos[:, 0] += lo[0]
     pos[:, 1] += lo[1]
     return pos
+
+
 def species_of_disks(params: SimulationParams) -> np.ndarray:
     """Species index of each disk before any reordering: the first n_0 disks species 0, ..."""
     return np.repeat(np.arange(len(params.species_counts)), params.species_counts)

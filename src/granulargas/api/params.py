@@ -576,11 +576,7 @@ class SimulationParams:
                         f"{plates} vibrating side(s) sweep {2 * plates * self.amplitude:.4g} of "
                         f"{extent:.4g}; need amplitude < {most:.4g}"
                     )
-        if (
-            self.elastic
-            and kinds & {"kick", "vibrating"}
-            and not kinds & {"inelastic", "thermal"}
-        ):
+        if self.elastic and kinds & {"kick", "vibrating"} and not kinds & {"inelastic", "thermal"}:
             raise ParameterError(
                 "kick sides with eta = 1 and no inelastic or thermal side have no steady state "
                 "(the energy grows without bound): give eta in [0, 1), an inelastic or a "

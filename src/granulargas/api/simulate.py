@@ -613,6 +613,8 @@ def _box_profiles(p: SimulationParams, prof: np.ndarray, frames: int) -> dict:
             "sum_vx": prof[:, 3].copy(),
             "sum_vy": prof[:, 4].copy(),
         }
+
+
 def _species_scalars(p: SimulationParams, e: Engine) -> dict[str, Any]:
     """The per-species observables of a mixture (JSON summary key ``species`` and friends).
 

@@ -18,7 +18,8 @@ from pathlib import Path
 import numpy as np
 
 from granulargas.io.atomic import atomic_write_text
-from granulargas.validation.checks import CHECKS, Outcome, Row, Settings
+from granulargas.validation.checks import Outcome, Row, Settings
+from granulargas.validation.registry import CHECKS
 
 __all__ = ["run_validation", "write_report"]
 
@@ -218,6 +219,23 @@ def _figures(outcomes: dict[str, Outcome], out_dir: Path) -> dict[str, str]:
                     label=r"ideal gas $e^{-mgz/T_w}$" if k == 0 else None,
                 )
             ax.set(xlabel="height z (disk radii)", ylabel="number density n(z)")
+        elif kind == "mixture_eos":
+            ax.plot(fig_data["phi"], fig_data["z_ref"], "k-", lw=1, label="SYL (1999)")
+            ax.errorbar(
+                fig_data["phi"],
+                fig_data["z"],
+                yerr=fig_data["z_err"],
+                fmt="o",
+                mfc="none",
+                label="granulargas, 1:2 binary mixture",
+            )
+            ax.set(xlabel=r"area fraction $\phi$", ylabel=r"$Z = PA/NT$")
+        elif kind == "xy":
+            from granulargas.validation.checks_models import draw_xy
+
+            draw_xy(fig_data, ax)
+        else:
+            raise ValueError(f"check {name!r}: no drawing for figure kind {kind!r}")
         ax.legend(frameon=False, fontsize=7)
         save_figure(fig, out_dir, f"validation_{name}", dpi=120)
         made[name] = f"validation_{name}.png"
