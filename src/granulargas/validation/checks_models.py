@@ -166,7 +166,7 @@ def check_viscoelastic_bookkeeping(settings: Settings) -> Outcome:
     e = Engine.create(p, np.random.default_rng(settings.seed))
     e.fpar[L.F_TC] = 0.0
     ke0 = e.kinetic_energy(com_frame=False)
-    g, after, lost = [], [], []
+    g, after, lost, sums = [], [], [], []
     for _ in range(max(50, round(200 * settings.scale))):
         v0 = e.vel.copy()
         d0 = e.acc[L.A_DISSIPATED]
@@ -180,10 +180,15 @@ def check_viscoelastic_bookkeeping(settings: Settings) -> Outcome:
         g.append(-float(np.dot(v0[i] - v0[j], nrm)))
         after.append(float(np.dot(e.vel[i] - e.vel[j], nrm)))
         lost.append(e.acc[L.A_DISSIPATED] - d0)
+        sums.append(e.acc[L.A_DISSIPATED])
     g_a = np.array(g)
     eps = R.contact_eps(delta * g_a**0.2)
     dev_e = float(np.max(np.abs(np.array(after) - eps * g_a) / g_a))
-    dev_l = float(np.max(np.abs(np.array(lost) / (0.25 * (1 - eps**2) * g_a**2) - 1.0)))
+    # each loss is read as the change of the dissipation sum D, known only to the spacing of
+    # the floats near D (subtracted), and the engine's eps comes from the table, within its
+    # tested bound 1e-12 of the ODE's: the loss may differ by 2 eps 1e-12 g_n^2 / 4
+    slack = np.abs(np.array(lost) - 0.25 * (1 - eps**2) * g_a**2) - np.spacing(np.array(sums))
+    dev_l = float(np.max(np.maximum(slack, 0.0) / (0.25 * g_a**2)))
     balance = abs(ke0 - e.kinetic_energy(com_frame=False) - e.acc[L.A_DISSIPATED]) / ke0
     rows = [
         Row(
@@ -198,13 +203,13 @@ def check_viscoelastic_bookkeeping(settings: Settings) -> Outcome:
         ),
         Row(
             "viscoelastic_loss",
-            "max relative deviation of each loss from (1 - eps^2) g_n^2 / 4",
+            "max (|loss - (1 - eps^2) g_n^2 / 4| - ulp(D)) / (g_n^2 / 4) per collision",
             0.0,
             "energy of eq. (1)",
             dev_l,
             0.0,
-            1e-9,
-            "round-off",
+            2e-12 + 1e-15,
+            "D: the dissipation sum the loss is read from; 2e-12: the table's bound on eps",
         ),
         Row(
             "viscoelastic_energy_balance",
