@@ -2,6 +2,7 @@
 an interrupted run resumes, and a failing check is reported and sets the exit status."""
 
 import json
+import math
 
 import pytest
 from click.testing import CliRunner
@@ -80,3 +81,14 @@ def test_the_report_runs_every_topic_s_checks():
     modules = (checks, checks_particles, checks_models, checks_containers, checks_vibration)
     names = [name for m in modules for name in m.CHECKS]
     assert list(registry.CHECKS) == names
+
+
+def test_student_t_factor_has_three_sigma_coverage():
+    from granulargas.validation.checks import TAIL, student_t_factor
+
+    # nu = 1 (Cauchy) and nu = 2 have closed-form tails; many replicas give the normal's 3
+    assert student_t_factor(2) == pytest.approx(math.tan(math.pi * (0.5 - TAIL)), rel=1e-9)
+    p = 1.0 - 2.0 * TAIL  # nu = 2: P(T > k) = (1 - k / sqrt(k^2 + 2)) / 2
+    assert student_t_factor(3) == pytest.approx(math.sqrt(2.0 * p * p / (1.0 - p * p)), rel=1e-9)
+    assert student_t_factor(10_000) == pytest.approx(3.0, abs=2e-3)
+    assert student_t_factor(4) > student_t_factor(8) > student_t_factor(12) > 3.0

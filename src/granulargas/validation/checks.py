@@ -5,8 +5,9 @@ model at the statistics of ``settings``, and returns rows (one comparison each: 
 value with its citation, our value with its one-sigma error, the tolerance and the verdict) and,
 where a curve says more than a number, the data of a figure. Errors come from independent
 replicas (different seeds) unless a row says otherwise; a tolerance is ``k`` standard errors
-plus the stated accuracy of the reference, so a pass means agreement within the statistics
-and the reference's own precision. Rows are never dropped: a check that fails says so.
+plus the stated accuracy of the reference, ``k`` the Student-t quantile of the replicas with
+the coverage of three sigma (:func:`student_t_factor`), so a pass means agreement within the
+statistics and the reference's own precision. Rows are never dropped: a check that fails says so.
 """
 
 from __future__ import annotations
@@ -20,10 +21,48 @@ import numpy as np
 
 from granulargas.analysis import theory
 
-__all__ = ["CHECKS", "Outcome", "Row", "Settings"]
+__all__ = ["CHECKS", "Outcome", "Row", "Settings", "student_t_factor"]
 
-#: Standard errors allowed in a comparison with a statistical error.
+#: Standard errors allowed in a comparison whose error is known exactly (a fit's error from
+#: the Poisson counts, say): three sigma, two-sided coverage 99.73 %.
 K_SIGMA = 3.0
+#: One-sided tail probability of three sigma, 0.00135: the level of every comparison.
+TAIL = 0.5 * math.erfc(K_SIGMA / math.sqrt(2.0))
+
+
+def student_t_factor(replicas: int, tail: float = TAIL) -> float:
+    """Standard errors allowed when the error itself is estimated from ``replicas`` values.
+
+    The mean of n replicas, less the truth, over their standard error follows Student's t with
+    n - 1 degrees of freedom, whose tails are far heavier than the normal's for a few replicas;
+    using 3 standard errors there would flag a true agreement far more often than 0.27 % of the
+    time (2 % for n = 8, 6 % for n = 4). This returns the t quantile k with P(T > k) = ``tail``
+    (3 standard errors' coverage at any n). The tail is the integral of the t density written
+    in x = sqrt(nu) tan(theta), C cos(theta)^(nu - 1), by Simpson's rule, and k is found by
+    bisection.
+    """
+    nu = replicas - 1
+    if nu < 1:
+        raise ValueError(f"a standard error needs at least 2 replicas, got {replicas}")
+    c = math.exp(math.lgamma((nu + 1) / 2) - math.lgamma(nu / 2)) / math.sqrt(math.pi)
+
+    def upper_tail(k: float) -> float:
+        a, b = math.atan(k / math.sqrt(nu)), 0.5 * math.pi
+        m = 2000  # even; the integrand is smooth on [a, pi/2]: Simpson's error ~1e-13
+        h = (b - a) / m
+        total = math.cos(a) ** (nu - 1) + math.cos(b) ** (nu - 1)
+        for i in range(1, m):
+            total += (4 if i % 2 else 2) * math.cos(a + i * h) ** (nu - 1)
+        return c * total * h / 3.0
+
+    lo, hi = 0.0, 1e4
+    for _ in range(100):
+        mid = 0.5 * (lo + hi)
+        if upper_tail(mid) > tail:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
 
 
 @dataclass(frozen=True)
@@ -52,8 +91,8 @@ class Settings:
         """The preset ``"quick"`` (minutes on 2 cores), ``"full"`` or ``"tiny"`` (tests)."""
         presets = {
             "tiny": cls("tiny", replicas=3, scale=0.25),
-            "quick": cls("quick", replicas=4, scale=1.0),
-            "full": cls("full", replicas=8, scale=4.0),
+            "quick": cls("quick", replicas=6, scale=1.0),
+            "full": cls("full", replicas=12, scale=4.0),
         }
         return presets[name]
 
@@ -102,7 +141,8 @@ def _mean_err(values) -> tuple[float, float]:
 
 def _compare(check, quantity, reference, citation, values, systematic, note=""):
     mean, err = _mean_err(values)
-    return Row(check, quantity, reference, citation, mean, err, K_SIGMA * err + systematic, note)
+    k = student_t_factor(len(values)) if len(values) > 1 else K_SIGMA
+    return Row(check, quantity, reference, citation, mean, err, k * err + systematic, note)
 
 
 def _sonine_a2(velocities) -> float:

@@ -9,8 +9,9 @@
   dissipated plus the change of kinetic and potential energy, to round-off, with thermal and
   kick floors, inelastic walls and gravity.
 
-Errors are standard errors over replicas (independent seeds); tolerances are
-``K_SIGMA`` standard errors plus the stated systematic of the reference (see each row).
+Errors are standard errors over replicas (independent seeds); tolerances are the Student-t
+factor of the replicas (:func:`~granulargas.validation.checks.student_t_factor`) times the
+error plus the stated systematic of the reference (see each row).
 """
 
 from __future__ import annotations

@@ -3,8 +3,9 @@
 Same conventions as :mod:`granulargas.validation.checks`: each check runs the code at the
 statistics of a :class:`~granulargas.validation.checks.Settings` and returns rows comparing with
 an exact result or an established theory; errors come from independent replicas (seeds
-``settings.seeds()``), the tolerance is ``K_SIGMA`` standard errors plus the stated accuracy of
-the reference. Figures use the generic ``{"kind": "xy", ...}`` format drawn by :func:`draw_xy`.
+``settings.seeds()``), the tolerance is the stated accuracy of the reference plus the
+Student-t factor of the replicas (:func:`~granulargas.validation.checks.student_t_factor`)
+times the error. Figures use the generic ``{"kind": "xy", ...}`` format drawn by :func:`draw_xy`.
 
 - ``viscoelastic_table``: the contact ODE's expansion against Schwager & Pöschel's C1, C2, and
   the kernels' table against the ODE;

@@ -3,7 +3,8 @@
 Same conventions as :mod:`granulargas.validation.checks`: each check runs the engine at the
 statistics of a :class:`~granulargas.validation.checks.Settings` and returns rows comparing
 with an exact result or an established theory; errors come from independent replicas, the
-tolerance is ``K_SIGMA`` standard errors plus the stated accuracy of the reference.
+tolerance is the reference's stated accuracy plus the Student-t factor of the replicas
+(:func:`~granulargas.validation.checks.student_t_factor`, three sigma's coverage) times the error.
 """
 
 from __future__ import annotations

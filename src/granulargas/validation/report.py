@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from granulargas.io.atomic import atomic_write_text
-from granulargas.validation.checks import Outcome, Row, Settings
+from granulargas.validation.checks import Outcome, Row, Settings, student_t_factor
 from granulargas.validation.registry import CHECKS
 
 __all__ = ["run_validation", "write_report"]
@@ -275,8 +275,11 @@ def write_report(
         "",
         f"Each comparison: our value with its one-sigma error ({settings.replicas} independent "
         "replicas unless the note says otherwise), the reference with its citation, and the "
-        f"tolerance, {_fmt(3.0)} standard errors plus the reference's own accuracy. Exact "
-        "laws (conservation) have no statistical error and a round-off tolerance.",
+        "tolerance: the reference's own accuracy plus k standard errors, k the Student-t "
+        f"quantile of {settings.replicas - 1} degrees of freedom with the coverage of three "
+        f"sigma (k = {student_t_factor(settings.replicas):.2f}; the error bar is itself "
+        "estimated from the replicas). Exact laws (conservation) have no statistical error "
+        "and a round-off tolerance.",
         "",
         "| check | quantity | reference | ours | error | tolerance | passes | source | note |",
         "|---|---|---|---|---|---|---|---|---|",
