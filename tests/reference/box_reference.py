@@ -29,6 +29,14 @@ Wall rules (``v_n = v.n > 0`` before)
     w = sqrt(T_w) ``rng.standard_normal()``, v' = -u n + w t with t = (-n_y, n_x).
     ``kick``: elastic, then v' -= k n with k = s |N| (``halfnormal``, N =
     ``rng.standard_normal()``), s (``fixed``) or s E (``exponential``).
+Mixtures and rough disks (``radii``, ``masses``, ``omega``, ``inertia``, ``beta``)
+    Per-disk radius r_i: pair contact at |dr| = r_i + r_j, side gaps ``x - r_i``, ...
+    The pair impulse is found generically by
+    :func:`tests.reference.edmd_reference.collide_general` (contact velocities by numpy cross
+    products, the 2 x 2 impulse-response matrix from unit impulses, a linear solve) so that
+    the normal and tangential contact velocities become -e g_n and -beta g_t; smooth disks
+    (beta = -1) get no torque. The sides are smooth and act on velocities (a kick is a
+    velocity kick, the thermal wall draws at T_w / m_i); energies are weighted by m_i.
 Event order
     The earliest pair or wall time; all disks advanced to it; ties by the lowest key
     (i, j), a wall hit of i being (i, -1).
@@ -44,15 +52,21 @@ import math
 
 import numpy as np
 
+from tests.reference.edmd_reference import collide_general
+
 __all__ = ["SIDE_NAMES", "random_box_state", "run_box_reference"]
 
 SIDE_NAMES = ("left", "right", "bottom", "top")
 _NORMALS = {"left": (-1.0, 0.0), "right": (1.0, 0.0), "bottom": (0.0, -1.0), "top": (0.0, 1.0)}
 
 
-def random_box_state(n, radius, w, h, periodic_x, periodic_y, temperature=1.0, seed=0):
-    """Non-overlapping random positions (gap > 1e-9) in the box and Gaussian velocities."""
+def random_box_state(
+    n, radius, w, h, periodic_x, periodic_y, temperature=1.0, seed=0, radii=None, masses=None
+):
+    """Non-overlapping random positions (gap > 1e-9) in the box and Gaussian velocities
+    (per-disk ``radii`` and ``masses`` optional: velocities then at T / m_i)."""
     rng = np.random.default_rng(seed)
+    rad = np.full(n, float(radius)) if radii is None else np.asarray(radii, dtype=float)
     pos = np.zeros((n, 2))
     k = 0
     tries = 0
@@ -60,17 +74,20 @@ def random_box_state(n, radius, w, h, periodic_x, periodic_y, temperature=1.0, s
         tries += 1
         if tries > 1_000_000:
             raise RuntimeError("could not place the disks")
-        x = rng.random() * w if periodic_x else radius + rng.random() * (w - 2 * radius)
-        y = rng.random() * h if periodic_y else radius + rng.random() * (h - 2 * radius)
+        r = rad[k]
+        x = rng.random() * w if periodic_x else r + rng.random() * (w - 2 * r)
+        y = rng.random() * h if periodic_y else r + rng.random() * (h - 2 * r)
         d = pos[:k] - (x, y)
         if periodic_x:
             d[:, 0] -= w * np.round(d[:, 0] / w)
         if periodic_y:
             d[:, 1] -= h * np.round(d[:, 1] / h)
-        if k == 0 or np.min(np.hypot(d[:, 0], d[:, 1])) > 2 * radius + 1e-9:
+        if k == 0 or np.min(np.hypot(d[:, 0], d[:, 1]) - rad[:k]) > r + 1e-9:
             pos[k] = x, y
             k += 1
     vel = rng.standard_normal((n, 2)) * math.sqrt(temperature)
+    if masses is not None:
+        vel /= np.sqrt(np.asarray(masses, dtype=float))[:, None]
     return pos, vel
 
 
@@ -109,6 +126,11 @@ def run_box_reference(
     wall_kick="halfnormal",
     rng=None,
     n_events=100,
+    radii=None,
+    masses=None,
+    omega=None,
+    inertia=None,
+    beta=-1.0,
 ):
     """Run ``n_events`` pair and wall events from (pos, vel) at t = 0.
 
@@ -124,16 +146,27 @@ def run_box_reference(
         Pair restitution and TC time; the walls' parameters.
     rng : numpy.random.Generator, optional
         Source of the random wall rules (thermal, kick).
+    radii, masses, omega, inertia : (N,) ndarray, optional
+        Per-disk radius (default ``radius``), mass (1), angular velocity (0) and moment of
+        inertia (needed with ``beta > -1``).
+    beta : float
+        Tangential restitution of the pair collisions (-1: smooth).
 
     Returns
     -------
     dict
         ``events`` (n_events, 4): time, kind (0 pair, 1 wall), i, j (-1 for a wall);
-        ``positions``, ``velocities`` at the last event; ``dissipated``, ``injected``.
+        ``positions``, ``velocities``, ``omega`` at the last event; ``dissipated``,
+        ``injected``.
     """
+    general = radii is not None or masses is not None or beta > -1.0
     x = np.array(pos, dtype=float)
     v = np.array(vel, dtype=float)
     n = len(x)
+    rad = np.full(n, float(radius)) if radii is None else np.array(radii, dtype=float)
+    mass = np.ones(n) if masses is None else np.array(masses, dtype=float)
+    w_ang = np.zeros(n) if omega is None else np.array(omega, dtype=float)
+    inert = np.full(n, math.inf) if inertia is None or beta == -1.0 else np.array(inertia)
     g = np.array(gravity, dtype=float)
     perx = sides["left"] == "periodic"
     pery = sides["bottom"] == "periodic"
@@ -146,21 +179,23 @@ def run_box_reference(
     diam2 = (2.0 * radius) ** 2
     periodic_extents = [e for e, p in ((w, perx), (h, pery)) if p]
 
-    def gap(s, xi):
+    def gap(s, xi, r):
         if s == "left":
-            return xi[0] - radius
+            return xi[0] - r
         if s == "right":
-            return w - radius - xi[0]
+            return w - r - xi[0]
         if s == "bottom":
-            return xi[1] - radius
-        return h - radius - xi[1]
+            return xi[1] - r
+        return h - r - xi[1]
 
     while len(events) < n_events:
         best = (math.inf, n, n)
         for i in range(n):
             for s in walls:
                 nx, ny = _NORMALS[s]
-                dt = _wall_time(gap(s, x[i]), v[i, 0] * nx + v[i, 1] * ny, g[0] * nx + g[1] * ny)
+                dt = _wall_time(
+                    gap(s, x[i], rad[i]), v[i, 0] * nx + v[i, 1] * ny, g[0] * nx + g[1] * ny
+                )
                 if (dt, i, -1) < best:
                     best = (dt, i, -1)
             for j in range(i + 1, n):
@@ -173,7 +208,7 @@ def run_box_reference(
                 b = float(dr @ dv)
                 if b >= 0.0:
                     continue
-                c = float(dr @ dr) - diam2
+                c = float(dr @ dr) - (diam2 if not general else (rad[i] + rad[j]) ** 2)
                 a = float(dv @ dv)
                 disc = b * b - a * c
                 if disc < 0.0:
@@ -186,7 +221,7 @@ def run_box_reference(
             vmax = 0.0
             for a_ in range(n):
                 vmax = max(vmax, float(np.max(np.hypot(*(v - v[a_]).T))))
-            horizon = 0.9 * (min(periodic_extents) / 2 - 2 * radius) / max(vmax, 1e-300)
+            horizon = 0.9 * (min(periodic_extents) / 2 - 2 * rad.max()) / max(vmax, 1e-300)
             if dt > horizon:
                 x += v * horizon + 0.5 * g * horizon**2
                 v += g * horizon
@@ -214,7 +249,17 @@ def run_box_reference(
             e = eta
             if tc > 0 and (t - tlast[i] < tc or t - tlast[j] < tc):
                 e = 1.0
-            if gn < 0:
+            if gn < 0 and general:
+                bodies = [
+                    (v[i], w_ang[i], mass[i], inert[i], -rad[i] * nrm, 1.0),
+                    (v[j], w_ang[j], mass[j], inert[j], rad[j] * nrm, -1.0),
+                ]
+                new, loss = collide_general(bodies, nrm, e, beta)
+                (v[i], wi), (v[j], wj) = new
+                if beta > -1.0:
+                    w_ang[i], w_ang[j] = wi, wj
+                dissipated += loss
+            elif gn < 0:
                 v[i] -= 0.5 * (1 + e) * gn * nrm
                 v[j] += 0.5 * (1 + e) * gn * nrm
                 dissipated += 0.25 * (1 - e * e) * gn * gn
@@ -222,17 +267,17 @@ def run_box_reference(
             events.append((t, 0, i, j))
         else:
             # the side hit: the one whose contact plane the centre is on
-            s = min(walls, key=lambda s_: abs(gap(s_, x[i])))
+            s = min(walls, key=lambda s_: abs(gap(s_, x[i], rad[i])))
             nrm = np.array(_NORMALS[s])
             vn = float(v[i] @ nrm)
-            before = 0.5 * float(v[i] @ v[i])
+            before = 0.5 * mass[i] * float(v[i] @ v[i])
             kind = sides[s]
             if kind == "elastic":
                 v[i] -= 2 * vn * nrm
             elif kind == "inelastic":
                 v[i] -= (1 + wall_eta) * vn * nrm
             elif kind == "thermal":
-                sc = math.sqrt(wall_temperature)
+                sc = math.sqrt(wall_temperature / mass[i])
                 u = sc * math.sqrt(2.0 * rng.standard_exponential())
                 wt = sc * rng.standard_normal()
                 v[i] = -u * nrm + wt * np.array((-nrm[1], nrm[0]))
@@ -244,7 +289,7 @@ def run_box_reference(
                 else:
                     k = kick * rng.standard_exponential()
                 v[i] -= (2 * vn + k) * nrm
-            de = 0.5 * float(v[i] @ v[i]) - before
+            de = 0.5 * mass[i] * float(v[i] @ v[i]) - before
             if kind == "inelastic":
                 dissipated -= de
             else:
@@ -254,6 +299,7 @@ def run_box_reference(
         "events": np.array(events, dtype=float),
         "positions": x,
         "velocities": v,
+        "omega": w_ang,
         "dissipated": dissipated,
         "injected": injected,
         "time": t,

@@ -497,10 +497,12 @@ def interaction_event_box(
 
 
 @nb.njit(cache=True, inline="always")
-def local_event_box(i, t, pf, pi, head, ev_t, heap, hkey, slot, trace, fpar, ipar, acc, cnt, rng):
+def local_event_box(
+    i, t, pf, pi, spec, pcount, head, ev_t, heap, hkey, slot, trace, fpar, ipar, acc, cnt, rng
+):
     """Disk i hits a side of the box at t."""
     advance_field(i, t, pf, fpar, ipar)
-    box_wall_hit(i, t, pf, pi, fpar, ipar, acc, cnt, rng)
+    box_wall_hit(i, t, pf, pi, spec, pcount, fpar, ipar, acc, cnt, rng)
     predict_box(i, pf, pi, head, ev_t, fpar, ipar)
     heap_update(heap, hkey, slot, ev_t, i)
     if ipar[L.I_TRACE] == 1 and trace_full(trace, cnt, t, L.KIND_WALL, i, -1):
@@ -631,7 +633,23 @@ def run_events_box(
             )
         elif t == pf[i, L.PF_WALL_T]:
             status = local_event_box(
-                i, t, pf, pi, head, ev_t, heap, hkey, slot, trace, fpar, ipar, acc, cnt, rng
+                i,
+                t,
+                pf,
+                pi,
+                spec,
+                pcount,
+                head,
+                ev_t,
+                heap,
+                hkey,
+                slot,
+                trace,
+                fpar,
+                ipar,
+                acc,
+                cnt,
+                rng,
             )
         else:
             global_event_box(i, t, pf, pi, head, ev_t, heap, hkey, slot, fpar, ipar, cnt)

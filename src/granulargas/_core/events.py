@@ -570,9 +570,13 @@ def _predict_crossing_field(i, t, cx, cy, mx, my, perx, pery, w, o, wy, oy, pf, 
 def predict_box(i, pf, pi, head, ev_t, fpar, ipar):
     """:func:`predict` in the box; under gravity :func:`predict_box_field` does it (a separate
     compiled variant, so that straight flights pay one branch per call, not one per
-    neighbour)."""
-    if ipar[L.I_GRAV] == 1:
-        predict_box_field(i, pf, pi, head, ev_t, fpar, ipar)
+    neighbour). Mixtures go to :func:`predict_box_mix` (with or without gravity), chosen in
+    the same branch, so that the one-species straight-flight box pays no more than it did."""
+    if ipar[L.I_GRAV] + ipar[L.I_MIXTURE] > 0:
+        if ipar[L.I_MIXTURE] == 1:
+            predict_box_mix(i, pf, pi, head, ev_t, fpar, ipar)
+        else:
+            predict_box_field(i, pf, pi, head, ev_t, fpar, ipar)
         return
     t = pf[i, L.PF_TLOC]
     mx = ipar[L.I_M]
@@ -616,16 +620,20 @@ def predict_box(i, pf, pi, head, ev_t, fpar, ipar):
     _store_candidate(i, best_t, best_p, pf, pi)
     predict_crossing_box(i, t, pf, pi, fpar, ipar)
     pf[i, L.PF_WALL_T] = t + box_wall_time(
-        t, xi, yi, vxi, vyi, fpar, ipar, min(pf[i, L.PF_CAND_T], pf[i, L.PF_CROSS_T])
+        t, xi, yi, vxi, vyi, r, fpar, ipar, min(pf[i, L.PF_CAND_T], pf[i, L.PF_CROSS_T])
     )
     ev_t[i] = event_time(i, pf)
 
 
 @nb.njit(cache=True)
 def rescan_after_crossing_box(i, code, pf, pi, head, ev_t, fpar, ipar):
-    """:func:`rescan_after_crossing` in the box."""
-    if ipar[L.I_GRAV] == 1:
-        rescan_after_crossing_box_field(i, code, pf, pi, head, ev_t, fpar, ipar)
+    """:func:`rescan_after_crossing` in the box (mixtures:
+    :func:`rescan_after_crossing_box_mix`)."""
+    if ipar[L.I_GRAV] + ipar[L.I_MIXTURE] > 0:
+        if ipar[L.I_MIXTURE] == 1:
+            rescan_after_crossing_box_mix(i, code, pf, pi, head, ev_t, fpar, ipar)
+        else:
+            rescan_after_crossing_box_field(i, code, pf, pi, head, ev_t, fpar, ipar)
         return
     p = pi[i, L.PI_CAND_P]
     if p >= 0 and pi[p, L.PI_COUNT] != pi[i, L.PI_CAND_C]:
@@ -682,7 +690,7 @@ def rescan_after_crossing_box(i, code, pf, pi, head, ev_t, fpar, ipar):
     if ipar[L.I_VIB] == 1:
         # a vibrating side was searched only up to the old horizon: search it again
         pf[i, L.PF_WALL_T] = t + box_wall_time(
-            t, xi, yi, vxi, vyi, fpar, ipar, min(pf[i, L.PF_CAND_T], pf[i, L.PF_CROSS_T])
+            t, xi, yi, vxi, vyi, r, fpar, ipar, min(pf[i, L.PF_CAND_T], pf[i, L.PF_CROSS_T])
         )
     ev_t[i] = event_time(i, pf)
 
@@ -736,7 +744,7 @@ def predict_box_field(i, pf, pi, head, ev_t, fpar, ipar):
     _store_candidate(i, best_t, best_p, pf, pi)
     predict_crossing_box(i, t, pf, pi, fpar, ipar)
     pf[i, L.PF_WALL_T] = t + box_wall_time(
-        t, xi, yi, vxi, vyi, fpar, ipar, min(pf[i, L.PF_CAND_T], pf[i, L.PF_CROSS_T])
+        t, xi, yi, vxi, vyi, r, fpar, ipar, min(pf[i, L.PF_CAND_T], pf[i, L.PF_CROSS_T])
     )
     ev_t[i] = event_time(i, pf)
 
@@ -803,6 +811,159 @@ def rescan_after_crossing_box_field(i, code, pf, pi, head, ev_t, fpar, ipar):
     if ipar[L.I_VIB] == 1:
         # a vibrating side was searched only up to the old horizon: search it again
         pf[i, L.PF_WALL_T] = t + box_wall_time(
-            t, xi, yi, vxi, vyi, fpar, ipar, min(pf[i, L.PF_CAND_T], pf[i, L.PF_CROSS_T])
+            t, xi, yi, vxi, vyi, r, fpar, ipar, min(pf[i, L.PF_CAND_T], pf[i, L.PF_CROSS_T])
+        )
+    ev_t[i] = event_time(i, pf)
+
+
+@nb.njit(cache=True, inline="always")
+def scan_cell_field_mix(
+    i, c, shx, shy, t, xi, yi, vxi, vyi, ri, pf, pi, head, fpar, best_t, best_p, gx, gy
+):
+    """:func:`scan_cell_field` for a mixture: contact distance r_i + r_k. With (gx, gy) = 0 the
+    partner's flight is the straight one (adding 0 changes nothing), so the box's mixtures use
+    this one scan with and without gravity."""
+    k = head[c]
+    while k >= 0:
+        if k != i:
+            dtk = t - pf[k, L.PF_TLOC]
+            vxk = pf[k, L.PF_VX]
+            vyk = pf[k, L.PF_VY]
+            dx = xi - (pf[k, L.PF_X] + (vxk + 0.5 * gx * dtk) * dtk + shx)
+            dy = yi - (pf[k, L.PF_Y] + (vyk + 0.5 * gy * dtk) * dtk + shy)
+            vxk += gx * dtk
+            vyk += gy * dtk
+            sig = ri + fpar[L.F_SPECIES_R + pi[k, L.PI_SPECIES]]
+            tc = t + pair_predict(dx, dy, vxi - vxk, vyi - vyk, sig * sig)
+            if tc < best_t:
+                best_t = tc
+                best_p = k
+        k = pi[k, L.PI_NEXT]
+    return best_t, best_p
+
+
+@nb.njit(cache=True)
+def predict_box_mix(i, pf, pi, head, ev_t, fpar, ipar):
+    """:func:`predict_box` for a mixture (straight or parabolic flights): per-pair contact
+    distances and the disk's own radius for the sides."""
+    t = pf[i, L.PF_TLOC]
+    mx = ipar[L.I_M]
+    my = ipar[L.I_MY]
+    perx = ipar[L.I_PER_X] == 1
+    pery = ipar[L.I_PER_Y] == 1
+    boxx = fpar[L.F_BOX]
+    boxy = fpar[L.F_BOX_Y]
+    gx = 0.0
+    gy = 0.0
+    if ipar[L.I_GRAV] == 1:
+        gx = fpar[L.F_GX]
+        gy = fpar[L.F_GY]
+    ri = fpar[L.F_SPECIES_R + pi[i, L.PI_SPECIES]]
+    xi = pf[i, L.PF_X]
+    yi = pf[i, L.PF_Y]
+    vxi = pf[i, L.PF_VX]
+    vyi = pf[i, L.PF_VY]
+    c = pi[i, L.PI_CELL]
+    cx = c % mx
+    cy = c // mx
+    best_t = INF
+    best_p = -1
+    for dy in range(-1, 2):
+        for dx in range(-1, 2):
+            nc, shx, shy = neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
+            if nc >= 0:
+                best_t, best_p = scan_cell_field_mix(
+                    i,
+                    nc,
+                    shx,
+                    shy,
+                    t,
+                    xi,
+                    yi,
+                    vxi,
+                    vyi,
+                    ri,
+                    pf,
+                    pi,
+                    head,
+                    fpar,
+                    best_t,
+                    best_p,
+                    gx,
+                    gy,
+                )
+    _store_candidate(i, best_t, best_p, pf, pi)
+    predict_crossing_box(i, t, pf, pi, fpar, ipar)
+    pf[i, L.PF_WALL_T] = t + box_wall_time(
+        t, xi, yi, vxi, vyi, ri, fpar, ipar, min(pf[i, L.PF_CAND_T], pf[i, L.PF_CROSS_T])
+    )
+    ev_t[i] = event_time(i, pf)
+
+
+@nb.njit(cache=True)
+def rescan_after_crossing_box_mix(i, code, pf, pi, head, ev_t, fpar, ipar):
+    """:func:`rescan_after_crossing_box` for a mixture."""
+    p = pi[i, L.PI_CAND_P]
+    if p >= 0 and pi[p, L.PI_COUNT] != pi[i, L.PI_CAND_C]:
+        predict_box_mix(i, pf, pi, head, ev_t, fpar, ipar)
+        return
+    t = pf[i, L.PF_TLOC]
+    mx = ipar[L.I_M]
+    my = ipar[L.I_MY]
+    perx = ipar[L.I_PER_X] == 1
+    pery = ipar[L.I_PER_Y] == 1
+    boxx = fpar[L.F_BOX]
+    boxy = fpar[L.F_BOX_Y]
+    gx = 0.0
+    gy = 0.0
+    if ipar[L.I_GRAV] == 1:
+        gx = fpar[L.F_GX]
+        gy = fpar[L.F_GY]
+    ri = fpar[L.F_SPECIES_R + pi[i, L.PI_SPECIES]]
+    xi = pf[i, L.PF_X]
+    yi = pf[i, L.PF_Y]
+    vxi = pf[i, L.PF_VX]
+    vyi = pf[i, L.PF_VY]
+    c = pi[i, L.PI_CELL]
+    cx = c % mx
+    cy = c // mx
+    best_t = pf[i, L.PF_CAND_T]
+    best_p = p
+    for s in range(-1, 2):
+        if code == 0:
+            dx, dy = 1, s
+        elif code == 1:
+            dx, dy = -1, s
+        elif code == 2:
+            dx, dy = s, 1
+        else:
+            dx, dy = s, -1
+        nc, shx, shy = neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
+        if nc >= 0:
+            best_t, best_p = scan_cell_field_mix(
+                i,
+                nc,
+                shx,
+                shy,
+                t,
+                xi,
+                yi,
+                vxi,
+                vyi,
+                ri,
+                pf,
+                pi,
+                head,
+                fpar,
+                best_t,
+                best_p,
+                gx,
+                gy,
+            )
+    _store_candidate(i, best_t, best_p, pf, pi)
+    predict_crossing_box(i, t, pf, pi, fpar, ipar)
+    if ipar[L.I_VIB] == 1:
+        pf[i, L.PF_WALL_T] = t + box_wall_time(
+            t, xi, yi, vxi, vyi, ri, fpar, ipar, min(pf[i, L.PF_CAND_T], pf[i, L.PF_CROSS_T])
         )
     ev_t[i] = event_time(i, pf)

@@ -123,6 +123,11 @@ def pair_collide_particle(i, j, t, pf, tlast, pi, omega, spec, pcount, fpar, ipa
         box = fpar[L.F_BOX]
         dx -= box * round(dx / box)
         dy -= box * round(dy / box)
+    elif ipar[L.I_GEOM] == L.GEOM_BOX:
+        if ipar[L.I_PER_X] == 1:
+            dx -= fpar[L.F_BOX] * round(dx / fpar[L.F_BOX])
+        if ipar[L.I_PER_Y] == 1:
+            dy -= fpar[L.F_BOX_Y] * round(dy / fpar[L.F_BOX_Y])
     vxi = pf[i, L.PF_VX]
     vyi = pf[i, L.PF_VY]
     vxj = pf[j, L.PF_VX]

@@ -349,3 +349,90 @@ def min_gap_radii(pos, radii, periodic, box):
                     break
             i = nxt[i]
     return best
+
+
+@nb.njit(cache=True)
+def random_sequential_box_radii(radii, w, h, perx, pery, max_attempts, rng, pos):
+    """:func:`random_sequential_radii` in the box [0, W] x [0, H] (disks in the given order,
+    the caller puts the largest first): on a periodic axis anywhere in [0, extent), on an axis
+    with walls within [r_i, extent - r_i]. Trials are checked against the 3 x 3 cells (at
+    least one largest diameter wide; one cell along a periodic axis too short for 3) around
+    them. Returns how many disks were placed."""
+    n = radii.shape[0]
+    rmax = 0.0
+    for i in range(n):
+        rmax = max(rmax, radii[i])
+    gxn = max(1, int(w / (2.0 * rmax * (1.0 + 1e-9))))
+    gyn = max(1, int(h / (2.0 * rmax * (1.0 + 1e-9))))
+    if gxn < 3:
+        gxn = 1
+    if gyn < 3:
+        gyn = 1
+    gwx = w / gxn
+    gwy = h / gyn
+    sx = 1 if gxn >= 3 else 0
+    sy = 1 if gyn >= 3 else 0
+    head = np.full(gxn * gyn, -1, dtype=np.int64)
+    nxt = np.full(n, -1, dtype=np.int64)
+    placed = 0
+    attempts = 0
+    while placed < n and attempts < max_attempts:
+        attempts += 1
+        r = radii[placed]
+        m = r * (1.0 + 1e-9)
+        x = rng.random() * w if perx else m + rng.random() * (w - 2.0 * m)
+        y = rng.random() * h if pery else m + rng.random() * (h - 2.0 * m)
+        gx = min(max(int(x / gwx), 0), gxn - 1)
+        gy = min(max(int(y / gwy), 0), gyn - 1)
+        ok = True
+        for dy in range(-sy, sy + 1):
+            for dx in range(-sx, sx + 1):
+                cx = gx + dx
+                cy = gy + dy
+                if perx:
+                    cx %= gxn
+                elif cx < 0 or cx >= gxn:
+                    continue
+                if pery:
+                    cy %= gyn
+                elif cy < 0 or cy >= gyn:
+                    continue
+                k = head[cx + gxn * cy]
+                while k >= 0 and ok:
+                    ddx = x - pos[k, 0]
+                    ddy = y - pos[k, 1]
+                    if perx:
+                        ddx -= w * round(ddx / w)
+                    if pery:
+                        ddy -= h * round(ddy / h)
+                    sig = (r + radii[k]) * (1.0 + 1e-9)
+                    if ddx * ddx + ddy * ddy < sig * sig:
+                        ok = False
+                    k = nxt[k]
+        if ok:
+            pos[placed, 0] = x
+            pos[placed, 1] = y
+            c = gx + gxn * gy
+            nxt[placed] = head[c]
+            head[c] = placed
+            placed += 1
+    return placed
+
+
+@nb.njit(cache=True)
+def min_gap_box_radii(pos, radii, w, h, perx, pery):
+    """:func:`min_gap_box` for disks of the given radii (all pairs: O(N^2), for checks)."""
+    n = pos.shape[0]
+    best = np.inf
+    for i in range(n):
+        for j in range(i + 1, n):
+            ddx = pos[i, 0] - pos[j, 0]
+            ddy = pos[i, 1] - pos[j, 1]
+            if perx:
+                ddx -= w * round(ddx / w)
+            if pery:
+                ddy -= h * round(ddy / h)
+            d = math.sqrt(ddx * ddx + ddy * ddy) - radii[i] - radii[j]
+            if d < best:
+                best = d
+    return best

@@ -214,23 +214,33 @@ def sample_box(t, pf, buf, hist, moments, prof, fpar, ipar):
 
 
 @nb.njit(cache=True)
-def sample_species(pf, pi, omega, spec, sp_mom, fpar, ipar):
+def sample_species(t, pf, pi, omega, spec, sp_mom, fpar, ipar):
     """Per-species sums of |v|^2, |v|^4 (c.o.m. frame: mass-weighted mean velocity removed)
-    and I w^2 over every disk, added to ``sp_mom`` (mixtures and rough disks)."""
+    and I w^2 over every disk at time t, added to ``sp_mom`` (mixtures and rough disks).
+
+    Under gravity (the box) each velocity is brought to t, v + g (t - t_loc); without it g = 0
+    and the velocities are the stored ones."""
     n = pf.shape[0]
     mix = ipar[L.I_MIXTURE] == 1
+    gx = 0.0
+    gy = 0.0
+    if ipar[L.I_GRAV] == 1:
+        gx = fpar[L.F_GX]
+        gy = fpar[L.F_GY]
     cx = 0.0
     cy = 0.0
     for i in range(n):
         m = spec[pi[i, L.PI_SPECIES], L.SP_MASS] if mix else 1.0
-        cx += m * pf[i, L.PF_VX]
-        cy += m * pf[i, L.PF_VY]
+        dt = t - pf[i, L.PF_TLOC]
+        cx += m * (pf[i, L.PF_VX] + gx * dt)
+        cy += m * (pf[i, L.PF_VY] + gy * dt)
     cx /= fpar[L.F_MTOT]
     cy /= fpar[L.F_MTOT]
     for i in range(n):
         s = pi[i, L.PI_SPECIES]
-        vx = pf[i, L.PF_VX] - cx
-        vy = pf[i, L.PF_VY] - cy
+        dt = t - pf[i, L.PF_TLOC]
+        vx = pf[i, L.PF_VX] + gx * dt - cx
+        vy = pf[i, L.PF_VY] + gy * dt - cy
         v2 = vx * vx + vy * vy
         sp_mom[s, L.SM_COUNT] += 1.0
         sp_mom[s, L.SM_V2] += v2
@@ -248,7 +258,7 @@ def sampling_instant(
     else:
         sample(t, pf, buf, hist, moments, prof, fpar, ipar)
     if ipar[L.I_MIXTURE] + ipar[L.I_ROUGH] > 0:
-        sample_species(pf, pi, omega, spec, sp_mom, fpar, ipar)
+        sample_species(t, pf, pi, omega, spec, sp_mom, fpar, ipar)
     cnt[L.C_SAMPLES] += 1
     acc[L.A_SAMPLE_NEXT] = t + fpar[L.F_SAMPLE_DT]
 

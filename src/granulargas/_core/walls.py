@@ -62,8 +62,9 @@ def vibrating_side(s, fpar):
 
 
 @nb.njit(cache=True, inline="always")
-def vibrating_time(s, t, x, y, vx, vy, fpar, ipar, horizon):
-    """Absolute time of the next hit of vibrating side s (inf: none before ``horizon``)."""
+def vibrating_time(s, t, x, y, vx, vy, r, fpar, ipar, horizon):
+    """Absolute time of the next hit of vibrating side s by a disk of radius r (inf: none
+    before ``horizon``)."""
     ax, sg, zb = vibrating_side(s, fpar)
     if ax == 0:
         z, u, g = x, vx, fpar[L.F_GX]
@@ -76,7 +77,7 @@ def vibrating_time(s, t, x, y, vx, vy, fpar, ipar, horizon):
         g,
         sg,
         zb,
-        fpar[L.F_RADIUS],
+        r,
         fpar[L.F_VIB_AMP],
         fpar[L.F_VIB_OMEGA],
         fpar[L.F_VIB_PHASE],
@@ -87,9 +88,9 @@ def vibrating_time(s, t, x, y, vx, vy, fpar, ipar, horizon):
 
 
 @nb.njit(cache=True, inline="always")
-def side_gap(s, x, y, fpar):
-    """Distance of a centre at (x, y) from side s's contact plane (negative: beyond it)."""
-    r = fpar[L.F_RADIUS]
+def side_gap(s, x, y, r, fpar):
+    """Distance of the centre at (x, y) of a disk of radius r from side s's contact plane
+    (negative: beyond it)."""
     if s == L.SIDE_LEFT:
         return x - r
     if s == L.SIDE_RIGHT:
@@ -112,9 +113,10 @@ def side_normal(s):
 
 
 @nb.njit(cache=True)
-def box_wall_time(t, x, y, vx, vy, fpar, ipar, horizon=INF):
-    """Time until a disk at (x, y) with velocity (vx, vy) at time t reaches the first wall side
-    of the box (under gravity ``F_GX``, ``F_GY``; 0 without), inf if none lies ahead.
+def box_wall_time(t, x, y, vx, vy, r, fpar, ipar, horizon=INF):
+    """Time until a disk of radius r at (x, y) with velocity (vx, vy) at time t reaches the
+    first wall side of the box (under gravity ``F_GX``, ``F_GY``; 0 without), inf if none lies
+    ahead.
 
     Vibrating sides are solved last, up to the earliest fixed side or ``horizon`` (absolute
     time: the disk's next pair candidate or cell crossing, at which it is predicted again; a
@@ -132,21 +134,36 @@ def box_wall_time(t, x, y, vx, vy, fpar, ipar, horizon=INF):
             vib = True
             continue
         nx, ny = side_normal(s)
-        tau = reach_time(side_gap(s, x, y, fpar), vx * nx + vy * ny, gx * nx + gy * ny)
+        tau = reach_time(side_gap(s, x, y, r, fpar), vx * nx + vy * ny, gx * nx + gy * ny)
         if tau < best:
             best = tau
     if vib:
         for s in range(4):
             if ipar[L.I_SIDE + s] == L.SIDE_VIBRATING:
-                tc = vibrating_time(s, t, x, y, vx, vy, fpar, ipar, min(t + best, horizon))
+                tc = vibrating_time(s, t, x, y, vx, vy, r, fpar, ipar, min(t + best, horizon))
                 if tc - t < best:
                     best = tc - t
     return best
 
 
 @nb.njit(cache=True)
-def box_wall_hit(i, t, pf, pi, fpar, ipar, acc, cnt, rng):
-    """Execute disk i's wall hit at time t in the box (i already advanced to t)."""
+def box_wall_hit(i, t, pf, pi, spec, pcount, fpar, ipar, acc, cnt, rng):
+    """Execute disk i's wall hit at time t in the box (i already advanced to t).
+
+    In a mixture (``I_MIXTURE``) the side gaps use the disk's own radius and the energy and
+    momentum sums its mass; the wall rules act on velocities (kicks are equal velocity kicks,
+    the thermal wall draws at T_w / m), as in the circle's :func:`wall_hit_particle`. With one
+    species m = 1 and every product by it is exact, so that path is the arithmetic it was.
+    The sides are smooth: a rough disk keeps its spin.
+    """
+    sp = 0
+    if ipar[L.I_MIXTURE] == 1:
+        sp = pi[i, L.PI_SPECIES]
+        r = spec[sp, L.SP_RADIUS]
+        m = spec[sp, L.SP_MASS]
+    else:
+        r = fpar[L.F_RADIUS]
+        m = 1.0
     x = pf[i, L.PF_X]
     y = pf[i, L.PF_Y]
     s = -1
@@ -165,18 +182,17 @@ def box_wall_hit(i, t, pf, pi, fpar, ipar, acc, cnt, rng):
                 ipar[L.I_VIB_WAVE],
                 fpar[L.F_VIB_RISE],
             )
-            d = sg * ((x if ax == 0 else y) - zb - zw) - fpar[L.F_RADIUS]
+            d = sg * ((x if ax == 0 else y) - zb - zw) - r
         else:
-            d = side_gap(k, x, y, fpar)
+            d = side_gap(k, x, y, r, fpar)
         if d < best:
             best = d
             s = k
     if s < 0:
         return
     if ipar[L.I_SIDE + s] == L.SIDE_VIBRATING:
-        vibrating_hit(i, s, t, pf, pi, fpar, ipar, acc, cnt)
+        vibrating_hit(i, s, t, r, m, sp, pf, pi, pcount, fpar, ipar, acc, cnt)
         return
-    r = fpar[L.F_RADIUS]
     # on the contact plane exactly: the next prediction starts from a gap of 0
     if s == L.SIDE_LEFT:
         pf[i, L.PF_X] = r
@@ -202,22 +218,24 @@ def box_wall_hit(i, t, pf, pi, fpar, ipar, acc, cnt, rng):
         nvx = vx + dvn * nx
         nvy = vy + dvn * ny
     elif kind == L.SIDE_THERMAL:
+        if ipar[L.I_MIXTURE] == 1:
+            scale /= math.sqrt(m)  # the velocity drawn at T_w / m
         nvx, nvy, dvn = wall_rule(vx, vy, nx, ny, vn, 4, scale, rng)
     elif kind == L.SIDE_KICK:
         nvx, nvy, dvn = wall_rule(vx, vy, nx, ny, vn, ipar[L.I_SIDE_KICK], scale, rng)
     else:
         nvx, nvy, dvn = wall_rule(vx, vy, nx, ny, vn, 0, 0.0, rng)
-    de = 0.5 * (nvx * nvx + nvy * nvy - vx * vx - vy * vy)
+    de = 0.5 * m * (nvx * nvx + nvy * nvy - vx * vx - vy * vy)
     acc[L.A_KE] += de
     if kind == L.SIDE_INELASTIC:
         acc[L.A_DISSIPATED] -= de
     else:
         acc[L.A_INJECTED] += de
-    acc[L.A_PX] += nvx - vx
-    acc[L.A_PY] += nvy - vy
-    acc[L.A_WALL_IMPULSE] -= dvn
+    acc[L.A_PX] += m * (nvx - vx)
+    acc[L.A_PY] += m * (nvy - vy)
+    acc[L.A_WALL_IMPULSE] -= m * dvn
     acc[L.A_SIDE_INJ + s] += de
-    acc[L.A_SIDE_IMP + s] -= dvn
+    acc[L.A_SIDE_IMP + s] -= m * dvn
     pf[i, L.PF_VX] = nvx
     pf[i, L.PF_VY] = nvy
     pi[i, L.PI_COUNT] += 1
@@ -225,13 +243,16 @@ def box_wall_hit(i, t, pf, pi, fpar, ipar, acc, cnt, rng):
     cnt[L.C_SIDE_HITS + s] += 1
     if kind == L.SIDE_THERMAL or kind == L.SIDE_KICK:
         cnt[L.C_KICKS] += 1
+        if ipar[L.I_MIXTURE] == 1:
+            pcount[sp, pcount.shape[0]] += 1  # per-species kicks: the last column
 
 
 @nb.njit(cache=True)
-def vibrating_hit(i, s, t, pf, pi, fpar, ipar, acc, cnt):
-    """Disk i hits vibrating side s at time t: put it on the plate, apply the rule in the
-    plate's frame (:func:`~granulargas._core.vibration.wall_collision`, an elastic plate) and
-    book the energy the plate gave as injected."""
+def vibrating_hit(i, s, t, r, m, sp, pf, pi, pcount, fpar, ipar, acc, cnt):
+    """Disk i (radius r, mass m) hits vibrating side s at time t: put it on the plate, apply
+    the rule in the plate's frame (:func:`~granulargas._core.vibration.wall_collision`, an
+    elastic plate) and book the energy the plate gave as injected (m times the velocity
+    change's energy); in a mixture the hit counts as a kick of species sp."""
     ax, sg, zb = vibrating_side(s, fpar)
     zw, uw = wall_motion(
         t,
@@ -243,7 +264,7 @@ def vibrating_hit(i, s, t, pf, pi, fpar, ipar, acc, cnt):
     )
     col = L.PF_X if ax == 0 else L.PF_Y
     # on the plate exactly: the next prediction starts from a gap of 0, leaving
-    pf[i, col] = zb + zw + sg * fpar[L.F_RADIUS]
+    pf[i, col] = zb + zw + sg * r
     vx = pf[i, L.PF_VX]
     vy = pf[i, L.PF_VY]
     u = vx if ax == 0 else vy
@@ -255,20 +276,22 @@ def vibrating_hit(i, s, t, pf, pi, fpar, ipar, acc, cnt):
     nvy = un2 if ax == 1 else vy
     nx, ny = side_normal(s)
     dvn = (nvx - vx) * nx + (nvy - vy) * ny
-    de = 0.5 * (nvx * nvx + nvy * nvy - vx * vx - vy * vy)
+    de = 0.5 * m * (nvx * nvx + nvy * nvy - vx * vx - vy * vy)
     acc[L.A_KE] += de
     acc[L.A_INJECTED] += de
-    acc[L.A_PX] += nvx - vx
-    acc[L.A_PY] += nvy - vy
-    acc[L.A_WALL_IMPULSE] -= dvn
+    acc[L.A_PX] += m * (nvx - vx)
+    acc[L.A_PY] += m * (nvy - vy)
+    acc[L.A_WALL_IMPULSE] -= m * dvn
     acc[L.A_SIDE_INJ + s] += de
-    acc[L.A_SIDE_IMP + s] -= dvn
+    acc[L.A_SIDE_IMP + s] -= m * dvn
     pf[i, L.PF_VX] = nvx
     pf[i, L.PF_VY] = nvy
     pi[i, L.PI_COUNT] += 1
     cnt[L.C_WALL] += 1
     cnt[L.C_SIDE_HITS + s] += 1
     cnt[L.C_KICKS] += 1
+    if ipar[L.I_MIXTURE] == 1:
+        pcount[sp, pcount.shape[0]] += 1
 
 
 @nb.njit(cache=True, inline="always")

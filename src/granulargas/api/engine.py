@@ -17,9 +17,11 @@ from granulargas._core import layout as L
 from granulargas._core.placement import (
     min_gap,
     min_gap_box,
+    min_gap_box_radii,
     min_gap_radii,
     random_sequential,
     random_sequential_box,
+    random_sequential_box_radii,
     random_sequential_radii,
 )
 from granulargas.api.params import (
@@ -72,9 +74,9 @@ def _grid_box(params: SimulationParams) -> tuple[int, int, float, float]:
 
     Cells are at least one diameter wide each way, no more than about 2 N in all (as
     :func:`_grid`), and at least 3 along a periodic axis (the neighbour scan must not see a
-    cell twice through the wrap).
+    cell twice through the wrap). In a mixture the width is that of the largest disks.
     """
-    r, n = params.radius, params.n
+    r, n = params.radius_max, params.n
     w, h = params.length, params.height
     mx = max(1, int(w / (2.0 * r * (1.0 + 1e-9))))
     my = max(1, int(h / (2.0 * r * (1.0 + 1e-9))))
@@ -192,14 +194,16 @@ def _place_mixture(params: SimulationParams, rng: np.random.Generator) -> np.nda
     radii = np.asarray(params.species_radii)[species_of_disks(params)]
     order = np.argsort(-radii, kind="stable")
     pos = np.zeros((params.n, 2))
-    placed = random_sequential_radii(
-        radii[order],
-        params.geometry == "periodic",
-        params.length,
-        200 * params.n + 10_000,
-        rng,
-        pos,
-    )
+    attempts = 200 * params.n + 10_000
+    if params.geometry == "box":
+        perx, pery = (params.sides[s] == "periodic" for s in ("left", "bottom"))
+        placed = random_sequential_box_radii(
+            radii[order], params.length, params.height, perx, pery, attempts, rng, pos
+        )
+    else:
+        placed = random_sequential_radii(
+            radii[order], params.geometry == "periodic", params.length, attempts, rng, pos
+        )
     if placed < params.n:
         raise InfeasibleRunError(
             f"phi={params.phi} cannot be placed for this mixture of n={params.n} in the "
@@ -691,11 +695,14 @@ class Engine:
         return out
 
     def potential_energy(self) -> float:
-        """Potential energy in the field, -sum g . r (positions now; 0 without gravity)."""
+        """Potential energy in the field, -sum m_i g . r_i (positions now; 0 without gravity)."""
         gx, gy = float(self.fpar[L.F_GX]), float(self.fpar[L.F_GY])
         if gx == 0.0 and gy == 0.0:
             return 0.0
         pos = self.positions()
+        if self.params.species is not None:
+            m = self.masses()
+            return -float(gx * (m * pos[:, 0]).sum() + gy * (m * pos[:, 1]).sum())
         return -float(gx * pos[:, 0].sum() + gy * pos[:, 1].sum())
 
     def species_index(self) -> np.ndarray:
@@ -742,7 +749,8 @@ class Engine:
     def species_temperatures(self) -> np.ndarray:
         """(S,) m <v^2> / 2 of each species now, in the (mass-weighted) c.o.m. frame."""
         m = self.masses()
-        v = self.vel - (m[:, None] * self.vel).sum(axis=0) / m.sum()
+        vel = self.velocities()
+        v = vel - (m[:, None] * vel).sum(axis=0) / m.sum()
         sp = self.species_index()
         s_count = self.spec.shape[0]
         ke = np.bincount(sp, weights=0.5 * m * np.sum(v**2, axis=1), minlength=s_count)
@@ -765,6 +773,17 @@ class Engine:
 
     def min_gap(self) -> float:
         """Smallest surface gap between two disks now (negative means overlap)."""
+        if self.params.geometry == "box" and self.params.species is not None:
+            return float(
+                min_gap_box_radii(
+                    self.positions(),
+                    self.radii(),
+                    self.params.length,
+                    self.params.height,
+                    bool(self.ipar[L.I_PER_X]),
+                    bool(self.ipar[L.I_PER_Y]),
+                )
+            )
         if self.params.geometry == "box":
             return float(
                 min_gap_box(
@@ -889,19 +908,22 @@ def _check_inside(params: SimulationParams, positions: np.ndarray) -> None:
     if params.geometry == "box":
         sides = params.sides
         r, w, h = params.radius, params.length, params.height
+        rd = np.asarray(params.species_radii)[species_of_disks(params)]
         for axis, extent, side in ((0, w, "left"), (1, h, "bottom")):
             z = positions[:, axis]
             if sides[side] == "periodic":
                 ok = np.all((z >= 0) & (z < extent))
                 where = f"[0, {extent:.6g})"
             else:
-                ok = np.all((z >= r) & (z <= extent - r))
-                where = f"[r, {extent - r:.6g}]"
+                ok = np.all((z >= rd) & (z <= extent - rd))
+                where = f"[r_i, {extent:.6g} - r_i]"
             if not ok:
                 raise ParameterError(f"positions: {'xy'[axis]} must lie in {where}")
-        gap = min_gap_box(
-            positions, r, w, h, sides["left"] == "periodic", sides["bottom"] == "periodic"
-        )
+        perx, pery = sides["left"] == "periodic", sides["bottom"] == "periodic"
+        if params.species is not None:
+            gap = min_gap_box_radii(positions, rd, w, h, perx, pery)
+        else:
+            gap = min_gap_box(positions, r, w, h, perx, pery)
         if gap < -1e-9 * r:
             raise ParameterError(f"positions: disks overlap (smallest gap {gap:.3g})")
         return

@@ -518,22 +518,10 @@ class SimulationParams:
 
     def _check_box(self) -> None:
         """The box's own consistency; sets phi from n and box when box is given."""
-        # The box's event loop has its own predictors and executors, which know one disk
-        # radius and smooth disks: refused rather than silently run as smooth equal disks.
-        if self.species is not None:
-            raise ParameterError(
-                "species (mixtures) are not available with geometry='box' yet: use the "
-                "periodic box or the circle, or leave species out"
-            )
-        if self.beta != -1.0:
-            raise ParameterError(
-                f"rough disks (beta > -1) are not available with geometry='box' yet, got "
-                f"beta={self.beta!r}: leave beta out or use the periodic box or the circle"
-            )
         phi_default = type(self).PARAMS["phi"].default
         if self.box is not None:
             w, h = self.box
-            phi = self.n * math.pi / (w * h)
+            phi = math.pi * self._disk_area_r2 / (w * h)
             if self.phi != phi_default and not math.isclose(self.phi, phi, rel_tol=1e-12):
                 raise ParameterError(
                     f"phi follows from n and box (here {phi:.6g}): give box or phi, not both "
@@ -551,7 +539,7 @@ class SimulationParams:
             ("y", ("bottom", "top"), self.height),
         ):
             need = 6.0 if sides[a] == "periodic" else 2.0
-            if extent < need * self.radius * (1.0 + 1e-9):
+            if extent < need * self.radius_max * (1.0 + 1e-9):
                 raise ParameterError(
                     f"box too small along {axis}: {extent:.4g} r, need >= {need:g} r with "
                     f"{'a periodic' if need == 6.0 else 'wall'} sides {a}/{b}"
@@ -568,9 +556,9 @@ class SimulationParams:
                 ("y", ("bottom", "top"), self.height),
             ):
                 plates = (sides[a] == "vibrating") + (sides[b] == "vibrating")
-                need = 2.0 * self.radius + 2.0 * plates * self.amplitude
+                need = 2.0 * self.radius_max + 2.0 * plates * self.amplitude
                 if plates and extent < need * (1.0 + 1e-9):
-                    most = (extent - 2 * self.radius) / (2 * plates)
+                    most = (extent - 2 * self.radius_max) / (2 * plates)
                     raise ParameterError(
                         f"amplitude={self.amplitude} too large for the box along {axis}: "
                         f"{plates} vibrating side(s) sweep {2 * plates * self.amplitude:.4g} of "
@@ -628,7 +616,7 @@ class SimulationParams:
         if self.species is None:
             return (self.radius,)
         rel = [sp.radius / self.species[0].radius for sp in self.species]
-        if self.geometry == "periodic":
+        if self.geometry in ("periodic", "box"):
             return tuple(rel)
         area = sum(c * r * r for c, r in zip(self.species_counts, rel, strict=True))
         scale = self.box_radius * math.sqrt(self.phi / area)
@@ -664,8 +652,15 @@ class SimulationParams:
         if self.geometry == "box":
             if self.box is not None:
                 return float(self.box[0])
-            return math.sqrt(self.n * math.pi / self.phi) * self.radius
+            return math.sqrt(math.pi * self._disk_area_r2 / self.phi)
         return self.box_radius
+
+    @property
+    def _disk_area_r2(self) -> float:
+        """Sum of r_i^2 over the disks (n r^2 for one species), in the box's units."""
+        if self.species is None:
+            return self.n * self.radius**2
+        return sum(c * r * r for c, r in zip(self.species_counts, self.species_radii, strict=True))
 
     @property
     def height(self) -> float:
