@@ -112,6 +112,31 @@ CASES = {
     "mix12": lambda: _engine(1000, 0.4, 0.8, 100_000, species=((0.5, 1, 1), (0.5, 2, 4))),
     "mix14": lambda: _engine(1000, 0.4, 0.8, 100_000, species=((0.5, 1, 1), (0.5, 4, 16))),
     "rough": lambda: _engine(1000, 0.4, 0.8, 100_000, beta=0.5),
+    # the box (one species: the cost of H5's mixture/rough branches on it), with gravity and a
+    # thermal floor, and without gravity between thermal sides; and a rough mixture in the box
+    "box-gravity": lambda: _engine(
+        500,
+        0.2,
+        0.9,
+        100_000,
+        geometry="box",
+        walls="x=periodic,bottom=thermal,top=elastic",
+        gravity=(0.0, -0.2),
+    ),
+    "box-flat": lambda: _engine(
+        500, 0.2, 0.9, 100_000, geometry="box", walls="left=thermal,right=thermal,y=periodic"
+    ),
+    "box-mix-rough": lambda: _engine(
+        500,
+        0.2,
+        0.9,
+        100_000,
+        geometry="box",
+        walls="x=periodic,bottom=thermal,top=elastic",
+        gravity=(0.0, -0.2),
+        species=((0.5, 1, 1), (0.5, 2, 4)),
+        beta=0.5,
+    ),
     # restitution laws (H2): the viscoelastic table's one-off construction is its own case,
     # to be subtracted from "viscoelastic" and "mf-models"
     "visco-table": lambda: _visco_table(),

@@ -226,3 +226,36 @@ def test_box_mixture_placement_and_units():
     e = Engine.create(q, np.random.default_rng(1))
     y = e.positions()[:, 1]
     assert e.potential_energy() == pytest.approx(0.5 * float(np.sum(e.masses() * y)), rel=1e-12)
+
+
+def test_box_mixture_summary_profiles_are_mass_and_area_weighted():
+    """The profile of a mixture counts each disk's own area and mass: its area fraction
+    averages to phi over equal bins (every disk is in a bin at every sampling instant), and
+    its count-weighted temperature equals the species temperatures weighted by their numbers
+    (both are means over the same sampling instants of m <v^2> / 2 in the mass-weighted c.o.m.
+    frame): exact identities, to round-off."""
+    import granulargas as gg
+
+    p = gg.SimulationParams(
+        n=120,
+        geometry="box",
+        box=(50.0, 50.0),
+        species=[(0.5, 1.0, 1.0), (0.5, 1.5, 3.0)],
+        beta=0.3,
+        walls="x=periodic,bottom=thermal,top=elastic",
+        gravity=(0.0, -0.3),
+        eta=0.9,
+        collisions_per_disk=10,
+    )
+    res = gg.simulate(p, seed=2)
+    s = res.summary()
+    af = np.asarray(s["profile_area_fraction"])
+    assert np.mean(af) == pytest.approx(p.phi, rel=1e-12)
+    prof = res.profiles
+    counts = np.asarray(prof["counts"])
+    t = np.asarray(prof["temperature"])
+    ok = counts > 0
+    t_prof = float(np.sum(counts[ok] * t[ok]) / np.sum(counts))
+    sp = s["species"]
+    t_sp = sum(x["n"] * x["temperature"] for x in sp) / p.n
+    assert t_prof == pytest.approx(t_sp, rel=1e-10)

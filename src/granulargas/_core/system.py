@@ -214,6 +214,67 @@ def sample_box(t, pf, buf, hist, moments, prof, fpar, ipar):
 
 
 @nb.njit(cache=True)
+def sample_box_mix(t, pf, pi, spec, buf, hist, moments, prof, fpar, ipar):
+    """:func:`sample_box` for a mixture: the c.o.m. velocity is mass-weighted, the profile's
+    columns 1, 2 sum m v_x^2, m v_y^2 (so that their mean per disk is a temperature) and its
+    column 5 sums r_i^2 (the area fraction of a bin is pi sum r_i^2 / area). The velocity
+    histogram takes the c.o.m.-frame velocities, as for one species."""
+    n = pf.shape[0]
+    gx = fpar[L.F_GX]
+    gy = fpar[L.F_GY]
+    cx = 0.0
+    cy = 0.0
+    for i in range(n):
+        dt = t - pf[i, L.PF_TLOC]
+        vx = pf[i, L.PF_VX] + gx * dt
+        vy = pf[i, L.PF_VY] + gy * dt
+        buf[i, 0] = vx
+        buf[i, 1] = vy
+        m = spec[pi[i, L.PI_SPECIES], L.SP_MASS]
+        cx += m * vx
+        cy += m * vy
+    cx /= fpar[L.F_MTOT]
+    cy /= fpar[L.F_MTOT]
+    axis = ipar[L.I_PROF_AXIS]
+    ext = fpar[L.F_BOX] if axis == 0 else fpar[L.F_BOX_Y]
+    per = ipar[L.I_PER_X] == 1 if axis == 0 else ipar[L.I_PER_Y] == 1
+    g = gx if axis == 0 else gy
+    band = ipar[L.I_BAND] == 1
+    lo = fpar[L.F_BAND_LO]
+    hi = fpar[L.F_BAND_HI]
+    nprof = prof.shape[0]
+    inv = fpar[L.F_PROF_INVW]
+    count = 0
+    for i in range(n):
+        vx = buf[i, 0] - cx
+        vy = buf[i, 1] - cy
+        dt = t - pf[i, L.PF_TLOC]
+        if axis == 0:
+            z = pf[i, L.PF_X] + (pf[i, L.PF_VX] + 0.5 * g * dt) * dt
+        else:
+            z = pf[i, L.PF_Y] + (pf[i, L.PF_VY] + 0.5 * g * dt) * dt
+        if per:
+            z -= ext * math.floor(z / ext)
+        if nprof > 0:
+            s = pi[i, L.PI_SPECIES]
+            m = spec[s, L.SP_MASS]
+            r = spec[s, L.SP_RADIUS]
+            k = min(max(int(z * inv), 0), nprof - 1)
+            prof[k, 0] += 1.0
+            prof[k, 1] += m * vx * vx
+            prof[k, 2] += m * vy * vy
+            prof[k, 3] += vx
+            prof[k, 4] += vy
+            prof[k, 5] += r * r
+        if band and not (lo < z <= hi):
+            continue
+        buf[count, 0] = vx
+        buf[count, 1] = vy
+        count += 1
+    accumulate_rows(buf, count, 0.0, 0.0, hist, fpar[L.F_HIST_LO], fpar[L.F_HIST_INVW], moments)
+
+
+@nb.njit(cache=True)
 def sample_species(t, pf, pi, omega, spec, sp_mom, fpar, ipar):
     """Per-species sums of |v|^2, |v|^4 (c.o.m. frame: mass-weighted mean velocity removed)
     and I w^2 over every disk at time t, added to ``sp_mom`` (mixtures and rough disks).
@@ -254,7 +315,10 @@ def sampling_instant(
 ):
     """A sampling instant at time t: sample, count it, set the clock on."""
     if ipar[L.I_GEOM] == L.GEOM_BOX:
-        sample_box(t, pf, buf, hist, moments, prof, fpar, ipar)
+        if ipar[L.I_MIXTURE] == 1:
+            sample_box_mix(t, pf, pi, spec, buf, hist, moments, prof, fpar, ipar)
+        else:
+            sample_box(t, pf, buf, hist, moments, prof, fpar, ipar)
     else:
         sample(t, pf, buf, hist, moments, prof, fpar, ipar)
     if ipar[L.I_MIXTURE] + ipar[L.I_ROUGH] > 0:

@@ -870,7 +870,9 @@ class Engine:
         if self.params.geometry == "circle":
             self.prof = np.zeros((self.params.profile_bins, 2))
         elif self.params.geometry == "box":
-            self.prof = np.zeros((self.params.profile_bins, 5))
+            # a mixture's profile also sums r_i^2 per bin (column 5), for its area fraction
+            cols = 6 if self.params.species is not None else 5
+            self.prof = np.zeros((self.params.profile_bins, cols))
         self.ipar[L.I_SAMPLING] = 1
         self.acc[L.A_SAMPLE_NEXT] = self.time + sample_dt if first is None else first
 

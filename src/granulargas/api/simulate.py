@@ -590,7 +590,9 @@ def _box_profiles(p: SimulationParams, prof: np.ndarray, frames: int) -> dict:
     ``number_density``: disks per unit area per bin, time-averaged over the sampling instants;
     ``temperature_x``/``_y``: <v_x^2>, <v_y^2> of the disks in the bin (c.o.m. frame of the
     whole gas; the local mean flow, which a steady box has none of, is not subtracted, its
-    sums are in ``sum_vx``/``sum_vy``); ``temperature``: their mean, m <v^2> / 2.
+    sums are in ``sum_vx``/``sum_vy``); ``temperature``: their mean, m <v^2> / 2. In a
+    mixture the sums are mass-weighted (``temperature_x`` = <m v_x^2>) and the area fraction is
+    pi sum r_i^2 per unit area (the sum kept in the profile's column 5).
     """
     extent = p.length if p.axis == "x" else p.height
     across = p.height if p.axis == "x" else p.length
@@ -606,7 +608,11 @@ def _box_profiles(p: SimulationParams, prof: np.ndarray, frames: int) -> dict:
             "centres": 0.5 * (edges[1:] + edges[:-1]),
             "counts": counts,
             "number_density": density,
-            "area_fraction": density * np.pi * p.radius**2,
+            "area_fraction": (
+                np.pi * prof[:, 5] / (frames * area)
+                if prof.shape[1] > 5
+                else density * np.pi * p.radius**2
+            ),
             "temperature_x": tx,
             "temperature_y": ty,
             "temperature": 0.5 * (tx + ty),
