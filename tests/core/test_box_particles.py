@@ -37,6 +37,16 @@ CASES = {
     "rough-gravity-thermal-floor": dict(
         beta=0.4, walls="x=periodic,bottom=thermal,top=elastic", gravity=(0.0, -0.7), eta=0.85
     ),
+    "rough-walls-mixture-gravity": dict(
+        species=MIX,
+        beta=0.5,
+        wall_beta=0.2,
+        walls="left=elastic,right=kick,bottom=inelastic,top=thermal",
+        gravity=(0.0, -0.5),
+        eta=0.9,
+        wall_eta=0.8,
+        kick=0.5,
+    ),
     "rough-mixture-no-gravity": dict(
         species=MIX,
         beta=0.0,
@@ -93,6 +103,7 @@ def _run(name, seed=7):
         omega=omega,
         inertia=inertia,
         beta=p.beta,
+        wall_beta=p.wall_beta,
     )
     return p, e, ref
 
@@ -143,9 +154,10 @@ LONG = {
         gravity=(0.0, -0.3),
         eta=0.8,
     ),
-    "rough-mixture-kick-floor": dict(
+    "rough-mixture-kick-floor-rough-sides": dict(
         species=[(0.5, 1.0, 1.0), (0.5, 1.4, 2.0)],
         beta=0.3,
+        wall_beta=0.5,
         walls="left=elastic,right=elastic,bottom=kick,top=thermal",
         gravity=(0.0, -0.2),
         eta=0.9,
@@ -259,3 +271,16 @@ def test_box_mixture_summary_profiles_are_mass_and_area_weighted():
     sp = s["species"]
     t_sp = sum(x["n"] * x["temperature"] for x in sp) / p.n
     assert t_prof == pytest.approx(t_sp, rel=1e-10)
+
+
+def test_box_wall_beta_is_refused_without_a_reflecting_side():
+    from granulargas.errors import ParameterError
+
+    with pytest.raises(ParameterError, match="wall_beta"):
+        SimulationParams(
+            geometry="box", box=(30.0, 30.0), walls="x=periodic,y=periodic", wall_beta=0.5
+        )
+    with pytest.raises(ParameterError, match="wall_beta"):
+        SimulationParams(geometry="periodic", wall_beta=0.5)
+    p = SimulationParams(geometry="box", box=(30.0, 30.0), wall_beta=0.5, n=20)
+    assert p.rough

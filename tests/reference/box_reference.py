@@ -131,6 +131,7 @@ def run_box_reference(
     omega=None,
     inertia=None,
     beta=-1.0,
+    wall_beta=-1.0,
 ):
     """Run ``n_events`` pair and wall events from (pos, vel) at t = 0.
 
@@ -151,6 +152,10 @@ def run_box_reference(
         inertia (needed with ``beta > -1``).
     beta : float
         Tangential restitution of the pair collisions (-1: smooth).
+    wall_beta : float
+        Tangential restitution of the elastic, inelastic and kick sides (-1: smooth): after
+        the side's normal rule, a tangential impulse from the generic solve (normal part
+        unchanged, e = -1) makes the contact point's slip -wall_beta times what it was.
 
     Returns
     -------
@@ -166,7 +171,8 @@ def run_box_reference(
     rad = np.full(n, float(radius)) if radii is None else np.array(radii, dtype=float)
     mass = np.ones(n) if masses is None else np.array(masses, dtype=float)
     w_ang = np.zeros(n) if omega is None else np.array(omega, dtype=float)
-    inert = np.full(n, math.inf) if inertia is None or beta == -1.0 else np.array(inertia)
+    rough = beta > -1.0 or wall_beta > -1.0
+    inert = np.full(n, math.inf) if inertia is None or not rough else np.array(inertia)
     g = np.array(gravity, dtype=float)
     perx = sides["left"] == "periodic"
     pery = sides["bottom"] == "periodic"
@@ -294,6 +300,11 @@ def run_box_reference(
                 dissipated -= de
             else:
                 injected += de
+            if wall_beta > -1.0 and kind != "thermal":
+                body = [(v[i].copy(), w_ang[i], mass[i], inert[i], rad[i] * nrm, 1.0)]
+                new, loss = collide_general(body, nrm, -1.0, wall_beta)
+                v[i], w_ang[i] = new[0]
+                dissipated += loss
             events.append((t, 1, i, -1))
     return {
         "events": np.array(events, dtype=float),

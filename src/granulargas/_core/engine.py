@@ -498,11 +498,28 @@ def interaction_event_box(
 
 @nb.njit(cache=True, inline="always")
 def local_event_box(
-    i, t, pf, pi, spec, pcount, head, ev_t, heap, hkey, slot, trace, fpar, ipar, acc, cnt, rng
+    i,
+    t,
+    pf,
+    pi,
+    omega,
+    spec,
+    pcount,
+    head,
+    ev_t,
+    heap,
+    hkey,
+    slot,
+    trace,
+    fpar,
+    ipar,
+    acc,
+    cnt,
+    rng,
 ):
     """Disk i hits a side of the box at t."""
     advance_field(i, t, pf, fpar, ipar)
-    box_wall_hit(i, t, pf, pi, spec, pcount, fpar, ipar, acc, cnt, rng)
+    box_wall_hit(i, t, pf, pi, omega, spec, pcount, fpar, ipar, acc, cnt, rng)
     predict_box(i, pf, pi, head, ev_t, fpar, ipar)
     heap_update(heap, hkey, slot, ev_t, i)
     if ipar[L.I_TRACE] == 1 and trace_full(trace, cnt, t, L.KIND_WALL, i, -1):
@@ -637,6 +654,7 @@ def run_events_box(
                 t,
                 pf,
                 pi,
+                omega,
                 spec,
                 pcount,
                 head,

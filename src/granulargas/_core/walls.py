@@ -147,14 +147,17 @@ def box_wall_time(t, x, y, vx, vy, r, fpar, ipar, horizon=INF):
 
 
 @nb.njit(cache=True)
-def box_wall_hit(i, t, pf, pi, spec, pcount, fpar, ipar, acc, cnt, rng):
+def box_wall_hit(i, t, pf, pi, omega, spec, pcount, fpar, ipar, acc, cnt, rng):
     """Execute disk i's wall hit at time t in the box (i already advanced to t).
 
     In a mixture (``I_MIXTURE``) the side gaps use the disk's own radius and the energy and
     momentum sums its mass; the wall rules act on velocities (kicks are equal velocity kicks,
     the thermal wall draws at T_w / m), as in the circle's :func:`wall_hit_particle`. With one
     species m = 1 and every product by it is exact, so that path is the arithmetic it was.
-    The sides are smooth: a rough disk keeps its spin.
+    The thermal and vibrating sides are smooth (a rough disk keeps its spin there); with
+    ``I_ROUGH_WALL`` (``wall_beta`` > -1) the elastic, inelastic and kick sides then also
+    reverse the tangential slip of the contact point as the circle's wall does
+    (:func:`rough_wall`, after the side's normal rule), the energy lost counted as dissipated.
     """
     sp = 0
     if ipar[L.I_MIXTURE] == 1:
@@ -231,6 +234,19 @@ def box_wall_hit(i, t, pf, pi, spec, pcount, fpar, ipar, acc, cnt, rng):
         acc[L.A_DISSIPATED] -= de
     else:
         acc[L.A_INJECTED] += de
+    if ipar[L.I_ROUGH_WALL] == 1 and kind != L.SIDE_THERMAL:
+        inertia = spec[sp, L.SP_INERTIA]
+        w = omega[i]
+        ux, uy, nw = rough_wall(nvx, nvy, w, nx, ny, r, inertia / (m * r * r), fpar[L.F_WALL_BETA])
+        dtr = 0.5 * m * (ux * ux + uy * uy - nvx * nvx - nvy * nvy)
+        drot = 0.5 * inertia * (nw * nw - w * w)
+        integrate_rotation(acc, t)
+        acc[L.A_KE] += dtr
+        acc[L.A_ROT] += drot
+        acc[L.A_DISSIPATED] -= dtr + drot
+        omega[i] = nw
+        nvx = ux
+        nvy = uy
     acc[L.A_PX] += m * (nvx - vx)
     acc[L.A_PY] += m * (nvy - vy)
     acc[L.A_WALL_IMPULSE] -= m * dvn

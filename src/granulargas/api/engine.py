@@ -539,7 +539,7 @@ class Engine:
         ip[L.I_STALL_BLOCK] = max(10_000, 20 * n)
         ip[L.I_MIXTURE] = 1 if p.species is not None else 0
         ip[L.I_ROUGH] = 1 if p.beta > -1.0 else 0
-        ip[L.I_ROUGH_WALL] = 1 if p.wall_beta > -1.0 and p.geometry == "circle" else 0
+        ip[L.I_ROUGH_WALL] = 1 if p.wall_beta > -1.0 and p.geometry != "periodic" else 0
         ip[L.I_KICK_MOMENTUM] = 1 if p.kick_scaling == "momentum" else 0
         acc = arrays["acc"]
         acc[L.A_HEAT_NEXT] = p.dt if p.heating == "uniform" else np.inf

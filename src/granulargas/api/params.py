@@ -426,10 +426,11 @@ class SimulationParams:
     wall_beta: float = param(
         -1.0,
         "float",
-        "Tangential restitution at the circle's wall: -1 smooth, +1 perfectly rough.",
+        "Tangential restitution at the circle's wall and at the box's elastic, inelastic and "
+        "kick sides: -1 smooth, +1 perfectly rough.",
         lo=-1.0,
         hi=1.0,
-        applies={"geometry": ("circle",)},
+        applies={"geometry": ("circle", "box")},
     )
     stall_ratio: float = param(
         1e-7,
@@ -518,6 +519,15 @@ class SimulationParams:
 
     def _check_box(self) -> None:
         """The box's own consistency; sets phi from n and box when box is given."""
+        if self.wall_beta != -1.0 and not set(self.sides.values()) & {
+            "elastic",
+            "inelastic",
+            "kick",
+        }:
+            raise ParameterError(
+                "wall_beta applies to the box's elastic, inelastic and kick sides; this box has "
+                f"none (sides {self.sides}): leave wall_beta out"
+            )
         phi_default = type(self).PARAMS["phi"].default
         if self.box is not None:
             w, h = self.box
