@@ -69,6 +69,8 @@ def _context(model: str, p: Param) -> dict:
         ctx["delta"] = 0.5
     if p.name == "kick_scaling":  # 'momentum' needs disks of unequal mass
         ctx["species"] = MIXTURE
+    if p.name == "eta_species":  # a matrix per species pair needs species
+        ctx["species"] = MIXTURE
     if p.name == "inertia":  # inertia matters for rough disks only
         ctx["beta"] = 0.5
     if p.name == "eta":
@@ -96,6 +98,8 @@ def _valid(p: Param):
         return SPECIAL_VALID[p.name]
     if p.kind == "species":
         return MIXTURE
+    if p.kind == "matrix":
+        return ((0.9, 0.8), (0.8, 0.7))
     if p.default is not None and p.kind != "choice":
         if p.kind == "pair":
             return (0.3, 0.5)
@@ -118,6 +122,8 @@ def _invalid(p: Param):
         return SPECIAL_INVALID[p.name]
     if p.kind == "species":
         return ((0.5, 1.0, 1.0), (0.4, 2.0, 4.0))  # fractions sum to 0.9
+    if p.kind == "matrix":
+        return ((0.9, 0.8), (0.7, 0.7))  # not symmetric
     if p.kind == "choice":
         return "no-such-choice"
     if p.kind == "pair":
@@ -130,6 +136,8 @@ def _invalid(p: Param):
 def _cli_text(p: Param, value) -> str:
     if p.kind == "species":
         return ",".join(":".join(str(x) for x in rec) for rec in value)
+    if p.kind == "matrix":
+        return ";".join(",".join(str(x) for x in row) for row in value)
     if p.kind == "pair":
         return ",".join(str(v) for v in value)
     return str(value)
@@ -144,6 +152,8 @@ def _toml_text(p: Param, value) -> str:
         )
     if isinstance(value, str):
         return f'"{value}"'
+    if p.kind == "matrix":
+        return "[" + ", ".join("[" + ", ".join(repr(x) for x in row) + "]" for row in value) + "]"
     if isinstance(value, tuple):
         return "[" + ", ".join(repr(float(v)) for v in value) + "]"
     return repr(value)

@@ -571,6 +571,7 @@ def run_reference(
     wall_beta: float = -1.0,
     inertia: float = 0.5,
     restitution: Callable[[float], float] | None = None,
+    pair_eta: Callable[[int, int, float], float] | None = None,
 ) -> dict:
     """Run brute-force event-driven dynamics of hard disks for ``n_events`` events.
 
@@ -620,6 +621,10 @@ def run_reference(
         ``restitution(g_n) -> e``: the normal restitution as a function of the normal
         approach speed ``g_n >= 0`` (velocity-dependent laws); replaces ``eta`` where the TC
         rule does not fire.
+    pair_eta : callable, optional
+        ``pair_eta(i, j, g_n) -> e``: the restitution of the pair of disks ``i``, ``j`` (e.g. by
+        species) at normal approach speed ``g_n``; replaces ``eta`` where the TC rule does
+        not fire (``restitution`` wins).
 
     Returns
     -------
@@ -756,6 +761,8 @@ def run_reference(
             rhat = d / np.sqrt(np.dot(d, d))
             tc_fired = (t - t_last[i] < tc) or (t - t_last[j] < tc)
             e = 1.0 if tc_fired else eta
+            if pair_eta is not None and not tc_fired:
+                e = float(pair_eta(i, j, max(-float(np.dot(v[i] - v[j], rhat)), 0.0)))
             if restitution is not None and not tc_fired:
                 e = float(restitution(max(-float(np.dot(v[i] - v[j], rhat)), 0.0)))
             if general:

@@ -58,6 +58,25 @@ def restitution(i, j, t, gn, tlast, fpar, cnt):
 
 
 @nb.njit(cache=True, inline="always")
+def restitution_pair(i, j, si, sj, t, gn, tlast, spec, fpar, ipar, cnt):
+    """:func:`restitution` of a mixture's pair of species ``si``, ``sj``.
+
+    With ``eta_species`` (``ipar[I_ETA_SPECIES]`` 1) the pair's entry of the S x S matrix at
+    ``fpar[fpar[F_ETA_SP]:]`` replaces eta; the TC rule and the threshold apply as in
+    :func:`restitution` (viscoelastic restitution is refused with a matrix).
+    """
+    if ipar[L.I_ETA_SPECIES] == 0:
+        return restitution(i, j, t, gn, tlast, fpar, cnt)
+    tc = fpar[L.F_TC]
+    if tc > 0.0 and (t - tlast[i] < tc or t - tlast[j] < tc):
+        cnt[L.C_TC] += 1
+        return 1.0
+    if -gn < fpar[L.F_THRESHOLD]:
+        return 1.0
+    return fpar[int(fpar[L.F_ETA_SP]) + si * spec.shape[0] + sj]
+
+
+@nb.njit(cache=True, inline="always")
 def pair_collide(i, j, t, pf, tlast, pi, omega, spec, pcount, fpar, ipar, acc, cnt):
     """Execute the collision of disks i and j, both already advanced to time t.
 
@@ -128,9 +147,9 @@ def pair_collide_particle(i, j, t, pf, tlast, pi, omega, spec, pcount, fpar, ipa
     vxj = pf[j, L.PF_VX]
     vyj = pf[j, L.PF_VY]
     nx, ny, gn = contact_normal(dx, dy, vxi - vxj, vyi - vyj)
-    e = restitution(i, j, t, gn, tlast, fpar, cnt)
     si = pi[i, L.PI_SPECIES]
     sj = pi[j, L.PI_SPECIES]
+    e = restitution_pair(i, j, si, sj, t, gn, tlast, spec, fpar, ipar, cnt)
     if gn < 0.0:
         integrate_energy(acc, t, fpar[L.F_MTOT])
         mi = spec[si, L.SP_MASS]

@@ -69,9 +69,11 @@ F_WALL_BETA = 19  # tangential restitution at the circle's wall (-1 smooth)
 # restitution / mean-field (H2): 24-27
 F_DELTA = 24  # restitution 'viscoelastic': delta of eps(delta g_n^(1/5)); 0 off
 F_VTAB = 25  # restitution 'viscoelastic': index in fpar where the eps table starts
+F_ETA_SP = 26  # eta_species: index in fpar of the S x S restitution matrix (row-major)
 # Every helper's slot range is covered (box, H3: 28-45) so that merges do not collide. With
 # restitution='viscoelastic', fpar[fpar[F_VTAB]:] holds the eps table of _core.restitution
 # (TABLE_LEN floats), appended after every other entry of fpar (species radii included).
+# With eta_species the S x S matrix follows the species radii (before any table).
 F_COLS = 48
 #: fpar has F_COLS + S entries: F_SPECIES_R + s holds the radius of species s (mixtures), so
 #: that the predictions need no species table of their own
@@ -103,6 +105,8 @@ I_MIXTURE = 9  # 1: per-disk radius and mass from the species table (more than o
 I_ROUGH = 10  # 1: rough pair collisions (beta > -1) change the angular velocities
 I_ROUGH_WALL = 11  # 1: rough wall (wall_beta > -1)
 I_KICK_MOMENTUM = 12  # uniform heating of a mixture: 0 equal velocity kicks, 1 equal momentum
+# restitution (H2: 14-15)
+I_ETA_SPECIES = 14  # 1: a pair's eta from the matrix at fpar[F_ETA_SP] (mixtures only)
 I_COLS = 32
 
 GEOM_PERIODIC = 0

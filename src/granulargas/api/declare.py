@@ -37,7 +37,7 @@ __all__ = ["KINDS", "Param", "Species", "declared", "markdown_table", "param", "
 #: ``species`` (a table of :class:`Species` records ``fraction, radius, mass``: written
 #: ``"F:R:M,F:R:M"`` on the command line, ``[[species]]`` tables in TOML, a list of records or
 #: dicts in Python).
-KINDS = ("int", "float", "choice", "pair", "auto_float", "walls", "species")
+KINDS = ("int", "float", "choice", "pair", "auto_float", "walls", "species", "matrix")
 
 #: The keys of a ``walls`` value: the two sides of an axis together (x: left and right,
 #: y: bottom and top) or one side.
@@ -147,7 +147,7 @@ class Param:
     name : str
         Python name; the command-line option is ``--name`` with ``_`` written ``-``; TOML and
         sweep files accept either spelling.
-    kind : {"int", "float", "choice", "pair", "auto_float"}
+    kind : {"int", "float", "choice", "pair", "auto_float", "walls", "species", "matrix"}
     default
         The default value (``None``: see ``none_means``).
     help : str
@@ -213,6 +213,8 @@ class Param:
             interval = f"{'<' if self.hi_open else '<='} {_num(hi)}"
         else:
             interval = f"in {left}{_num(lo)}, {_num(hi)}{right}"
+        if self.kind == "matrix":
+            return f"a symmetric square matrix (rows of numbers {interval})"
         if self.kind == "species":
             return (
                 "a table of species (fraction in (0, 1], radius > 0, mass > 0), "
@@ -236,6 +238,8 @@ class Param:
             return ",".join(f"{x:g}" for x in self.default)
         if self.kind == "species":
             return ",".join(":".join(f"{x:g}" for x in sp) for sp in self.default)
+        if self.kind == "matrix":
+            return ";".join(",".join(f"{x:g}" for x in row) for row in self.default)
         if isinstance(self.default, float):
             return _num(self.default)
         return str(self.default)
@@ -302,6 +306,30 @@ class Param:
             )
         return tuple(out)
 
+    def _matrix(self, value) -> tuple:
+        # a symmetric square matrix: a pair's value does not depend on the order of the pair
+        if isinstance(value, (str, Mapping)) or not hasattr(value, "__len__") or not value:
+            raise self._fail(value)
+        rows = []
+        for row in value:
+            if isinstance(row, (str, Mapping)) or not hasattr(row, "__len__"):
+                raise self._fail(value)
+            rows.append(tuple(self._number(x, False) for x in row))
+        size = len(rows)
+        if any(len(row) != size for row in rows):
+            raise ParameterError(
+                f"{self.name} must be a square matrix ({size} rows of {size} numbers), got "
+                f"rows of lengths {[len(row) for row in rows]}"
+            )
+        for a in range(size):
+            for b in range(a):
+                if rows[a][b] != rows[b][a]:
+                    raise ParameterError(
+                        f"{self.name} must be symmetric (entry [{a}][{b}] = {rows[a][b]!r} "
+                        f"differs from [{b}][{a}] = {rows[b][a]!r})"
+                    )
+        return tuple(rows)
+
     def check(self, value):
         """The validated value (ints as int, floats as float, pairs as tuples).
 
@@ -328,6 +356,8 @@ class Param:
             return canonical_walls(self.name, value, self.choices)
         if self.kind == "species":
             return self._species(value)
+        if self.kind == "matrix":
+            return self._matrix(value)
         # pair
         if isinstance(value, str) or not hasattr(value, "__len__") or len(value) != 2:
             raise self._fail(value)
@@ -342,6 +372,8 @@ class Param:
         if not isinstance(value, str):
             if self.kind == "species" and isinstance(value, list):
                 return tuple(dict(v) if isinstance(v, Mapping) else tuple(v) for v in value)
+            if self.kind == "matrix" and isinstance(value, list):
+                return tuple(tuple(row) if isinstance(row, list) else row for row in value)
             return tuple(value) if self.kind == "pair" and isinstance(value, list) else value
         text = value.strip()
         if self.kind in ("choice", "walls"):
@@ -354,6 +386,9 @@ class Param:
                 if any(len(r) != 3 for r in recs):
                     raise ValueError
                 return tuple(tuple(float(x) for x in r) for r in recs)
+            if self.kind == "matrix":
+                # rows separated by ';', entries by ','
+                return tuple(tuple(float(x) for x in row.split(",")) for row in text.split(";"))
             if self.kind == "pair":
                 parts = text.replace(":", ",").split(",")
                 if len(parts) != 2:
@@ -396,6 +431,7 @@ _DOC_TYPES = {
     "auto_float": "'auto' or float",
     "walls": "str or dict",
     "species": "tuple of Species (or dicts)",
+    "matrix": "tuple of tuples of float",
 }
 
 

@@ -477,7 +477,7 @@ class Engine:
             spec=spec,
             sp_mom=np.zeros((s_count, L.SM_COLS)),
             pcount=np.zeros((s_count, s_count + 1), dtype=np.int64),
-            fpar=np.zeros(L.F_COLS + s_count),
+            fpar=np.zeros(L.F_COLS + s_count + (s_count**2 if params.eta_species else 0)),
             ipar=np.zeros(L.I_COLS, dtype=np.int64),
             acc=np.zeros(L.A_COLS),
             cnt=np.zeros(L.C_COLS, dtype=np.int64),
@@ -499,6 +499,13 @@ class Engine:
         # the wall rule's velocity scale: the kick, or the thermal speed sqrt(T_w)
         fp[L.F_WALL_KICK] = math.sqrt(p.wall_temperature) if p.wall_kick == "thermal" else p.kick
         fp[L.F_THRESHOLD] = p.threshold_speed if p.restitution == "threshold" else 0.0
+        if p.eta_species is not None:
+            # the matrix follows the species radii (and precedes a viscoelastic table)
+            fp[L.F_ETA_SP] = L.F_SPECIES_R + s_count
+            fp[L.F_SPECIES_R + s_count : L.F_SPECIES_R + s_count + s_count**2] = np.asarray(
+                p.eta_species, dtype=np.float64
+            ).ravel()
+            ip[L.I_ETA_SPECIES] = 1
         if p.restitution == "viscoelastic":
             # delta = 0 is elastic: eta (at its default 1) then applies, the table is not read
             fp[L.F_ETA] = 1.0

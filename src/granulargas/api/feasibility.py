@@ -108,7 +108,7 @@ def uniform_heating_steps(params) -> float:
         loss = 1.0 - float(viscoelastic_restitution(g, params.delta)[0]) ** 2
         loss = max(loss, 1e-300)
     else:
-        loss = 1.0 - params.eta**2  # > 0: heating with eta = 1 is refused by the parameters
+        loss = 1.0 - params.eta_mean**2  # > 0: heating with eta = 1 is refused by the parameters
     log_rate_1 = _log_collision_rate(params, 0.0)
     log_t_steady = (2.0 / 3.0) * (
         math.log(2.0 * f) + 2.0 * math.log(params.kick) - log_dt - math.log(loss) - log_rate_1

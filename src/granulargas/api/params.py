@@ -431,6 +431,17 @@ class SimulationParams:
         hi=1.0,
         applies={"geometry": ("circle",)},
     )
+    eta_species: tuple | None = param(
+        None,
+        "matrix",
+        "Restitution per species pair: a symmetric S x S matrix (row and column in the order "
+        "of species; CLI rows separated by ';', e.g. '0.9,0.8;0.8,0.7'; TOML a list of lists) "
+        "that replaces eta (restitution 'constant'; 'threshold': above the threshold).",
+        lo=0.0,
+        hi=1.0,
+        none_means="eta for every pair",
+        applies={"restitution": ("constant", "threshold")},
+    )
     stall_ratio: float = param(
         1e-7,
         "float",
@@ -467,6 +478,8 @@ class SimulationParams:
                     f"species: every species needs at least one disk, got counts {counts} "
                     f"for n={self.n}; increase n or the small fractions"
                 )
+        if self.eta_species is not None:
+            self._check_eta_species()
         if self.heating != "none" and self.elastic and self.wall_kick != "thermal":
             raise ParameterError(
                 "heating with eta = 1 has no steady state (the energy grows without bound): "
@@ -515,6 +528,25 @@ class SimulationParams:
         lengths = [k for k in RUN_LENGTHS if getattr(self, k) is not None]
         if len(lengths) > 1:
             raise ParameterError(f"give at most one run length, got {', '.join(lengths)}")
+
+    def _check_eta_species(self) -> None:
+        """The restitution matrix needs species and one row per species; it replaces eta."""
+        if self.species is None:
+            raise ParameterError(
+                "eta_species applies only with species (a mixture): give species, or use eta"
+            )
+        size = len(self.species)
+        matrix = self.eta_species or ()
+        if len(matrix) != size:
+            raise ParameterError(
+                f"eta_species must be a {size} x {size} matrix (one row and column per "
+                f"species), got {len(matrix)} x {len(matrix)}"
+            )
+        if self.eta != self.PARAMS["eta"].default:
+            raise ParameterError(
+                "eta does not apply with eta_species (the matrix sets every pair's "
+                f"restitution): leave eta at {self.PARAMS['eta'].default}, got {self.eta}"
+            )
 
     def _check_box(self) -> None:
         """The box's own consistency; sets phi from n and box when box is given."""
@@ -596,7 +628,25 @@ class SimulationParams:
         """Whether every pair collision is elastic (eta = 1, or viscoelastic with delta = 0)."""
         if self.restitution == "viscoelastic":
             return self.delta == 0.0
+        if self.eta_species is not None:
+            return all(e == 1.0 for row in self.eta_species for e in row)
         return self.eta == 1.0
+
+    @property
+    def eta_mean(self) -> float:
+        """The typical normal restitution, for estimates (warm-up length, feasibility).
+
+        ``eta``; with ``eta_species`` the root mean square over pairs weighted by the number
+        fractions, sqrt(sum_ab x_a x_b eta_ab^2) (1 - eta_mean^2 is then the mean loss of
+        energy of a collision, ignoring the pairs' different rates).
+        """
+        if self.eta_species is None or self.species is None:
+            return self.eta
+        x = [sp.fraction for sp in self.species]
+        mean2 = math.fsum(
+            x[a] * x[b] * self.eta_species[a][b] ** 2 for a in range(len(x)) for b in range(len(x))
+        )
+        return math.sqrt(min(mean2, 1.0))
 
     # -- derived geometry ---------------------------------------------------------------------
     @property
@@ -747,6 +797,8 @@ class SimulationParams:
         out["ring"] = list(self.ring)
         if self.species is not None:
             out["species"] = [sp._asdict() for sp in self.species]
+        if self.eta_species is not None:
+            out["eta_species"] = [list(row) for row in self.eta_species]
         out["radius"] = self.radius
         # "box": the side L (periodic) or radius R (circle) as always; the box's W, H
         out["box"] = [self.length, self.height] if self.geometry == "box" else self.length

@@ -231,7 +231,7 @@ class Simulation:
         d.windows.append(e.mean_temperature())
         e.reset_energy_sums()
         k = len(d.windows)
-        eta = self.params.eta
+        eta = self.params.eta_mean
         # eta = 1 (an elastic gas at a thermal wall): no collisional relaxation time; the
         # drift test alone decides
         relax = (

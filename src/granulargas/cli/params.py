@@ -36,6 +36,8 @@ def _metavar(p: Param) -> str | None:
         return "A,B"
     if p.kind == "species":
         return "F:R:M,F:R:M"
+    if p.kind == "matrix":
+        return "A,B;B,C"
     if p.kind == "auto_float":
         return "auto|FLOAT"
     if p.kind == "walls":
