@@ -32,7 +32,7 @@ def _context(model: str, p: Param) -> dict:
             ctx["delta"] = 0.5
         if p.name == "inertia":
             ctx["beta"] = 0.5
-        if p.name == "kick_scaling":  # 'momentum' needs particles of unequal mass
+        if p.name in ("kick_scaling", "eta_species"):  # they need particles of two species
             ctx["species"] = MIXTURE
         return ctx
     heating = p.applies.get("heating", ("none",))[0]

@@ -57,7 +57,9 @@ def _reference_collision(vi, vj, wi, wj, n, spec_i, spec_j, e, beta):
 @pytest.mark.parametrize("law", [km.LAW_CONSTANT, km.LAW_THRESHOLD, km.LAW_VISCOELASTIC])
 def test_pair_rule_matches_the_rigid_body_solve(law):
     rng = np.random.default_rng(3)
-    spec = np.array([[1.0, 1.0, 0.4], [3.0, 2.0, 0.5 * 3.0 * 4.0]])
+    # columns: mass, radius, inertia, then the restitution row (eta_species); the pair (0, 1)
+    # has 0.7, the diagonal entries must not be read
+    spec = np.array([[1.0, 1.0, 0.4, 0.9, 0.7], [3.0, 2.0, 0.5 * 3.0 * 4.0, 0.7, 0.5]])
     mpar = np.zeros(km.N_MPAR)
     mpar[km.MP_ETA] = 0.7
     mpar[km.MP_THRESHOLD] = 1.0
@@ -82,7 +84,7 @@ def test_pair_rule_matches_the_rigid_body_solve(law):
             law, float(viscoelastic_restitution(gn, 0.3)[0])
         )
         nvi, nvj, nwi, nwj = _reference_collision(
-            v0[0], v0[1], w0[0], w0[1], n, spec[0], spec[1], e, beta
+            v0[0], v0[1], w0[0], w0[1], n, spec[0, :3], spec[1, :3], e, beta
         )
         np.testing.assert_allclose(vel[0], nvi, rtol=1e-10, atol=1e-12)
         np.testing.assert_allclose(vel[1], nvj, rtol=1e-10, atol=1e-12)

@@ -140,3 +140,43 @@ def test_elastic_pair_loses_nothing():
     assert SimulationParams(
         n=40, phi=0.2, species=MIX, eta_species=((1.0, 1.0), (1.0, 1.0))
     ).elastic
+
+
+def test_meanfield_matrix_refusals_and_bit_identity():
+    from granulargas.api.meanfield import MeanFieldParams, meanfield
+
+    with pytest.raises(ParameterError, match="symmetric"):
+        MeanFieldParams(species=MIX, eta_species=((0.9, 0.6), (0.5, 0.3)))
+    with pytest.raises(ParameterError, match="only with species"):
+        MeanFieldParams(eta_species=MAT)
+    with pytest.raises(ParameterError, match="2 x 2"):
+        MeanFieldParams(species=MIX, eta_species=((0.9,),))
+    with pytest.raises(ParameterError, match="eta does not apply"):
+        MeanFieldParams(species=MIX, eta_species=MAT, eta=0.5)
+    # every entry equal to eta: the particle-model kernel gives the same numbers bit for bit
+    kw = dict(n=200, q=0.5, species=MIX, collisions=4000, seed=4)
+    a = meanfield(eta=0.7, **kw)
+    b = meanfield(
+        eta_species=((0.7, 0.7), (0.7, 0.7)), warmup_collisions=a.params["warmup_collisions"], **kw
+    )
+    np.testing.assert_array_equal(a.state["velocities"], b.state["velocities"])
+    np.testing.assert_array_equal(
+        a.series["species_kinetic_energy"], b.series["species_kinetic_energy"]
+    )
+
+
+def test_meanfield_pair_losses_follow_the_matrix():
+    # the energy lost per collision is mu (1 - e^2) g_n^2 / 2 with the pair's e: with an
+    # elastic 0-0 pair and both other entries 0.5, a gas whose species 1 is a single particle
+    # loses energy only in the collisions that particle takes part in (a 1/(N/2) fraction)
+    from granulargas.api.meanfield import meanfield
+
+    kw = dict(n=100, q=0.0, kernel="maxwell", collisions=2000, sample_every=50, seed=6)
+    few = ((0.99, 1.0, 1.0), (0.01, 1.0, 1.0))
+    r = meanfield(species=few, eta_species=((1.0, 0.5), (0.5, 0.5)), **kw)
+    s = meanfield(species=few, eta_species=((0.5, 0.5), (0.5, 0.5)), **kw)
+    ke = r.series["species_kinetic_energy"].sum(axis=1)
+    ke_s = s.series["species_kinetic_energy"].sum(axis=1)
+    # the gas with one lossy particle cools far more slowly than the all-lossy gas
+    assert ke[-1] > 10.0 * ke_s[-1]
+    assert ke[-1] < ke[0]  # but it does cool: the lossy pairs are used

@@ -34,7 +34,8 @@ accumulated from this formula (not from the velocity changes), so that the bookk
 ``final - initial = injected - dissipated`` checks the update itself. Smooth disks
 (``rough = 0``) get no tangential impulse and their spins are never read.
 
-Restitution ``e``: constant ``eta``; ``eta`` above the normal speed ``threshold`` and 1 below;
+Restitution ``e``: constant ``eta`` (the pair's ``spec[s_i, SPC_ETA + s_j]``: ``eta`` for every
+pair, or the matrix ``eta_species``); ``eta`` above the normal speed ``threshold`` and 1 below;
 or viscoelastic, ``eps(delta |g_n|^(1/5))`` from the table of :mod:`granulargas._core.restitution`.
 
 Time
@@ -80,7 +81,8 @@ N_IPM = 2
 SPC_MASS = 0
 SPC_RADIUS = 1
 SPC_INERTIA = 2  # I = kappa m r^2
-N_SPC = 3
+SPC_ETA = 3  # + s: the normal restitution of this species with species s (eta_species, or eta)
+N_SPC = 3  # columns before the restitution row (``spec`` has N_SPC + S columns)
 
 # ``series`` columns beyond the one-species kernel's (collisions, heatings, kinetic energy,
 # sum |v - V|^4)
@@ -195,14 +197,15 @@ def _frame(
 
 
 @nb.njit(cache=True, inline="always")
-def normal_restitution(gn_abs, law, mpar, vtab):
-    """e for a normal approach speed |g_n| (module docstring)."""
+def normal_restitution(gn_abs, eta, law, mpar, vtab):
+    """e for a normal approach speed |g_n| of a pair whose constant restitution is ``eta``
+    (module docstring)."""
     if law == LAW_CONSTANT:
-        return mpar[MP_ETA]
+        return eta
     if law == LAW_THRESHOLD:
         if gn_abs < mpar[MP_THRESHOLD]:
             return 1.0
-        return mpar[MP_ETA]
+        return eta
     delta = mpar[MP_DELTA]
     if delta == 0.0:
         return 1.0
@@ -230,7 +233,7 @@ def collide(vel, omega, sp, spec, i, j, gx, gy, g2, frac, law, rough, mpar, vtab
     mi = spec[si, SPC_MASS]
     mj = spec[sj, SPC_MASS]
     mu = mi * mj / (mi + mj)
-    e = normal_restitution(-gn, law, mpar, vtab)
+    e = normal_restitution(-gn, spec[si, SPC_ETA + sj], law, mpar, vtab)
     pn = -(1.0 + e) * mu * gn
     px = pn * nx
     py = pn * ny

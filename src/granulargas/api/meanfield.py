@@ -207,6 +207,17 @@ class MeanFieldParams:
         none_means="one species, radius 1, mass 1",
     )
 
+    eta_species: tuple | None = param(
+        None,
+        "matrix",
+        "Restitution per species pair: a symmetric S x S matrix (row and column in the order "
+        "of species; CLI rows separated by ';', e.g. '0.9,0.8;0.8,0.7'; TOML a list of lists) "
+        "that replaces eta (restitution 'constant'; 'threshold': above the threshold).",
+        lo=0.0,
+        hi=1.0,
+        none_means="eta for every pair",
+        applies={"restitution": ("constant", "threshold")},
+    )
     kick_scaling: str = param(
         "velocity",
         "choice",
@@ -242,6 +253,8 @@ class MeanFieldParams:
                     "eta does not apply with restitution='viscoelastic' (delta sets the "
                     f"restitution): leave eta at {self.PARAMS['eta'].default}, got {self.eta}"
                 )
+        if self.eta_species is not None:
+            _check_eta_species(self)
         if self.species is not None and min(self.species_counts) < 1:
             raise ParameterError(
                 f"species: every species needs at least one particle, got counts "
@@ -250,9 +263,27 @@ class MeanFieldParams:
 
     # -- derived values ----------------------------------------------------------------------
     @property
+    def eta_mean(self) -> float:
+        """The typical normal restitution, for the warm-up length: ``eta``, or with
+        ``eta_species`` sqrt(sum_ab x_a x_b eta_ab^2) (as ``SimulationParams.eta_mean``)."""
+        if self.eta_species is None or self.species is None:
+            return self.eta
+        x = [sp.fraction for sp in self.species]
+        size = len(x)
+        mean2 = math.fsum(
+            x[a] * x[b] * self.eta_species[a][b] ** 2 for a in range(size) for b in range(size)
+        )
+        return math.sqrt(min(mean2, 1.0))
+
+    @property
     def elastic(self) -> bool:
         """Whether every collision conserves energy (eta = 1 or delta = 0, and beta = +-1)."""
-        normal = self.delta == 0.0 if self.restitution == "viscoelastic" else self.eta == 1.0
+        if self.restitution == "viscoelastic":
+            normal = self.delta == 0.0
+        elif self.eta_species is not None:
+            normal = all(e == 1.0 for row in self.eta_species for e in row)
+        else:
+            normal = self.eta == 1.0
         return normal and abs(self.beta) == 1.0
 
     @property
@@ -275,13 +306,21 @@ class MeanFieldParams:
 
     @property
     def species_table(self) -> np.ndarray:
-        """(S, 3) mass, radius (first species' = 1), moment of inertia kappa m r^2."""
+        """(S, 3 + S) mass, radius (first species' = 1), moment of inertia kappa m r^2, and
+        the row of the restitution matrix (``eta_species``, or ``eta`` for every pair)."""
         if self.species is None:
             rows = [(1.0, 1.0)]
         else:
             r0 = self.species[0].radius
             rows = [(sp.mass, sp.radius / r0) for sp in self.species]
-        return np.array([(m, r, self.inertia * m * r * r) for m, r in rows], dtype=np.float64)
+        size = len(rows)
+        etas = (
+            np.asarray(self.eta_species, dtype=np.float64)
+            if self.eta_species is not None
+            else np.full((size, size), self.eta)
+        )
+        base = np.array([(m, r, self.inertia * m * r * r) for m, r in rows], dtype=np.float64)
+        return np.concatenate([base, etas], axis=1)
 
     @property
     def q_pair(self) -> float:
@@ -310,8 +349,9 @@ class MeanFieldParams:
         if self.q == 0.0 and not self.elastic:
             return 0  # free cooling: the decay from the initial state is what is sampled
         per_particle = float(MIN_WARMUP_PER_PARTICLE)
-        if self.eta < 1.0:
-            per_particle = max(per_particle, WARMUP_RELAXATION_TIMES * 3.0 / (1.0 - self.eta**2))
+        eta = self.eta_mean
+        if eta < 1.0:
+            per_particle = max(per_particle, WARMUP_RELAXATION_TIMES * 3.0 / (1.0 - eta**2))
         return math.ceil(per_particle * self.n / 2)
 
     @property
@@ -352,7 +392,33 @@ class MeanFieldParams:
             "beta": self.beta,
             "inertia": self.inertia,
             "species": None if self.species is None else [sp._asdict() for sp in self.species],
+            "eta_species": None
+            if self.eta_species is None
+            else [list(row) for row in self.eta_species],
         }
+
+
+def _check_eta_species(params) -> None:
+    """The restitution matrix needs species and one row per species; it replaces eta.
+
+    Shared by :class:`MeanFieldParams` and :class:`~granulargas.api.params.SimulationParams`.
+    """
+    if params.species is None:
+        raise ParameterError(
+            "eta_species applies only with species (a mixture): give species, or use eta"
+        )
+    size = len(params.species)
+    matrix = params.eta_species or ()
+    if len(matrix) != size:
+        raise ParameterError(
+            f"eta_species must be a {size} x {size} matrix (one row and column per species), "
+            f"got {len(matrix)} x {len(matrix)}"
+        )
+    if params.eta != params.PARAMS["eta"].default:
+        raise ParameterError(
+            "eta does not apply with eta_species (the matrix sets every pair's restitution): "
+            f"leave eta at {params.PARAMS['eta'].default}, got {params.eta}"
+        )
 
 
 # -- theory ----------------------------------------------------------------------------------
@@ -703,6 +769,8 @@ def meanfield(
         a2_theory = float("nan")  # free cooling: frames of a cooling gas, no steady a2
     elif params.q == 0.0:
         a2_theory = 0.0  # the undriven elastic gas relaxes to a Maxwellian
+    elif params.eta_species is not None:
+        a2_theory = float("nan")  # the one-species theories have one eta
     elif params.kernel == "maxwell":
         a2_theory = maxwell_a2(params.eta, params.q)
     elif math.isfinite(temperature) and params.kick**2 / (2.0 * temperature) <= SONINE_EPS_MAX:

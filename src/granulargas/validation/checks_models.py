@@ -60,6 +60,10 @@ MIXTURES = (
     ((0.3, 1.0, 1.0), (0.7, 1.5, 2.0)),
 )
 ETA_MIX = 0.8
+#: Restitution per species pair (eta_species) of the unequal-restitution checks: two species
+#: alike but for their restitution, so that the ratio T_1 / T_2 != 1 comes from it alone
+ETA_PAIRS = ((0.9, 0.75), (0.75, 0.6))
+MIX_ALIKE = ((0.5, 1.0, 1.0), (0.5, 1.0, 1.0))
 
 
 def draw_xy(fig_data: dict, ax) -> None:
@@ -338,6 +342,43 @@ def check_mixture_cooling_meanfield(settings: Settings) -> Outcome:
     return Outcome(rows)
 
 
+def check_eta_species_cooling_meanfield(settings: Settings) -> Outcome:
+    """Two species alike but for their restitution (eta_species), mean-field hard-disk kernel,
+    free cooling: T_1 / T_2 vs Garzó-Dufty with the matrix."""
+    from granulargas.api.meanfield import meanfield
+
+    n = max(1000, round(4000 * settings.scale))
+    per = 60
+    vals = []
+    for seed in settings.seeds():
+        r = meanfield(
+            n=n,
+            q=0.0,
+            species=MIX_ALIKE,
+            eta_species=ETA_PAIRS,
+            kernel="hard-disk",
+            collisions=per * n // 2,
+            sample_every=n // 2,
+            seed=seed,
+        )
+        counts = [row["n"] for row in r.scalars["species"]]
+        ratio = _species_ratio(r.series["species_kinetic_energy"], counts)
+        vals.append(float(ratio[per // 3 :].mean()))
+    x, rad, m = zip(*MIX_ALIKE, strict=True)
+    ref = theory.garzo_dufty_temperature_ratio(x, m, rad, ETA_PAIRS)
+    row = _compare(
+        "eta_species_ratio_mf",
+        f"T_1 / T_2, free cooling, eta_species = {ETA_PAIRS}, equal disks",
+        ref,
+        GD99,
+        vals,
+        GD_ACCURACY * ref,
+        f"N = {n}, hard-disk kernel, mean over collisions {per // 3}-{per} per particle; "
+        "2 % for the zeroth Sonine order",
+    )
+    return Outcome([row])
+
+
 def check_viscoelastic_cooling_meanfield(settings: Settings) -> Outcome:
     """Viscoelastic free cooling, mean-field hard-disk kernel: T ~ t^(-5/3) at late times."""
     from granulargas.api.meanfield import meanfield
@@ -512,6 +553,46 @@ def check_mixture_cooling_engine(settings: Settings) -> Outcome:
     return Outcome(rows)
 
 
+def check_eta_species_cooling_engine(settings: Settings) -> Outcome:
+    """Two species alike but for their restitution (eta_species), engine, free cooling:
+    T_1 / T_2 vs Garzó-Dufty (equal disks: one contact value, which drops out of the ratio)."""
+    import granulargas as gg
+
+    per = 40
+    vals = []
+    for seed in settings.seeds():
+        p = gg.SimulationParams(
+            n=ENGINE_N,
+            phi=ENGINE_PHI,
+            species=MIX_ALIKE,
+            eta_species=ETA_PAIRS,
+            warmup=0.0,
+            collisions_per_disk=per,
+            snapshots=20,
+        )
+        r = gg.simulate(p, seed=seed)
+        sp = np.asarray(r.state["species"])
+        ratios = []
+        for v in np.asarray(r.snapshots["velocities"])[10:]:
+            u = v - v.mean(axis=0)  # equal masses
+            e = 0.5 * np.sum(u * u, axis=1)
+            ratios.append(e[sp == 0].mean() / e[sp == 1].mean())
+        vals.append(float(np.mean(ratios)))
+    x, rad, m = zip(*MIX_ALIKE, strict=True)
+    ref = theory.garzo_dufty_temperature_ratio(x, m, rad, ETA_PAIRS)
+    row = _compare(
+        "eta_species_ratio_engine",
+        f"T_1 / T_2, free cooling, eta_species = {ETA_PAIRS}, equal disks (engine)",
+        ref,
+        GD99,
+        vals,
+        GD_ACCURACY * ref,
+        f"N = {ENGINE_N}, phi = {ENGINE_PHI}, snapshots over collisions {per // 2}-{per} "
+        "per disk; 2 % for the zeroth Sonine order",
+    )
+    return Outcome([row])
+
+
 def check_viscoelastic_cooling_engine(settings: Settings) -> Outcome:
     """Viscoelastic free cooling, engine: T(t) against the Gaussian theory, late log slope."""
     import granulargas as gg
@@ -592,4 +673,6 @@ CHECKS: dict[str, Callable[[Settings], Outcome]] = {
     "rough_cooling_engine": check_rough_cooling_engine,
     "mixture_cooling_engine": check_mixture_cooling_engine,
     "viscoelastic_cooling_engine": check_viscoelastic_cooling_engine,
+    "eta_species_cooling_meanfield": check_eta_species_cooling_meanfield,
+    "eta_species_cooling_engine": check_eta_species_cooling_engine,
 }
