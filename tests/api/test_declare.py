@@ -71,6 +71,8 @@ def _context(model: str, p: Param) -> dict:
         ctx["species"] = MIXTURE
     if p.name == "eta_species":  # a matrix per species pair needs species
         ctx["species"] = MIXTURE
+    if "polydispersity" in p.applies:  # the size distribution's parameters
+        ctx["polydispersity"] = "lognormal"
     if p.name == "inertia":  # inertia matters for rough disks only
         ctx["beta"] = 0.5
     if p.name == "eta":

@@ -104,7 +104,7 @@ def place_disks(params: SimulationParams, rng: np.random.Generator) -> np.ndarra
     if params.vibrating_wall:
         return _place_beside_plates(params, rng)
     periodic = params.geometry == "periodic"
-    if params.species is not None:
+    if params.mixture is not None:
         return _place_mixture(params, rng)
     r = params.radius
     pos = np.zeros((params.n, 2))
@@ -436,7 +436,7 @@ class Engine:
         s_count = len(params.species_counts)
         radii = np.asarray(params.species_radii)
         masses = np.asarray(params.species_masses)
-        disk_mass = masses[sp_of] if params.species is not None else None
+        disk_mass = masses[sp_of] if params.mixture is not None else None
         if velocities is None:
             velocities = maxwellian(n, params.temperature, rng, disk_mass)
         else:
@@ -518,7 +518,7 @@ class Engine:
         fp[L.F_HIST_INVW] = 1.0
         fp[L.F_PROF_DR] = p.length / p.profile_bins
         fp[L.F_STALL_RATIO] = p.stall_ratio
-        fp[L.F_MTOT] = float(n) if p.species is None else float(np.sum(masses[sp_of]))
+        fp[L.F_MTOT] = float(n) if p.mixture is None else float(np.sum(masses[sp_of]))
         fp[L.F_BETA] = p.beta
         fp[L.F_WALL_BETA] = p.wall_beta
         fp[L.F_SPECIES_R : L.F_SPECIES_R + s_count] = radii
@@ -540,7 +540,7 @@ class Engine:
         ip[L.I_WALL_KICK] = 0 if p.heating != "boundary" else WALL_KICK_CODES[p.wall_kick]
         ip[L.I_RING] = 1 if p.heating == "boundary" else 0
         ip[L.I_STALL_BLOCK] = max(10_000, 20 * n)
-        ip[L.I_MIXTURE] = 1 if p.species is not None else 0
+        ip[L.I_MIXTURE] = 1 if p.mixture is not None else 0
         ip[L.I_ROUGH] = 1 if p.beta > -1.0 else 0
         ip[L.I_ROUGH_WALL] = 1 if p.wall_beta > -1.0 and p.geometry == "circle" else 0
         ip[L.I_KICK_MOMENTUM] = 1 if p.kick_scaling == "momentum" else 0
@@ -653,7 +653,7 @@ class Engine:
         """Restart the measurement window: energy integral, virial and wall impulses."""
         acc = self.acc
         vel = self.velocities()
-        if self.params.species is None:
+        if self.params.mixture is None:
             acc[L.A_KE] = 0.5 * float(np.sum(vel**2))
             acc[L.A_PX], acc[L.A_PY] = vel.sum(axis=0)
         else:
@@ -724,7 +724,7 @@ class Engine:
     def kinetic_energy(self, com_frame: bool = True) -> float:
         """Translational kinetic energy sum m v^2 / 2 (by default in the c.o.m. frame)."""
         vel = self.velocities()
-        if self.params.species is None:
+        if self.params.mixture is None:
             v = vel - vel.mean(axis=0) if com_frame else vel
             return 0.5 * float(np.sum(v**2))
         m = self.masses()
@@ -783,7 +783,7 @@ class Engine:
                     bool(self.ipar[L.I_PER_Y]),
                 )
             )
-        if self.params.species is not None:
+        if self.params.mixture is not None:
             return float(
                 min_gap_radii(
                     self.positions(),
@@ -922,7 +922,7 @@ def _check_inside(params: SimulationParams, positions: np.ndarray) -> None:
     elif np.any(positions < 0) or np.any(positions >= params.length):
         raise ParameterError(f"positions must lie in [0, L) with L = {params.length:.6g}")
     periodic = params.geometry == "periodic"
-    if params.species is not None:
+    if params.mixture is not None:
         gap = min_gap_radii(positions, radii, periodic, params.length)
     else:
         gap = min_gap(positions, params.radius, periodic, params.length)

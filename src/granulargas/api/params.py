@@ -7,7 +7,7 @@ import math
 from dataclasses import dataclass
 from typing import ClassVar
 
-from granulargas.api.declare import (  # noqa: F401 (Species: re-exported)
+from granulargas.api.declare import (
     Param,
     Species,
     check_fields,
@@ -35,6 +35,7 @@ PROFILE_AXES = ("auto", "x", "y")
 WAVEFORMS = ("sine", "triangle")
 RESTITUTIONS = ("constant", "threshold", "viscoelastic")
 KICK_SCALINGS = ("velocity", "momentum")
+POLYDISPERSITIES = ("none", "uniform", "lognormal")
 #: Largest area fraction accepted at all (hexagonal close packing is pi / sqrt(12) = 0.9069).
 PHI_MAX = 0.85
 #: The ways to give the length of the sampling phase; at most one may be given.
@@ -431,6 +432,42 @@ class SimulationParams:
         hi=1.0,
         applies={"geometry": ("circle",)},
     )
+    polydispersity: str = param(
+        "none",
+        "choice",
+        "Continuous size distribution of the disks (mean radius = length unit), discretised "
+        "into size_bins species of equal number: 'uniform' or 'lognormal' radii of relative "
+        "std size_spread; excludes species.",
+        choices=POLYDISPERSITIES,
+    )
+    size_spread: float = param(
+        0.1,
+        "float",
+        "Relative standard deviation std(r) / mean(r) of the size distribution (uniform: "
+        "< 1/sqrt(3), so that every radius is > 0).",
+        lo=0.0,
+        hi=10.0,
+        lo_open=True,
+        applies={"polydispersity": ("uniform", "lognormal")},
+    )
+    size_bins: int = param(
+        16,
+        "int",
+        "Number of species the size distribution is discretised into (equal-number quantile "
+        "bins, each at its bin's mean radius).",
+        lo=1,
+        hi=256,
+        applies={"polydispersity": ("uniform", "lognormal")},
+    )
+    mass_exponent: float = param(
+        2.0,
+        "float",
+        "Mass of a polydisperse disk (r / mean r)^mass_exponent (2: disks of one material "
+        "in 2D; 3: spheres' masses).",
+        lo=0.0,
+        hi=10.0,
+        applies={"polydispersity": ("uniform", "lognormal")},
+    )
     eta_species: tuple | None = param(
         None,
         "matrix",
@@ -454,9 +491,31 @@ class SimulationParams:
 
     def __post_init__(self):
         check_fields(self)
+        if self.polydispersity != "none":
+            if self.species is not None:
+                raise ParameterError(
+                    f"species and polydispersity={self.polydispersity!r} exclude each other: "
+                    "give a species table or a size distribution"
+                )
+            if self.polydispersity == "uniform" and self.size_spread * math.sqrt(3.0) >= 1.0:
+                raise ParameterError(
+                    f"size_spread must be < 1/sqrt(3) = {1.0 / math.sqrt(3.0):.6g} with "
+                    f"polydispersity='uniform' (radii in (1 - sqrt(3) s, 1 + sqrt(3) s) must be "
+                    f"> 0), got {self.size_spread}"
+                )
+            if self.geometry == "box":
+                raise ParameterError(
+                    "polydispersity is not available with geometry='box' yet (as species): "
+                    "use the periodic box or the circle"
+                )
+            if self.size_bins > self.n:
+                raise ParameterError(
+                    f"size_bins must be <= n = {self.n} (every bin needs a disk), got "
+                    f"{self.size_bins}"
+                )
         if self.geometry == "box":
             self._check_box()
-        if self.kick_scaling != "velocity" and self.species is None:
+        if self.kick_scaling != "velocity" and self.mixture is None:
             raise ParameterError(
                 "kick_scaling='momentum' applies only with species (disks of unequal mass): "
                 "leave it out"
@@ -471,7 +530,7 @@ class SimulationParams:
                 "wall_beta applies only to reflecting walls, not to the thermal wall "
                 "(wall_kick='thermal'): leave it out"
             )
-        if self.species is not None:
+        if self.mixture is not None:
             counts = self.species_counts
             if min(counts) < 1:
                 raise ParameterError(
@@ -531,11 +590,11 @@ class SimulationParams:
 
     def _check_eta_species(self) -> None:
         """The restitution matrix needs species and one row per species; it replaces eta."""
-        if self.species is None:
+        if self.mixture is None:
             raise ParameterError(
                 "eta_species applies only with species (a mixture): give species, or use eta"
             )
-        size = len(self.species)
+        size = len(self.mixture)
         matrix = self.eta_species or ()
         if len(matrix) != size:
             raise ParameterError(
@@ -633,6 +692,16 @@ class SimulationParams:
         return self.eta == 1.0
 
     @property
+    def mixture(self) -> tuple | None:
+        """The species the engine runs: ``species``, or the discretised size distribution
+        (:func:`size_distribution_species`); ``None`` for one species."""
+        if self.polydispersity != "none":
+            return size_distribution_species(
+                self.polydispersity, self.size_spread, self.size_bins, self.mass_exponent
+            )
+        return self.species
+
+    @property
     def eta_mean(self) -> float:
         """The typical normal restitution, for estimates (warm-up length, feasibility).
 
@@ -640,9 +709,9 @@ class SimulationParams:
         fractions, sqrt(sum_ab x_a x_b eta_ab^2) (1 - eta_mean^2 is then the mean loss of
         energy of a collision, ignoring the pairs' different rates).
         """
-        if self.eta_species is None or self.species is None:
+        if self.eta_species is None or self.mixture is None:
             return self.eta
-        x = [sp.fraction for sp in self.species]
+        x = [sp.fraction for sp in self.mixture]
         mean2 = math.fsum(
             x[a] * x[b] * self.eta_species[a][b] ** 2 for a in range(len(x)) for b in range(len(x))
         )
@@ -652,7 +721,7 @@ class SimulationParams:
     @property
     def radius(self) -> float:
         """Disk radius r that gives the requested area fraction (mixture: the first species')."""
-        if self.species is not None:
+        if self.mixture is not None:
             return self.species_radii[0]
         if self.geometry in ("periodic", "box"):
             return 1.0  # length unit of the periodic box and of the box
@@ -662,9 +731,9 @@ class SimulationParams:
     def species_counts(self) -> tuple[int, ...]:
         """Disks per species: floor(fraction * n), the remaining disks going one each to the
         largest remainders (ties: the earlier species); one species: (n,)."""
-        if self.species is None:
+        if self.mixture is None:
             return (self.n,)
-        exact = [sp.fraction * self.n for sp in self.species]
+        exact = [sp.fraction * self.n for sp in self.mixture]
         counts = [math.floor(x) for x in exact]
         left = self.n - sum(counts)
         order = sorted(range(len(exact)), key=lambda k: (-(exact[k] - counts[k]), k))
@@ -674,10 +743,13 @@ class SimulationParams:
 
     @property
     def species_radii(self) -> tuple[float, ...]:
-        """Radius of each species in the simulation's units."""
-        if self.species is None:
+        """Radius of each species in the simulation's units (periodic: the first species'
+        radius, or with a size distribution its mean radius, is the length unit)."""
+        mix = self.mixture
+        if mix is None:
             return (self.radius,)
-        rel = [sp.radius / self.species[0].radius for sp in self.species]
+        unit = 1.0 if self.polydispersity != "none" else mix[0].radius
+        rel = [sp.radius / unit for sp in mix]
         if self.geometry == "periodic":
             return tuple(rel)
         area = sum(c * r * r for c, r in zip(self.species_counts, rel, strict=True))
@@ -687,9 +759,9 @@ class SimulationParams:
     @property
     def species_masses(self) -> tuple[float, ...]:
         """Mass of each species (1 without species)."""
-        if self.species is None:
+        if self.mixture is None:
             return (1.0,)
-        return tuple(sp.mass for sp in self.species)
+        return tuple(sp.mass for sp in self.mixture)
 
     @property
     def radius_max(self) -> float:
@@ -705,7 +777,7 @@ class SimulationParams:
     def length(self) -> float:
         """Side L of the periodic box, radius R of the circle, or width W of the box."""
         if self.geometry == "periodic":
-            if self.species is not None:
+            if self.mixture is not None:
                 area = sum(
                     c * r * r for c, r in zip(self.species_counts, self.species_radii, strict=True)
                 )
@@ -824,3 +896,54 @@ class SimulationParams:
             data.pop("box", None)
             data.pop("box_given", None)
         return cls(**{k: cls.PARAMS[k].convert(v) for k, v in data.items() if k in cls.PARAMS})
+
+
+def size_distribution_species(
+    kind: str, spread: float, bins: int, mass_exponent: float = 2.0
+) -> tuple[Species, ...]:
+    """Discretise a continuous distribution of radii (mean 1) into ``bins`` species.
+
+    The bins are equal-number quantile bins, [F^-1(k/B), F^-1((k+1)/B)], each of fraction 1/B
+    and at its bin's conditional mean radius, so that the mean radius is exactly that of the
+    distribution and the std slightly smaller (the spread within bins is dropped: for the
+    uniform law the variance is s^2 (1 - 1/B^2) exactly). It is a discretisation because the
+    engine keeps per-species tables (radius, mass, inertia, temperature sums) and counts
+    collisions per species pair (O(S^2)); 16 bins keep them small while the bins' mean and
+    variance match the distribution's to O(1/B^2).
+
+    Parameters
+    ----------
+    kind : {"uniform", "lognormal"}
+        Uniform radii on (1 - sqrt(3) s, 1 + sqrt(3) s), or lognormal radii with mean 1 and
+        std s (sigma^2 = ln(1 + s^2), mu = -sigma^2 / 2).
+    spread : float
+        Relative std s of the radius.
+    bins : int
+        Number of species B.
+    mass_exponent : float
+        Masses r^mass_exponent (the mean radius has mass 1).
+
+    Returns
+    -------
+    tuple of Species
+        In increasing radius.
+    """
+    from statistics import NormalDist
+
+    if kind == "uniform":
+        half = math.sqrt(3.0) * spread
+        radii = [1.0 - half + half * (2 * k + 1) / bins for k in range(bins)]
+    elif kind == "lognormal":
+        sigma = math.sqrt(math.log1p(spread * spread))
+        unit = NormalDist()
+        # E[R; z_k < Z < z_k+1] = exp(mu + sigma^2/2) [Phi(z_k+1 - sigma) - Phi(z_k - sigma)],
+        # with exp(mu + sigma^2 / 2) = 1; Phi(+-inf) at the outer bins' ends
+        z = [-math.inf] + [unit.inv_cdf(k / bins) for k in range(1, bins)] + [math.inf]
+
+        def cdf(x: float) -> float:
+            return 0.0 if x == -math.inf else 1.0 if x == math.inf else unit.cdf(x)
+
+        radii = [bins * (cdf(z[k + 1] - sigma) - cdf(z[k] - sigma)) for k in range(bins)]
+    else:
+        raise ParameterError(f"polydispersity must be 'uniform' or 'lognormal', got {kind!r}")
+    return tuple(Species(1.0 / bins, r, r**mass_exponent) for r in radii)

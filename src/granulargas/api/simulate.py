@@ -403,7 +403,7 @@ class Simulation:
             "velocities": e.velocities(),
             "time": np.array(e.time),
         }
-        if p.species is not None or p.rough:
+        if p.mixture is not None or p.rough:
             out["species"] = e.species_index()
             out["radii"] = e.radii()
             out["masses"] = e.masses()
@@ -474,7 +474,7 @@ class Simulation:
             scalars["rotational_energy_final"] = e.rotational_energy()
             scalars["temperature_rotational"] = e.mean_rotational_temperature()
             scalars["temperature_rotational_final"] = 2.0 * e.rotational_energy() / p.n
-        if p.species is not None:
+        if p.mixture is not None:
             scalars.update(_species_scalars(p, e))
         if p.geometry == "periodic":
             pressure = (
@@ -508,7 +508,7 @@ class Simulation:
             with np.errstate(invalid="ignore", divide="ignore"):
                 # a mixture's profile counts disks of every size: its area fraction takes the
                 # mean r^2 (exact where the composition is uniform)
-                mean_r2 = float(np.mean(e.radii() ** 2)) if p.species is not None else p.radius**2
+                mean_r2 = float(np.mean(e.radii() ** 2)) if p.mixture is not None else p.radius**2
                 profiles = {
                     "r_edges": edges,
                     "counts": counts.copy(),
@@ -630,7 +630,7 @@ def _species_scalars(p: SimulationParams, e: Engine) -> dict[str, Any]:
     kicks = e.pcount[:, s_count]
     final = e.species_temperatures()
     rows = []
-    species = p.species or ()
+    species = p.mixture or ()
     for s, (sp, n_s) in enumerate(zip(species, p.species_counts, strict=True)):
         count, v2, v4, iw2 = (float(x) for x in e.sp_mom[s, : L.SM_COLS])
         mean_v2 = v2 / count if count > 0 else math.nan
