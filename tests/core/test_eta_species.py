@@ -180,3 +180,29 @@ def test_meanfield_pair_losses_follow_the_matrix():
     # the gas with one lossy particle cools far more slowly than the all-lossy gas
     assert ke[-1] > 10.0 * ke_s[-1]
     assert ke[-1] < ke[0]  # but it does cool: the lossy pairs are used
+
+
+@pytest.mark.parametrize(
+    "extra",
+    [
+        dict(species=MIX, eta_species=MAT),
+        dict(
+            polydispersity="uniform",
+            size_spread=0.2,
+            size_bins=3,
+            eta_species=((0.9, 0.8, 0.7), (0.8, 0.7, 0.6), (0.7, 0.6, 0.5)),
+        ),
+    ],
+)
+def test_checkpoint_continues_exactly(extra):
+    from granulargas.api.simulate import Simulation, run
+
+    p = SimulationParams(n=90, phi=0.2, heating="uniform", dt=0.1, collisions_per_disk=20, **extra)
+    full = gg.simulate(p, seed=5)
+    sim = Simulation(p, seed=5)
+    for _ in range(3):
+        sim.step(event_budget=500)
+    res = run(Simulation.from_state(sim.to_state()))
+    assert np.array_equal(res.state["velocities"], full.state["velocities"])
+    assert res.scalars["species_pair_collisions"] == full.scalars["species_pair_collisions"]
+    assert res.summary()["energy_dissipated"] == full.summary()["energy_dissipated"]

@@ -140,3 +140,29 @@ def test_elastic_polydisperse_gas_relaxes_to_equipartition():
     assert k0[sp0 < 4].mean() / k0[sp0 >= 4].mean() < 0.6  # the start is far from 1
     se = np.std(ratios, ddof=1) / math.sqrt(len(ratios))
     assert abs(np.mean(ratios) - 1.0) < 4.0 * se + 1e-12, (ratios, se)
+
+
+def test_cli_run_with_a_distribution_and_a_matrix_writes_and_reloads(tmp_path):
+    import json
+
+    from click.testing import CliRunner
+
+    from granulargas.cli.main import cli
+
+    out = tmp_path / "poly.h5"
+    res = CliRunner().invoke(
+        cli,
+        [
+            "run", "--n", "60", "--phi", "0.2", "--polydispersity", "uniform",
+            "--size-spread", "0.2", "--size-bins", "2", "--eta-species", "0.9,0.8;0.8,0.7",
+            "--collisions", "2000", "--seed", "2", "--json", "-o", str(out),
+        ],
+    )  # fmt: skip
+    assert res.exit_code == 0, res.output
+    s = json.loads(res.output.strip().splitlines()[-1])
+    assert [row["n"] for row in s["species"]] == [30, 30]
+    r = math.sqrt(3.0) * 0.2 / 2.0
+    assert [row["radius"] for row in s["species"]] == pytest.approx([1.0 - r, 1.0 + r])
+    loaded = gg.load(out)
+    assert loaded.summary()["species"] == s["species"]
+    assert loaded.params["eta_species"] == [[0.9, 0.8], [0.8, 0.7]]
