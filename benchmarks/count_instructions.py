@@ -112,6 +112,18 @@ CASES = {
     "mix12": lambda: _engine(1000, 0.4, 0.8, 100_000, species=((0.5, 1, 1), (0.5, 2, 4))),
     "mix14": lambda: _engine(1000, 0.4, 0.8, 100_000, species=((0.5, 1, 1), (0.5, 4, 16))),
     "rough": lambda: _engine(1000, 0.4, 0.8, 100_000, beta=0.5),
+    # restitution per species pair: mix12 with a uniform matrix of 0.8 (the same collisions
+    # bit for bit), so that the difference to mix12 is the matrix look-up alone
+    "mix12-eta": lambda: _engine(
+        1000,
+        0.4,
+        1.0,
+        100_000,
+        species=((0.5, 1, 1), (0.5, 2, 4)),
+        eta_species=((0.8, 0.8), (0.8, 0.8)),
+    ),
+    # continuous polydispersity: lognormal radii, 20 % spread, 16 bins, mass ~ r^2
+    "poly16": lambda: _engine(1000, 0.4, 0.8, 100_000, polydispersity="lognormal", size_spread=0.2),
     # restitution laws (H2): the viscoelastic table's one-off construction is its own case,
     # to be subtracted from "viscoelastic" and "mf-models"
     "visco-table": lambda: _visco_table(),
