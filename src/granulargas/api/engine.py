@@ -106,7 +106,7 @@ def place_disks(params: SimulationParams, rng: np.random.Generator) -> np.ndarra
     if params.vibrating_wall:
         return _place_beside_plates(params, rng)
     periodic = params.geometry == "periodic"
-    if params.species is not None:
+    if params.mixture is not None:
         return _place_mixture(params, rng)
     r = params.radius
     pos = np.zeros((params.n, 2))
@@ -440,7 +440,7 @@ class Engine:
         s_count = len(params.species_counts)
         radii = np.asarray(params.species_radii)
         masses = np.asarray(params.species_masses)
-        disk_mass = masses[sp_of] if params.species is not None else None
+        disk_mass = masses[sp_of] if params.mixture is not None else None
         if velocities is None:
             velocities = maxwellian(n, params.temperature, rng, disk_mass)
         else:
@@ -481,7 +481,7 @@ class Engine:
             spec=spec,
             sp_mom=np.zeros((s_count, L.SM_COLS)),
             pcount=np.zeros((s_count, s_count + 1), dtype=np.int64),
-            fpar=np.zeros(L.F_COLS + s_count),
+            fpar=np.zeros(L.F_COLS + s_count + (s_count**2 if params.eta_species else 0)),
             ipar=np.zeros(L.I_COLS, dtype=np.int64),
             acc=np.zeros(L.A_COLS),
             cnt=np.zeros(L.C_COLS, dtype=np.int64),
@@ -503,6 +503,13 @@ class Engine:
         # the wall rule's velocity scale: the kick, or the thermal speed sqrt(T_w)
         fp[L.F_WALL_KICK] = math.sqrt(p.wall_temperature) if p.wall_kick == "thermal" else p.kick
         fp[L.F_THRESHOLD] = p.threshold_speed if p.restitution == "threshold" else 0.0
+        if p.eta_species is not None:
+            # the matrix follows the species radii (and precedes a viscoelastic table)
+            fp[L.F_ETA_SP] = L.F_SPECIES_R + s_count
+            fp[L.F_SPECIES_R + s_count : L.F_SPECIES_R + s_count + s_count**2] = np.asarray(
+                p.eta_species, dtype=np.float64
+            ).ravel()
+            ip[L.I_ETA_SPECIES] = 1
         if p.restitution == "viscoelastic":
             # delta = 0 is elastic: eta (at its default 1) then applies, the table is not read
             fp[L.F_ETA] = 1.0
@@ -515,7 +522,7 @@ class Engine:
         fp[L.F_HIST_INVW] = 1.0
         fp[L.F_PROF_DR] = p.length / p.profile_bins
         fp[L.F_STALL_RATIO] = p.stall_ratio
-        fp[L.F_MTOT] = float(n) if p.species is None else float(np.sum(masses[sp_of]))
+        fp[L.F_MTOT] = float(n) if p.mixture is None else float(np.sum(masses[sp_of]))
         fp[L.F_BETA] = p.beta
         fp[L.F_WALL_BETA] = p.wall_beta
         fp[L.F_SPECIES_R : L.F_SPECIES_R + s_count] = radii
@@ -537,7 +544,7 @@ class Engine:
         ip[L.I_WALL_KICK] = 0 if p.heating != "boundary" else WALL_KICK_CODES[p.wall_kick]
         ip[L.I_RING] = 1 if p.heating == "boundary" else 0
         ip[L.I_STALL_BLOCK] = max(10_000, 20 * n)
-        ip[L.I_MIXTURE] = 1 if p.species is not None else 0
+        ip[L.I_MIXTURE] = 1 if p.mixture is not None else 0
         ip[L.I_ROUGH] = 1 if p.beta > -1.0 else 0
         ip[L.I_ROUGH_WALL] = 1 if p.wall_beta > -1.0 and p.geometry != "periodic" else 0
         ip[L.I_KICK_MOMENTUM] = 1 if p.kick_scaling == "momentum" else 0
@@ -650,7 +657,7 @@ class Engine:
         """Restart the measurement window: energy integral, virial and wall impulses."""
         acc = self.acc
         vel = self.velocities()
-        if self.params.species is None:
+        if self.params.mixture is None:
             acc[L.A_KE] = 0.5 * float(np.sum(vel**2))
             acc[L.A_PX], acc[L.A_PY] = vel.sum(axis=0)
         else:
@@ -700,7 +707,7 @@ class Engine:
         if gx == 0.0 and gy == 0.0:
             return 0.0
         pos = self.positions()
-        if self.params.species is not None:
+        if self.params.mixture is not None:
             m = self.masses()
             return -float(gx * (m * pos[:, 0]).sum() + gy * (m * pos[:, 1]).sum())
         return -float(gx * pos[:, 0].sum() + gy * pos[:, 1].sum())
@@ -724,7 +731,7 @@ class Engine:
     def kinetic_energy(self, com_frame: bool = True) -> float:
         """Translational kinetic energy sum m v^2 / 2 (by default in the c.o.m. frame)."""
         vel = self.velocities()
-        if self.params.species is None:
+        if self.params.mixture is None:
             v = vel - vel.mean(axis=0) if com_frame else vel
             return 0.5 * float(np.sum(v**2))
         m = self.masses()
@@ -773,7 +780,7 @@ class Engine:
 
     def min_gap(self) -> float:
         """Smallest surface gap between two disks now (negative means overlap)."""
-        if self.params.geometry == "box" and self.params.species is not None:
+        if self.params.geometry == "box" and self.params.mixture is not None:
             return float(
                 min_gap_box_radii(
                     self.positions(),
@@ -795,7 +802,7 @@ class Engine:
                     bool(self.ipar[L.I_PER_Y]),
                 )
             )
-        if self.params.species is not None:
+        if self.params.mixture is not None:
             return float(
                 min_gap_radii(
                     self.positions(),
@@ -871,7 +878,7 @@ class Engine:
             self.prof = np.zeros((self.params.profile_bins, 2))
         elif self.params.geometry == "box":
             # a mixture's profile also sums r_i^2 per bin (column 5), for its area fraction
-            cols = 6 if self.params.species is not None else 5
+            cols = 6 if self.params.mixture is not None else 5
             self.prof = np.zeros((self.params.profile_bins, cols))
         self.ipar[L.I_SAMPLING] = 1
         self.acc[L.A_SAMPLE_NEXT] = self.time + sample_dt if first is None else first
@@ -922,7 +929,7 @@ def _check_inside(params: SimulationParams, positions: np.ndarray) -> None:
             if not ok:
                 raise ParameterError(f"positions: {'xy'[axis]} must lie in {where}")
         perx, pery = sides["left"] == "periodic", sides["bottom"] == "periodic"
-        if params.species is not None:
+        if params.mixture is not None:
             gap = min_gap_box_radii(positions, rd, w, h, perx, pery)
         else:
             gap = min_gap_box(positions, r, w, h, perx, pery)
@@ -939,7 +946,7 @@ def _check_inside(params: SimulationParams, positions: np.ndarray) -> None:
     elif np.any(positions < 0) or np.any(positions >= params.length):
         raise ParameterError(f"positions must lie in [0, L) with L = {params.length:.6g}")
     periodic = params.geometry == "periodic"
-    if params.species is not None:
+    if params.mixture is not None:
         gap = min_gap_radii(positions, radii, periodic, params.length)
     else:
         gap = min_gap(positions, params.radius, periodic, params.length)

@@ -7,7 +7,7 @@ import math
 from dataclasses import dataclass
 from typing import ClassVar
 
-from granulargas.api.declare import (  # noqa: F401 (Species: re-exported)
+from granulargas.api.declare import (
     Param,
     Species,
     check_fields,
@@ -35,6 +35,7 @@ PROFILE_AXES = ("auto", "x", "y")
 WAVEFORMS = ("sine", "triangle")
 RESTITUTIONS = ("constant", "threshold", "viscoelastic")
 KICK_SCALINGS = ("velocity", "momentum")
+POLYDISPERSITIES = ("none", "uniform", "lognormal")
 #: Largest area fraction accepted at all (hexagonal close packing is pi / sqrt(12) = 0.9069).
 PHI_MAX = 0.85
 #: The ways to give the length of the sampling phase; at most one may be given.
@@ -432,6 +433,53 @@ class SimulationParams:
         hi=1.0,
         applies={"geometry": ("circle", "box")},
     )
+    polydispersity: str = param(
+        "none",
+        "choice",
+        "Continuous size distribution of the disks (mean radius = length unit), discretised "
+        "into size_bins species of equal number: 'uniform' or 'lognormal' radii of relative "
+        "std size_spread; excludes species.",
+        choices=POLYDISPERSITIES,
+    )
+    size_spread: float = param(
+        0.1,
+        "float",
+        "Relative standard deviation std(r) / mean(r) of the size distribution (uniform: "
+        "< 1/sqrt(3), so that every radius is > 0).",
+        lo=0.0,
+        hi=10.0,
+        lo_open=True,
+        applies={"polydispersity": ("uniform", "lognormal")},
+    )
+    size_bins: int = param(
+        16,
+        "int",
+        "Number of species the size distribution is discretised into (equal-number quantile "
+        "bins, each at its bin's mean radius).",
+        lo=1,
+        hi=256,
+        applies={"polydispersity": ("uniform", "lognormal")},
+    )
+    mass_exponent: float = param(
+        2.0,
+        "float",
+        "Mass of a polydisperse disk (r / mean r)^mass_exponent (2: disks of one material "
+        "in 2D; 3: spheres' masses).",
+        lo=0.0,
+        hi=10.0,
+        applies={"polydispersity": ("uniform", "lognormal")},
+    )
+    eta_species: tuple | None = param(
+        None,
+        "matrix",
+        "Restitution per species pair: a symmetric S x S matrix (row and column in the order "
+        "of species; CLI rows separated by ';', e.g. '0.9,0.8;0.8,0.7'; TOML a list of lists) "
+        "that replaces eta (restitution 'constant'; 'threshold': above the threshold).",
+        lo=0.0,
+        hi=1.0,
+        none_means="eta for every pair",
+        applies={"restitution": ("constant", "threshold")},
+    )
     stall_ratio: float = param(
         1e-7,
         "float",
@@ -444,9 +492,31 @@ class SimulationParams:
 
     def __post_init__(self):
         check_fields(self)
+        if self.polydispersity != "none":
+            if self.species is not None:
+                raise ParameterError(
+                    f"species and polydispersity={self.polydispersity!r} exclude each other: "
+                    "give a species table or a size distribution"
+                )
+            if self.polydispersity == "uniform" and self.size_spread * math.sqrt(3.0) >= 1.0:
+                raise ParameterError(
+                    f"size_spread must be < 1/sqrt(3) = {1.0 / math.sqrt(3.0):.6g} with "
+                    f"polydispersity='uniform' (radii in (1 - sqrt(3) s, 1 + sqrt(3) s) must be "
+                    f"> 0), got {self.size_spread}"
+                )
+            if self.geometry == "box":
+                raise ParameterError(
+                    "polydispersity is not available with geometry='box' yet (as species): "
+                    "use the periodic box or the circle"
+                )
+            if self.size_bins > self.n:
+                raise ParameterError(
+                    f"size_bins must be <= n = {self.n} (every bin needs a disk), got "
+                    f"{self.size_bins}"
+                )
         if self.geometry == "box":
             self._check_box()
-        if self.kick_scaling != "velocity" and self.species is None:
+        if self.kick_scaling != "velocity" and self.mixture is None:
             raise ParameterError(
                 "kick_scaling='momentum' applies only with species (disks of unequal mass): "
                 "leave it out"
@@ -461,13 +531,15 @@ class SimulationParams:
                 "wall_beta applies only to reflecting walls, not to the thermal wall "
                 "(wall_kick='thermal'): leave it out"
             )
-        if self.species is not None:
+        if self.mixture is not None:
             counts = self.species_counts
             if min(counts) < 1:
                 raise ParameterError(
                     f"species: every species needs at least one disk, got counts {counts} "
                     f"for n={self.n}; increase n or the small fractions"
                 )
+        if self.eta_species is not None:
+            self._check_eta_species()
         if self.heating != "none" and self.elastic and self.wall_kick != "thermal":
             raise ParameterError(
                 "heating with eta = 1 has no steady state (the energy grows without bound): "
@@ -516,6 +588,25 @@ class SimulationParams:
         lengths = [k for k in RUN_LENGTHS if getattr(self, k) is not None]
         if len(lengths) > 1:
             raise ParameterError(f"give at most one run length, got {', '.join(lengths)}")
+
+    def _check_eta_species(self) -> None:
+        """The restitution matrix needs species and one row per species; it replaces eta."""
+        if self.mixture is None:
+            raise ParameterError(
+                "eta_species applies only with species (a mixture): give species, or use eta"
+            )
+        size = len(self.mixture)
+        matrix = self.eta_species or ()
+        if len(matrix) != size:
+            raise ParameterError(
+                f"eta_species must be a {size} x {size} matrix (one row and column per "
+                f"species), got {len(matrix)} x {len(matrix)}"
+            )
+        if self.eta != self.PARAMS["eta"].default:
+            raise ParameterError(
+                "eta does not apply with eta_species (the matrix sets every pair's "
+                f"restitution): leave eta at {self.PARAMS['eta'].default}, got {self.eta}"
+            )
 
     def _check_box(self) -> None:
         """The box's own consistency; sets phi from n and box when box is given."""
@@ -594,13 +685,41 @@ class SimulationParams:
         """Whether every pair collision is elastic (eta = 1, or viscoelastic with delta = 0)."""
         if self.restitution == "viscoelastic":
             return self.delta == 0.0
+        if self.eta_species is not None:
+            return all(e == 1.0 for row in self.eta_species for e in row)
         return self.eta == 1.0
+
+    @property
+    def mixture(self) -> tuple | None:
+        """The species the engine runs: ``species``, or the discretised size distribution
+        (:func:`size_distribution_species`); ``None`` for one species."""
+        if self.polydispersity != "none":
+            return size_distribution_species(
+                self.polydispersity, self.size_spread, self.size_bins, self.mass_exponent
+            )
+        return self.species
+
+    @property
+    def eta_mean(self) -> float:
+        """The typical normal restitution, for estimates (warm-up length, feasibility).
+
+        ``eta``; with ``eta_species`` the root mean square over pairs weighted by the number
+        fractions, sqrt(sum_ab x_a x_b eta_ab^2) (1 - eta_mean^2 is then the mean loss of
+        energy of a collision, ignoring the pairs' different rates).
+        """
+        if self.eta_species is None or self.mixture is None:
+            return self.eta
+        x = [sp.fraction for sp in self.mixture]
+        mean2 = math.fsum(
+            x[a] * x[b] * self.eta_species[a][b] ** 2 for a in range(len(x)) for b in range(len(x))
+        )
+        return math.sqrt(min(mean2, 1.0))
 
     # -- derived geometry ---------------------------------------------------------------------
     @property
     def radius(self) -> float:
         """Disk radius r that gives the requested area fraction (mixture: the first species')."""
-        if self.species is not None:
+        if self.mixture is not None:
             return self.species_radii[0]
         if self.geometry in ("periodic", "box"):
             return 1.0  # length unit of the periodic box and of the box
@@ -610,9 +729,9 @@ class SimulationParams:
     def species_counts(self) -> tuple[int, ...]:
         """Disks per species: floor(fraction * n), the remaining disks going one each to the
         largest remainders (ties: the earlier species); one species: (n,)."""
-        if self.species is None:
+        if self.mixture is None:
             return (self.n,)
-        exact = [sp.fraction * self.n for sp in self.species]
+        exact = [sp.fraction * self.n for sp in self.mixture]
         counts = [math.floor(x) for x in exact]
         left = self.n - sum(counts)
         order = sorted(range(len(exact)), key=lambda k: (-(exact[k] - counts[k]), k))
@@ -622,10 +741,13 @@ class SimulationParams:
 
     @property
     def species_radii(self) -> tuple[float, ...]:
-        """Radius of each species in the simulation's units."""
-        if self.species is None:
+        """Radius of each species in the simulation's units (periodic: the first species'
+        radius, or with a size distribution its mean radius, is the length unit)."""
+        mix = self.mixture
+        if mix is None:
             return (self.radius,)
-        rel = [sp.radius / self.species[0].radius for sp in self.species]
+        unit = 1.0 if self.polydispersity != "none" else mix[0].radius
+        rel = [sp.radius / unit for sp in mix]
         if self.geometry in ("periodic", "box"):
             return tuple(rel)
         area = sum(c * r * r for c, r in zip(self.species_counts, rel, strict=True))
@@ -635,9 +757,9 @@ class SimulationParams:
     @property
     def species_masses(self) -> tuple[float, ...]:
         """Mass of each species (1 without species)."""
-        if self.species is None:
+        if self.mixture is None:
             return (1.0,)
-        return tuple(sp.mass for sp in self.species)
+        return tuple(sp.mass for sp in self.mixture)
 
     @property
     def radius_max(self) -> float:
@@ -653,7 +775,7 @@ class SimulationParams:
     def length(self) -> float:
         """Side L of the periodic box, radius R of the circle, or width W of the box."""
         if self.geometry == "periodic":
-            if self.species is not None:
+            if self.mixture is not None:
                 area = sum(
                     c * r * r for c, r in zip(self.species_counts, self.species_radii, strict=True)
                 )
@@ -668,7 +790,7 @@ class SimulationParams:
     @property
     def _disk_area_r2(self) -> float:
         """Sum of r_i^2 over the disks (n r^2 for one species), in the box's units."""
-        if self.species is None:
+        if self.mixture is None:
             return self.n * self.radius**2
         return sum(c * r * r for c, r in zip(self.species_counts, self.species_radii, strict=True))
 
@@ -752,6 +874,8 @@ class SimulationParams:
         out["ring"] = list(self.ring)
         if self.species is not None:
             out["species"] = [sp._asdict() for sp in self.species]
+        if self.eta_species is not None:
+            out["eta_species"] = [list(row) for row in self.eta_species]
         out["radius"] = self.radius
         # "box": the side L (periodic) or radius R (circle) as always; the box's W, H
         out["box"] = [self.length, self.height] if self.geometry == "box" else self.length
@@ -777,3 +901,54 @@ class SimulationParams:
             data.pop("box", None)
             data.pop("box_given", None)
         return cls(**{k: cls.PARAMS[k].convert(v) for k, v in data.items() if k in cls.PARAMS})
+
+
+def size_distribution_species(
+    kind: str, spread: float, bins: int, mass_exponent: float = 2.0
+) -> tuple[Species, ...]:
+    """Discretise a continuous distribution of radii (mean 1) into ``bins`` species.
+
+    The bins are equal-number quantile bins, [F^-1(k/B), F^-1((k+1)/B)], each of fraction 1/B
+    and at its bin's conditional mean radius, so that the mean radius is exactly that of the
+    distribution and the std slightly smaller (the spread within bins is dropped: for the
+    uniform law the variance is s^2 (1 - 1/B^2) exactly). It is a discretisation because the
+    engine keeps per-species tables (radius, mass, inertia, temperature sums) and counts
+    collisions per species pair (O(S^2)); 16 bins keep them small while the bins' mean and
+    variance match the distribution's to O(1/B^2).
+
+    Parameters
+    ----------
+    kind : {"uniform", "lognormal"}
+        Uniform radii on (1 - sqrt(3) s, 1 + sqrt(3) s), or lognormal radii with mean 1 and
+        std s (sigma^2 = ln(1 + s^2), mu = -sigma^2 / 2).
+    spread : float
+        Relative std s of the radius.
+    bins : int
+        Number of species B.
+    mass_exponent : float
+        Masses r^mass_exponent (the mean radius has mass 1).
+
+    Returns
+    -------
+    tuple of Species
+        In increasing radius.
+    """
+    from statistics import NormalDist
+
+    if kind == "uniform":
+        half = math.sqrt(3.0) * spread
+        radii = [1.0 - half + half * (2 * k + 1) / bins for k in range(bins)]
+    elif kind == "lognormal":
+        sigma = math.sqrt(math.log1p(spread * spread))
+        unit = NormalDist()
+        # E[R; z_k < Z < z_k+1] = exp(mu + sigma^2/2) [Phi(z_k+1 - sigma) - Phi(z_k - sigma)],
+        # with exp(mu + sigma^2 / 2) = 1; Phi(+-inf) at the outer bins' ends
+        z = [-math.inf] + [unit.inv_cdf(k / bins) for k in range(1, bins)] + [math.inf]
+
+        def cdf(x: float) -> float:
+            return 0.0 if x == -math.inf else 1.0 if x == math.inf else unit.cdf(x)
+
+        radii = [bins * (cdf(z[k + 1] - sigma) - cdf(z[k] - sigma)) for k in range(bins)]
+    else:
+        raise ParameterError(f"polydispersity must be 'uniform' or 'lognormal', got {kind!r}")
+    return tuple(Species(1.0 / bins, r, r**mass_exponent) for r in radii)
