@@ -273,7 +273,9 @@ def check_rough_cooling_meanfield(settings: Settings) -> Outcome:
                 )
             )
             curves[kernel].append((beta, rows[-1].ours, rows[-1].error))
-    b = np.linspace(-0.9, 1.0, 60)
+    # from beta = -0.6: towards the smooth limit (-1) rotation decouples and the ratio
+    # diverges, which would squash the measured points into the axis
+    b = np.linspace(-0.6, 1.0, 60)
     series = []
     for kernel, style in (("maxwell", "C0"), ("hard-disk", "C1")):
         pts = np.array(curves[kernel])
