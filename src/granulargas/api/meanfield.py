@@ -26,10 +26,11 @@ from granulargas import __version__
 from granulargas._core import meanfield as _k
 from granulargas._core import meanfield_models as _km
 from granulargas._core import sampling as _s
+from granulargas.api import particle_params as shared
 from granulargas.api.declare import Param, check_fields, declared, param
 from granulargas.api.feasibility import check_meanfield
 from granulargas.api.histogram import VelocityHistogram
-from granulargas.api.params import KICK_SCALINGS, RESTITUTIONS, SEED
+from granulargas.api.params import KICK_SCALINGS, SEED
 from granulargas.api.restitution import viscoelastic_table
 from granulargas.api.result import Result
 from granulargas.errors import ParameterError
@@ -154,50 +155,11 @@ class MeanFieldParams:
         none_means="the predicted steady temperature (1 without a prediction)",
         unit="energy",
     )
-    restitution: str = param(
-        "constant",
-        "choice",
-        "Restitution law: eta for every collision, or 'threshold': collisions whose normal "
-        "relative speed is below threshold_speed are elastic, or 'viscoelastic': "
-        "eps(delta g_n^(1/5)) of viscoelastic disks (Brilliantov et al. 1996), eta unused.",
-        choices=RESTITUTIONS,
-    )
-    threshold_speed: float | None = param(
-        None,
-        "float",
-        "Normal relative speed below which a collision is elastic (restitution='threshold').",
-        lo=0.0,
-        hi=1e200,
-        lo_open=True,
-        unit="velocity",
-        none_means="required with restitution='threshold'",
-        applies={"restitution": ("threshold",)},
-    )
-    delta: float | None = param(
-        None,
-        "float",
-        "Dissipative constant delta of viscoelastic restitution: eps = 1 - C1 x + C2 x^2 - ... "
-        "with x = delta g_n^(1/5) (units velocity^(-1/5)); 0 is elastic.",
-        lo=0.0,
-        hi=1e100,
-        none_means="required with restitution='viscoelastic'",
-        applies={"restitution": ("viscoelastic",)},
-    )
-    beta: float = param(
-        -1.0,
-        "float",
-        "Tangential restitution of rough disks: -1 smooth (no spin), +1 perfectly rough.",
-        lo=-1.0,
-        hi=1.0,
-    )
-    inertia: float = param(
-        0.5,
-        "float",
-        "Moment of inertia of a disk in units of m r^2 (kappa; 1/2 for a uniform disk).",
-        lo=0.0,
-        hi=1.0,
-        lo_open=True,
-    )
+    restitution: str = shared.restitution()
+    threshold_speed: float | None = shared.threshold_speed()
+    delta: float | None = shared.delta()
+    beta: float = shared.beta()
+    inertia: float = shared.inertia()
     species: tuple | None = param(
         None,
         "species",
@@ -207,17 +169,7 @@ class MeanFieldParams:
         none_means="one species, radius 1, mass 1",
     )
 
-    eta_species: tuple | None = param(
-        None,
-        "matrix",
-        "Restitution per species pair: a symmetric S x S matrix (row and column in the order "
-        "of species; CLI rows separated by ';', e.g. '0.9,0.8;0.8,0.7'; TOML a list of lists) "
-        "that replaces eta (restitution 'constant'; 'threshold': above the threshold).",
-        lo=0.0,
-        hi=1.0,
-        none_means="eta for every pair",
-        applies={"restitution": ("constant", "threshold")},
-    )
+    eta_species: tuple | None = shared.eta_species()
     kick_scaling: str = param(
         "velocity",
         "choice",

@@ -7,6 +7,7 @@ import math
 from dataclasses import dataclass
 from typing import ClassVar
 
+from granulargas.api import particle_params as shared
 from granulargas.api.declare import (
     Param,
     Species,
@@ -15,6 +16,7 @@ from granulargas.api.declare import (
     param,
     walls_sides,
 )
+from granulargas.api.particle_params import RESTITUTIONS  # noqa: F401 (re-exported)
 from granulargas.errors import ParameterError
 
 GEOMETRIES = ("periodic", "circle", "box")
@@ -33,7 +35,6 @@ DRIVING_SIDES = ("thermal", "kick", "vibrating")
 PROFILE_AXES = ("auto", "x", "y")
 #: Waveforms of the vibrating sides (``_core.vibration.WAVE_*``, in this order).
 WAVEFORMS = ("sine", "triangle")
-RESTITUTIONS = ("constant", "threshold", "viscoelastic")
 KICK_SCALINGS = ("velocity", "momentum")
 POLYDISPERSITIES = ("none", "uniform", "lognormal")
 #: Largest area fraction accepted at all (hexagonal close packing is pi / sqrt(12) = 0.9069).
@@ -280,37 +281,9 @@ class SimulationParams:
         none_means="1e-5 initial Enskog mean free times",
         unit="time",
     )
-    restitution: str = param(
-        "constant",
-        "choice",
-        "Restitution law: eta for every "
-        "collision, or 'threshold': collisions whose normal relative "
-        "speed is below threshold_speed are elastic, or 'viscoelastic': "
-        "eps(delta g_n^(1/5)) of viscoelastic disks (Brilliantov et al. 1996), "
-        "eta unused.",
-        choices=RESTITUTIONS,
-    )
-    delta: float | None = param(
-        None,
-        "float",
-        "Dissipative constant delta of viscoelastic restitution: eps = 1 - C1 x + C2 x^2 - ... "
-        "with x = delta g_n^(1/5) (units velocity^(-1/5)); 0 is elastic.",
-        lo=0.0,
-        hi=1e100,
-        none_means="required with restitution='viscoelastic'",
-        applies={"restitution": ("viscoelastic",)},
-    )
-    threshold_speed: float | None = param(
-        None,
-        "float",
-        "Normal relative speed below which a collision is elastic (restitution='threshold').",
-        lo=0.0,
-        hi=1e200,
-        lo_open=True,
-        unit="velocity",
-        none_means="required with restitution='threshold'",
-        applies={"restitution": ("threshold",)},
-    )
+    restitution: str = shared.restitution()
+    delta: float | None = shared.delta()
+    threshold_speed: float | None = shared.threshold_speed()
     warmup: object = param(
         "auto",
         "auto_float",
@@ -409,21 +382,8 @@ class SimulationParams:
         choices=KICK_SCALINGS,
         applies={"heating": ("uniform",)},
     )
-    beta: float = param(
-        -1.0,
-        "float",
-        "Tangential restitution of rough disks: -1 smooth (no spin), +1 perfectly rough.",
-        lo=-1.0,
-        hi=1.0,
-    )
-    inertia: float = param(
-        0.5,
-        "float",
-        "Moment of inertia of a disk in units of m r^2 (kappa; 1/2 for a uniform disk).",
-        lo=0.0,
-        hi=1.0,
-        lo_open=True,
-    )
+    beta: float = shared.beta()
+    inertia: float = shared.inertia()
     wall_beta: float = param(
         -1.0,
         "float",
@@ -469,17 +429,7 @@ class SimulationParams:
         hi=10.0,
         applies={"polydispersity": ("uniform", "lognormal")},
     )
-    eta_species: tuple | None = param(
-        None,
-        "matrix",
-        "Restitution per species pair: a symmetric S x S matrix (row and column in the order "
-        "of species; CLI rows separated by ';', e.g. '0.9,0.8;0.8,0.7'; TOML a list of lists) "
-        "that replaces eta (restitution 'constant'; 'threshold': above the threshold).",
-        lo=0.0,
-        hi=1.0,
-        none_means="eta for every pair",
-        applies={"restitution": ("constant", "threshold")},
-    )
+    eta_species: tuple | None = shared.eta_species()
     stall_ratio: float = param(
         1e-7,
         "float",
