@@ -223,7 +223,9 @@ class Param:
         if self.kind == "int":
             text = f"an integer {interval}"
         elif self.kind == "pair":
-            text = f"two numbers {interval}"
+            text = (
+                "two finite numbers" if interval == "a finite number" else f"two numbers {interval}"
+            )
         elif self.kind == "auto_float":
             text = f"'auto' or a number {interval}"
         else:
