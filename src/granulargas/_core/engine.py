@@ -12,11 +12,11 @@ Events follow DynamO's taxonomy, each kind with its predictor and executor in it
 - *globals* (:mod:`.cells`, :mod:`.events`): cell crossings;
 - *system events* (:mod:`.system`): uniform-heating steps and sampling instants.
 
-Particle events (the first three) come from an indexed binary heap with one entry per disk; a
-prediction is stale when the partner's velocity-change counter moved on. System events are kept
-outside the heap, as clocks. The loop only picks the earliest event and dispatches it to one of
+Particle events (the first three) come from the event queue (:mod:`.queue`, a tournament tree
+with one leaf per disk); a prediction is stale when the partner's velocity-change counter moved
+on. System events are kept outside the queue, as clocks. The loop only picks the earliest event and dispatches it to one of
 the ``*_event`` handlers below, which execute it, repredict the disks it changed and update the
-heap. The handlers return ``S_NONE`` to continue, or the status with which the kernel returns.
+queue. The handlers return ``S_NONE`` to continue, or the status with which the kernel returns.
 """
 
 import math
@@ -32,7 +32,7 @@ from granulargas._core.events import (
     rescan_after_crossing,
     rescan_after_crossing_box,
 )
-from granulargas._core.heap import heap_build, heap_update
+from granulargas._core.queue import queue_build, queue_update
 from granulargas._core.interactions import pair_collide
 from granulargas._core.state import advance, advance_field, flight
 from granulargas._core.system import (
@@ -47,8 +47,8 @@ from granulargas._core.walls import box_wall_hit, wall_hit
 
 
 @nb.njit(cache=True)
-def build(pf, pi, head, ev_t, heap, hkey, slot, fpar, ipar, acc):
-    """(Re)build cells, all predictions and the heap for positions valid at ``acc[A_TIME]``."""
+def build(pf, pi, head, ev_t, qtime, qwho, fpar, ipar, acc):
+    """(Re)build cells, all predictions and the event queue for positions valid at ``acc[A_TIME]``."""
     n = pf.shape[0]
     m = ipar[L.I_M]
     inv_w = 1.0 / fpar[L.F_CELL_W]
@@ -67,7 +67,7 @@ def build(pf, pi, head, ev_t, heap, hkey, slot, fpar, ipar, acc):
             predict_box(i, pf, pi, head, ev_t, fpar, ipar)
         else:
             predict(i, pf, pi, head, ev_t, fpar, ipar)
-    heap_build(heap, hkey, slot, ev_t)
+    queue_build(qtime, qwho, ev_t)
 
 
 @nb.njit(cache=True)
@@ -139,9 +139,8 @@ def interaction_event(
     pcount,
     head,
     ev_t,
-    heap,
-    hkey,
-    slot,
+    qtime,
+    qwho,
     trace,
     fpar,
     ipar,
@@ -155,7 +154,7 @@ def interaction_event(
     if j < 0 or pi[j, L.PI_COUNT] != pi[i, L.PI_CAND_C]:
         cnt[L.C_STALE] += 1
         predict(i, pf, pi, head, ev_t, fpar, ipar)
-        heap_update(heap, hkey, slot, ev_t, i)
+        queue_update(qtime, qwho, ev_t, i)
         return L.S_NONE
     advance(j, t, pf)
     pair_collide(i, j, t, pf, tlast, pi, omega, spec, pcount, fpar, ipar, acc, cnt)
@@ -163,9 +162,9 @@ def interaction_event(
     pi[j, L.PI_COUNT] += 1
     cnt[L.C_COLLISIONS] += 1
     predict(i, pf, pi, head, ev_t, fpar, ipar)
-    heap_update(heap, hkey, slot, ev_t, i)
+    queue_update(qtime, qwho, ev_t, i)
     predict(j, pf, pi, head, ev_t, fpar, ipar)
-    heap_update(heap, hkey, slot, ev_t, j)
+    queue_update(qtime, qwho, ev_t, j)
     if ipar[L.I_TRACE] == 1 and trace_full(trace, cnt, t, L.KIND_PAIR, min(i, j), max(i, j)):
         return L.S_TRACE_FULL
     if cnt[L.C_COLLISIONS] >= collision_target:
@@ -184,9 +183,8 @@ def local_event(
     pcount,
     head,
     ev_t,
-    heap,
-    hkey,
-    slot,
+    qtime,
+    qwho,
     trace,
     fpar,
     ipar,
@@ -198,21 +196,21 @@ def local_event(
     advance(i, t, pf)
     wall_hit(i, t, pf, pi, omega, spec, pcount, fpar, ipar, acc, cnt, rng)
     predict(i, pf, pi, head, ev_t, fpar, ipar)
-    heap_update(heap, hkey, slot, ev_t, i)
+    queue_update(qtime, qwho, ev_t, i)
     if ipar[L.I_TRACE] == 1 and trace_full(trace, cnt, t, L.KIND_WALL, i, -1):
         return L.S_TRACE_FULL
     return L.S_NONE
 
 
 @nb.njit(cache=True, inline="always")
-def global_event(i, t, pf, pi, head, ev_t, heap, hkey, slot, fpar, ipar, cnt):
+def global_event(i, t, pf, pi, head, ev_t, qtime, qwho, fpar, ipar, cnt):
     """Disk i leaves its cell at t: move it to the next cell, scan the cells now adjacent."""
     code = pi[i, L.PI_CROSS]
     advance(i, t, pf)
     move_cell(i, code, pf, pi, head, fpar, ipar)
     cnt[L.C_CROSSINGS] += 1
     rescan_after_crossing(i, code, pf, pi, head, ev_t, fpar, ipar)
-    heap_update(heap, hkey, slot, ev_t, i)
+    queue_update(qtime, qwho, ev_t, i)
 
 
 @nb.njit(cache=True, inline="always")
@@ -224,9 +222,8 @@ def system_event(
     pi,
     head,
     ev_t,
-    heap,
-    hkey,
-    slot,
+    qtime,
+    qwho,
     perm,
     kick_buf,
     hist,
@@ -255,9 +252,8 @@ def system_event(
             pi,
             head,
             ev_t,
-            heap,
-            hkey,
-            slot,
+            qtime,
+            qwho,
             perm,
             kick_buf,
             spec,
@@ -280,9 +276,8 @@ def run_events(
     pi,
     head,
     ev_t,
-    heap,
-    hkey,
-    slot,
+    qtime,
+    qwho,
     perm,
     kick_buf,
     hist,
@@ -313,8 +308,10 @@ def run_events(
         Time of each disk's last pair collision (TC model).
     head : (m*m,) int64 ndarray
         First disk of each cell, -1 if empty.
-    ev_t, heap, hkey, slot : (N,) ndarray
-        Event time of each disk, and the indexed heap over them (particles, keys, slots).
+    ev_t : (N,) float64 ndarray
+        Event time of each disk.
+    qtime, qwho : (2 P,) float64 and int64 ndarray
+        The event queue over ``ev_t`` (:mod:`granulargas._core.queue`, P >= N a power of 2).
     perm, kick_buf : (N,) int64 and (N, 2) float64 ndarray
         Scratch space for uniform heating and sampling.
     hist, moments, prof : ndarray
@@ -348,8 +345,8 @@ def run_events(
     """
     done = 0
     while True:
-        i = heap[0]
-        t_part = hkey[0]
+        i = qwho[1]
+        t_part = qtime[1]
         t_heat = next_heating(ipar, acc)
         t_samp = next_sampling(ipar, acc)
         t_sys = min(t_heat, t_samp)
@@ -366,9 +363,8 @@ def run_events(
                 pi,
                 head,
                 ev_t,
-                heap,
-                hkey,
-                slot,
+                qtime,
+                qwho,
                 perm,
                 kick_buf,
                 hist,
@@ -408,9 +404,8 @@ def run_events(
                 pcount,
                 head,
                 ev_t,
-                heap,
-                hkey,
-                slot,
+                qtime,
+                qwho,
                 trace,
                 fpar,
                 ipar,
@@ -429,9 +424,8 @@ def run_events(
                 pcount,
                 head,
                 ev_t,
-                heap,
-                hkey,
-                slot,
+                qtime,
+                qwho,
                 trace,
                 fpar,
                 ipar,
@@ -440,7 +434,7 @@ def run_events(
                 rng,
             )
         else:
-            global_event(i, t, pf, pi, head, ev_t, heap, hkey, slot, fpar, ipar, cnt)
+            global_event(i, t, pf, pi, head, ev_t, qtime, qwho, fpar, ipar, cnt)
             status = L.S_NONE
         if status != L.S_NONE:
             return status
@@ -462,9 +456,8 @@ def interaction_event_box(
     pcount,
     head,
     ev_t,
-    heap,
-    hkey,
-    slot,
+    qtime,
+    qwho,
     trace,
     fpar,
     ipar,
@@ -478,7 +471,7 @@ def interaction_event_box(
     if j < 0 or pi[j, L.PI_COUNT] != pi[i, L.PI_CAND_C]:
         cnt[L.C_STALE] += 1
         predict_box(i, pf, pi, head, ev_t, fpar, ipar)
-        heap_update(heap, hkey, slot, ev_t, i)
+        queue_update(qtime, qwho, ev_t, i)
         return L.S_NONE
     advance_field(j, t, pf, fpar, ipar)
     pair_collide(i, j, t, pf, tlast, pi, omega, spec, pcount, fpar, ipar, acc, cnt)
@@ -486,9 +479,9 @@ def interaction_event_box(
     pi[j, L.PI_COUNT] += 1
     cnt[L.C_COLLISIONS] += 1
     predict_box(i, pf, pi, head, ev_t, fpar, ipar)
-    heap_update(heap, hkey, slot, ev_t, i)
+    queue_update(qtime, qwho, ev_t, i)
     predict_box(j, pf, pi, head, ev_t, fpar, ipar)
-    heap_update(heap, hkey, slot, ev_t, j)
+    queue_update(qtime, qwho, ev_t, j)
     if ipar[L.I_TRACE] == 1 and trace_full(trace, cnt, t, L.KIND_PAIR, min(i, j), max(i, j)):
         return L.S_TRACE_FULL
     if cnt[L.C_COLLISIONS] >= collision_target:
@@ -507,9 +500,8 @@ def local_event_box(
     pcount,
     head,
     ev_t,
-    heap,
-    hkey,
-    slot,
+    qtime,
+    qwho,
     trace,
     fpar,
     ipar,
@@ -521,21 +513,21 @@ def local_event_box(
     advance_field(i, t, pf, fpar, ipar)
     box_wall_hit(i, t, pf, pi, omega, spec, pcount, fpar, ipar, acc, cnt, rng)
     predict_box(i, pf, pi, head, ev_t, fpar, ipar)
-    heap_update(heap, hkey, slot, ev_t, i)
+    queue_update(qtime, qwho, ev_t, i)
     if ipar[L.I_TRACE] == 1 and trace_full(trace, cnt, t, L.KIND_WALL, i, -1):
         return L.S_TRACE_FULL
     return L.S_NONE
 
 
 @nb.njit(cache=True, inline="always")
-def global_event_box(i, t, pf, pi, head, ev_t, heap, hkey, slot, fpar, ipar, cnt):
+def global_event_box(i, t, pf, pi, head, ev_t, qtime, qwho, fpar, ipar, cnt):
     """:func:`global_event` in the box."""
     code = pi[i, L.PI_CROSS]
     advance_field(i, t, pf, fpar, ipar)
     move_cell_box(i, code, pf, pi, head, fpar, ipar)
     cnt[L.C_CROSSINGS] += 1
     rescan_after_crossing_box(i, code, pf, pi, head, ev_t, fpar, ipar)
-    heap_update(heap, hkey, slot, ev_t, i)
+    queue_update(qtime, qwho, ev_t, i)
 
 
 # As run_events: no reference counting.
@@ -546,9 +538,8 @@ def run_events_box(
     pi,
     head,
     ev_t,
-    heap,
-    hkey,
-    slot,
+    qtime,
+    qwho,
     perm,
     kick_buf,
     hist,
@@ -578,8 +569,8 @@ def run_events_box(
     """
     done = 0
     while True:
-        i = heap[0]
-        t_part = hkey[0]
+        i = qwho[1]
+        t_part = qtime[1]
         t_heat = next_heating(ipar, acc)
         t_samp = next_sampling(ipar, acc)
         t_sys = min(t_heat, t_samp)
@@ -596,9 +587,8 @@ def run_events_box(
                 pi,
                 head,
                 ev_t,
-                heap,
-                hkey,
-                slot,
+                qtime,
+                qwho,
                 perm,
                 kick_buf,
                 hist,
@@ -638,9 +628,8 @@ def run_events_box(
                 pcount,
                 head,
                 ev_t,
-                heap,
-                hkey,
-                slot,
+                qtime,
+                qwho,
                 trace,
                 fpar,
                 ipar,
@@ -659,9 +648,8 @@ def run_events_box(
                 pcount,
                 head,
                 ev_t,
-                heap,
-                hkey,
-                slot,
+                qtime,
+                qwho,
                 trace,
                 fpar,
                 ipar,
@@ -670,7 +658,7 @@ def run_events_box(
                 rng,
             )
         else:
-            global_event_box(i, t, pf, pi, head, ev_t, heap, hkey, slot, fpar, ipar, cnt)
+            global_event_box(i, t, pf, pi, head, ev_t, qtime, qwho, fpar, ipar, cnt)
             status = L.S_NONE
         if status != L.S_NONE:
             return status

@@ -1,7 +1,7 @@
 """System events: uniform-heating steps and sampling instants (DynamO's "system events").
 
 They happen at fixed times for the whole system, not for one disk, so they are kept out of the
-particle heap as clocks in ``acc`` (``A_HEAT_NEXT``, ``A_SAMPLE_NEXT``); :func:`next_heating`
+particle event queue as clocks in ``acc`` (``A_HEAT_NEXT``, ``A_SAMPLE_NEXT``); :func:`next_heating`
 and :func:`next_sampling` read the clocks, :func:`heating_step` and :func:`sampling_instant`
 execute the events and set the clocks on. A new system event (a vibrating wall's phase, a
 thermostat rescaling) is a clock and an executor here plus one branch of the loop's dispatch.
@@ -16,7 +16,7 @@ import numba as nb
 from granulargas._core import layout as L
 from granulargas._core.collision import INF
 from granulargas._core.events import predict, predict_all_before
-from granulargas._core.heap import heap_build, heap_update
+from granulargas._core.queue import queue_build, queue_update
 from granulargas._core.heating import choose_subset, uniform_kicks, uniform_kicks_mix
 from granulargas._core.sampling import accumulate_rows
 from granulargas._core.state import integrate_energy
@@ -41,9 +41,8 @@ def heating_step(
     pi,
     head,
     ev_t,
-    heap,
-    hkey,
-    slot,
+    qtime,
+    qwho,
     perm,
     kick_buf,
     spec,
@@ -79,9 +78,9 @@ def heating_step(
         else:
             uniform_kicks(perm, n, t, pf, pi, kick_buf, fpar[L.F_KICK], acc, rng)
         cnt[L.C_KICKS] += n
-        # every prediction is now stale: redo all up to the next step, heapify
+        # every prediction is now stale: redo all up to the next step, rebuild the queue
         predict_all_before(t + heat_dt, pf, pi, head, ev_t, fpar, ipar)
-        heap_build(heap, hkey, slot, ev_t)
+        queue_build(qtime, qwho, ev_t)
     else:
         k_heat = ipar[L.I_HEAT_K]
         choose_subset(perm, k_heat, rng)
@@ -106,7 +105,7 @@ def heating_step(
         for a in range(k_heat):
             k = perm[a]
             predict(k, pf, pi, head, ev_t, fpar, ipar)
-            heap_update(heap, hkey, slot, ev_t, k)
+            queue_update(qtime, qwho, ev_t, k)
     cnt[L.C_HEAT_STEPS] += 1
     acc[L.A_HEAT_NEXT] = t + heat_dt
 

@@ -14,6 +14,7 @@ import numpy as np
 
 from granulargas._core import engine as _eng
 from granulargas._core import layout as L
+from granulargas._core.queue import new_queue, queue_build
 from granulargas._core.placement import (
     min_gap,
     min_gap_box,
@@ -326,9 +327,6 @@ _STATE_ARRAYS = (
     "pi",
     "head",
     "ev_t",
-    "heap",
-    "hkey",
-    "slot",
     "perm",
     "kick_buf",
     "hist",
@@ -361,9 +359,8 @@ class Engine:
     pi: np.ndarray
     head: np.ndarray
     ev_t: np.ndarray
-    heap: np.ndarray
-    hkey: np.ndarray
-    slot: np.ndarray
+    qtime: np.ndarray
+    qwho: np.ndarray
     perm: np.ndarray
     kick_buf: np.ndarray
     hist: np.ndarray
@@ -382,6 +379,9 @@ class Engine:
         self.params = params
         for name in _STATE_ARRAYS:
             setattr(self, name, arrays[name])
+        # the queue is a function of ev_t alone (see _core.queue), so it is rebuilt, not stored
+        self.qtime, self.qwho = new_queue(self.ev_t.shape[0])
+        queue_build(self.qtime, self.qwho, self.ev_t)
         self.rng = rng
         self.trace = np.zeros((1, 4))
         self.kernel_seconds = 0.0
@@ -469,9 +469,6 @@ class Engine:
             pi=pi,
             head=head,
             ev_t=np.full(n, np.inf),
-            heap=np.arange(n, dtype=np.int64),
-            hkey=np.full(n, np.inf),
-            slot=np.arange(n, dtype=np.int64),
             perm=np.arange(n, dtype=np.int64),
             kick_buf=np.zeros((n, 2)),
             hist=np.zeros(1, dtype=np.int64),
@@ -558,9 +555,8 @@ class Engine:
             engine.pi,
             engine.head,
             engine.ev_t,
-            engine.heap,
-            engine.hkey,
-            engine.slot,
+            engine.qtime,
+            engine.qwho,
             engine.fpar,
             engine.ipar,
             engine.acc,
@@ -599,9 +595,8 @@ class Engine:
             self.pi,
             self.head,
             self.ev_t,
-            self.heap,
-            self.hkey,
-            self.slot,
+            self.qtime,
+            self.qwho,
             self.perm,
             self.kick_buf,
             self.hist,

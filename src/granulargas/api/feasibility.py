@@ -25,9 +25,9 @@ from granulargas.errors import InfeasibleRunError
 #: Most heating steps, pair collisions or mean-field events a run may need.
 MAX_STEPS = 1e12
 #: Bytes per disk of the engine's tables: ``pf`` and ``pi`` rows, ``tlast``, the event times,
-#: the heap's keys and slots, the heating permutation, the kick buffer and the angular
-#: velocities (api/engine.py).
-ENGINE_BYTES_PER_DISK = 8 * L.PF_COLS + 4 * L.PI_COLS + 8 * 7 + 16
+#: the heating permutation, the angular velocities, the kick buffer and the event queue (at
+#: most 4 N nodes of 16 bytes, _core/queue.py) (api/engine.py).
+ENGINE_BYTES_PER_DISK = 8 * L.PF_COLS + 4 * L.PI_COLS + 8 * 4 + 16 + 64
 #: Bytes per disk held besides the tables: positions and velocities at placement and in the
 #: result's final state.
 STATE_BYTES_PER_DISK = 4 * 16
