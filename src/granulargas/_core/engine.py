@@ -14,9 +14,10 @@ Events follow DynamO's taxonomy, each kind with its predictor and executor in it
 
 Particle events (the first three) come from the event queue (:mod:`.queue`, a tournament tree
 with one leaf per disk); a prediction is stale when the partner's velocity-change counter moved
-on. System events are kept outside the queue, as clocks. The loop only picks the earliest event and dispatches it to one of
-the ``*_event`` handlers below, which execute it, repredict the disks it changed and update the
-queue. The handlers return ``S_NONE`` to continue, or the status with which the kernel returns.
+on. System events are kept outside the queue, as clocks. The loop only picks the earliest event
+and dispatches it to one of the ``*_event`` handlers below, which execute it, repredict the disks
+it changed and update the queue. The handlers return ``S_NONE`` to continue, or the status with
+which the kernel returns.
 """
 
 import math
@@ -32,8 +33,8 @@ from granulargas._core.events import (
     rescan_after_crossing,
     rescan_after_crossing_box,
 )
-from granulargas._core.queue import queue_build, queue_update
 from granulargas._core.interactions import pair_collide
+from granulargas._core.queue import queue_build, queue_update
 from granulargas._core.state import advance, advance_field, flight
 from granulargas._core.system import (
     heating_step,
@@ -48,7 +49,8 @@ from granulargas._core.walls import box_wall_hit, wall_hit
 
 @nb.njit(cache=True)
 def build(pf, pi, head, ev_t, qtime, qwho, fpar, ipar, acc):
-    """(Re)build cells, all predictions and the event queue for positions valid at ``acc[A_TIME]``."""
+    """(Re)build cells, all predictions and the event queue for positions valid at
+    ``acc[A_TIME]``."""
     n = pf.shape[0]
     m = ipar[L.I_M]
     inv_w = 1.0 / fpar[L.F_CELL_W]

@@ -16,8 +16,8 @@ import numba as nb
 from granulargas._core import layout as L
 from granulargas._core.collision import INF
 from granulargas._core.events import predict, predict_all_before
-from granulargas._core.queue import queue_build, queue_update
 from granulargas._core.heating import choose_subset, uniform_kicks, uniform_kicks_mix
+from granulargas._core.queue import queue_build, queue_update
 from granulargas._core.sampling import accumulate_rows
 from granulargas._core.state import integrate_energy
 

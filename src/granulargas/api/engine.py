@@ -14,7 +14,6 @@ import numpy as np
 
 from granulargas._core import engine as _eng
 from granulargas._core import layout as L
-from granulargas._core.queue import new_queue, queue_build
 from granulargas._core.placement import (
     min_gap,
     min_gap_box,
@@ -25,6 +24,7 @@ from granulargas._core.placement import (
     random_sequential_box_radii,
     random_sequential_radii,
 )
+from granulargas._core.queue import new_queue, queue_build
 from granulargas.api.params import (
     SIDE_CODES,
     SIDES,
