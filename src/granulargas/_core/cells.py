@@ -36,6 +36,19 @@ def cell_of_xy(x, y, fpar, ipar):
 
 
 @nb.njit(cache=True, inline="always")
+def cell_xy(c, m, fpar):
+    """Column and row of cell ``c`` on a grid ``m`` cells wide.
+
+    By a multiplication with ``fpar[F_INV_M]`` = 1/m instead of ``c // m``: a 64-bit integer
+    division costs tens of cycles, and every prediction needs the cell's row and column. Exact:
+    (c + 1/2) / m is at least 1/(2m) away from an integer and the product's rounding error is
+    about c / m * 2**-52.
+    """
+    cy = int((c + 0.5) * fpar[L.F_INV_M])
+    return c - cy * m, cy
+
+
+@nb.njit(cache=True, inline="always")
 def cell_insert(pi, head, i, c):
     first = head[c]
     pi[i, L.PI_CELL] = c
@@ -58,7 +71,7 @@ def cell_remove(pi, head, i):
         pi[nx, L.PI_PREV] = p
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def move_cell(i, code, pf, pi, head, fpar, ipar):
     """Put disk i into the cell beyond face ``code``, wrapping its position in the periodic box.
 
@@ -66,8 +79,7 @@ def move_cell(i, code, pf, pi, head, fpar, ipar):
     """
     m = ipar[L.I_M]
     c = pi[i, L.PI_CELL]
-    cx = c % m
-    cy = c // m
+    cx, cy = cell_xy(c, m, fpar)
     box = fpar[L.F_BOX]
     periodic = ipar[L.I_GEOM] == L.GEOM_PERIODIC
     if code == 0:
@@ -96,14 +108,13 @@ def move_cell(i, code, pf, pi, head, fpar, ipar):
     cell_insert(pi, head, i, cx + m * cy)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def move_cell_box(i, code, pf, pi, head, fpar, ipar):
     """:func:`move_cell` in the box: ``mx x my`` cells, each axis periodic or walled."""
     mx = ipar[L.I_M]
     my = ipar[L.I_MY]
     c = pi[i, L.PI_CELL]
-    cx = c % mx
-    cy = c // mx
+    cx, cy = cell_xy(c, mx, fpar)
     if code == 0:
         cx += 1
         if cx == mx and ipar[L.I_PER_X] == 1:

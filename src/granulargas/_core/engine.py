@@ -268,9 +268,10 @@ def system_event(
         )
 
 
-# No reference counting (_nrt=False, inherited by the helpers it calls): the loop allocates
-# nothing, and Numba's refcount pruning leaves in place many of the increments that inlining the
-# event handlers (which take arrays) creates: measured +13 % instructions per event with them.
+# No reference counting (_nrt=False, as every non-inline helper it calls, see _core/__init__):
+# the loop allocates nothing, and Numba's refcount pruning leaves in place many of the increments
+# that inlining the event handlers (which take arrays) creates: measured +13 % instructions per
+# event with them.
 @nb.njit(cache=True, _nrt=False)
 def run_events(
     pf,

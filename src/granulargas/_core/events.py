@@ -21,6 +21,7 @@ of cells that has just become adjacent needs scanning, the rest of the old predi
 import numba as nb
 
 from granulargas._core import layout as L
+from granulargas._core.cells import cell_xy
 from granulargas._core.collision import INF, reach_time
 from granulargas._core.interactions import pair_predict
 from granulargas._core.walls import box_wall_time, wall_predict
@@ -49,6 +50,25 @@ def neighbour_cell(cx, cy, dx, dy, m, periodic, box):
     elif nx < 0 or nx >= m or ny < 0 or ny >= m:
         return -1, 0.0, 0.0
     return nx + m * ny, shx, shy
+
+
+@nb.njit(cache=True, inline="always")
+def _face_cell(code, s):
+    """Offset of the s-th (-1, 0, 1) cell that became adjacent through face ``code``."""
+    if code == 0:
+        return 1, s
+    if code == 1:
+        return -1, s
+    if code == 2:
+        return s, 1
+    return s, -1
+
+
+@nb.njit(cache=True, inline="always")
+def interior(cx, cy, mx, my):
+    """True for a cell whose eight neighbours are all on the grid without wrapping: its scan
+    needs no periodic image and no bounds test (all but a thin rim of cells)."""
+    return cx >= 1 and cx < mx - 1 and cy >= 1 and cy < my - 1
 
 
 @nb.njit(cache=True, inline="always")
@@ -109,8 +129,7 @@ def predict_crossing(i, t, pf, pi, fpar, ipar):
     w = fpar[L.F_CELL_W]
     o = fpar[L.F_ORIGIN]
     c = pi[i, L.PI_CELL]
-    cx = c % m
-    cy = c // m
+    cx, cy = cell_xy(c, m, fpar)
     vx = pf[i, L.PF_VX]
     vy = pf[i, L.PF_VY]
     tx = INF
@@ -166,7 +185,7 @@ def predict(i, pf, pi, head, ev_t, fpar, ipar):
         predict_one(i, pf, pi, head, ev_t, fpar, ipar)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def predict_one(i, pf, pi, head, ev_t, fpar, ipar):
     """:func:`predict` for one species."""
     t = pf[i, L.PF_TLOC]
@@ -180,24 +199,44 @@ def predict_one(i, pf, pi, head, ev_t, fpar, ipar):
     vxi = pf[i, L.PF_VX]
     vyi = pf[i, L.PF_VY]
     c = pi[i, L.PI_CELL]
-    cx = c % m
-    cy = c // m
+    cx, cy = cell_xy(c, m, fpar)
     best_t = INF
     best_p = -1
-    for dy in range(-1, 2):
-        for dx in range(-1, 2):
-            nc, shx, shy = neighbour_cell(cx, cy, dx, dy, m, periodic, box)
-            if nc >= 0:
+    if interior(cx, cy, m, m):
+        for dy in range(-1, 2):
+            for dx in range(-1, 2):
                 best_t, best_p = scan_cell(
-                    i, nc, shx, shy, t, xi, yi, vxi, vyi, pf, pi, head, diam2, best_t, best_p
+                    i,
+                    c + dx + m * dy,
+                    0.0,
+                    0.0,
+                    t,
+                    xi,
+                    yi,
+                    vxi,
+                    vyi,
+                    pf,
+                    pi,
+                    head,
+                    diam2,
+                    best_t,
+                    best_p,
                 )
+    else:
+        for dy in range(-1, 2):
+            for dx in range(-1, 2):
+                nc, shx, shy = neighbour_cell(cx, cy, dx, dy, m, periodic, box)
+                if nc >= 0:
+                    best_t, best_p = scan_cell(
+                        i, nc, shx, shy, t, xi, yi, vxi, vyi, pf, pi, head, diam2, best_t, best_p
+                    )
     _store_candidate(i, best_t, best_p, pf, pi)
     predict_crossing(i, t, pf, pi, fpar, ipar)
     pf[i, L.PF_WALL_T] = wall_predict(t, xi, yi, vxi, vyi, r, fpar, ipar)
     ev_t[i] = event_time(i, pf)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def predict_mix(i, pf, pi, head, ev_t, fpar, ipar):
     """:func:`predict` for a mixture: contact distances r_i + r_k."""
     t = pf[i, L.PF_TLOC]
@@ -209,13 +248,33 @@ def predict_mix(i, pf, pi, head, ev_t, fpar, ipar):
     vxi = pf[i, L.PF_VX]
     vyi = pf[i, L.PF_VY]
     c = pi[i, L.PI_CELL]
-    cx = c % m
-    cy = c // m
+    cx, cy = cell_xy(c, m, fpar)
     best_t = INF
     best_p = -1
     ri = fpar[L.F_SPECIES_R + pi[i, L.PI_SPECIES]]
+    inner = interior(cx, cy, m, m)
     for dy in range(-1, 2):
         for dx in range(-1, 2):
+            if inner:
+                best_t, best_p = scan_cell_mix(
+                    i,
+                    c + dx + m * dy,
+                    0.0,
+                    0.0,
+                    t,
+                    xi,
+                    yi,
+                    vxi,
+                    vyi,
+                    ri,
+                    pf,
+                    pi,
+                    head,
+                    fpar,
+                    best_t,
+                    best_p,
+                )
+                continue
             nc, shx, shy = neighbour_cell(cx, cy, dx, dy, m, periodic, box)
             if nc >= 0:
                 best_t, best_p = scan_cell_mix(
@@ -227,7 +286,7 @@ def predict_mix(i, pf, pi, head, ev_t, fpar, ipar):
     ev_t[i] = event_time(i, pf)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def rescan_after_crossing(i, code, pf, pi, head, ev_t, fpar, ipar):
     """Update disk i's prediction after it entered a new cell through face ``code``.
 
@@ -254,19 +313,31 @@ def rescan_after_crossing(i, code, pf, pi, head, ev_t, fpar, ipar):
     vxi = pf[i, L.PF_VX]
     vyi = pf[i, L.PF_VY]
     c = pi[i, L.PI_CELL]
-    cx = c % m
-    cy = c // m
+    cx, cy = cell_xy(c, m, fpar)
     best_t = pf[i, L.PF_CAND_T]
     best_p = p
+    inner = interior(cx, cy, m, m)
     for s in range(-1, 2):
-        if code == 0:
-            dx, dy = 1, s
-        elif code == 1:
-            dx, dy = -1, s
-        elif code == 2:
-            dx, dy = s, 1
-        else:
-            dx, dy = s, -1
+        dx, dy = _face_cell(code, s)
+        if inner:
+            best_t, best_p = scan_cell(
+                i,
+                c + dx + m * dy,
+                0.0,
+                0.0,
+                t,
+                xi,
+                yi,
+                vxi,
+                vyi,
+                pf,
+                pi,
+                head,
+                diam2,
+                best_t,
+                best_p,
+            )
+            continue
         nc, shx, shy = neighbour_cell(cx, cy, dx, dy, m, periodic, box)
         if nc >= 0:
             best_t, best_p = scan_cell(
@@ -277,19 +348,7 @@ def rescan_after_crossing(i, code, pf, pi, head, ev_t, fpar, ipar):
     ev_t[i] = event_time(i, pf)
 
 
-@nb.njit(cache=True, inline="always")
-def _face_cell(code, s):
-    """Offset of the s-th (-1, 0, 1) cell that became adjacent through face ``code``."""
-    if code == 0:
-        return 1, s
-    if code == 1:
-        return -1, s
-    if code == 2:
-        return s, 1
-    return s, -1
-
-
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def rescan_mix(i, code, pf, pi, head, ev_t, fpar, ipar):
     """:func:`rescan_after_crossing` for a mixture."""
     p = pi[i, L.PI_CAND_P]
@@ -305,13 +364,33 @@ def rescan_mix(i, code, pf, pi, head, ev_t, fpar, ipar):
     vxi = pf[i, L.PF_VX]
     vyi = pf[i, L.PF_VY]
     c = pi[i, L.PI_CELL]
-    cx = c % m
-    cy = c // m
+    cx, cy = cell_xy(c, m, fpar)
     best_t = pf[i, L.PF_CAND_T]
     best_p = p
     ri = fpar[L.F_SPECIES_R + pi[i, L.PI_SPECIES]]
+    inner = interior(cx, cy, m, m)
     for s in range(-1, 2):
         dx, dy = _face_cell(code, s)
+        if inner:
+            best_t, best_p = scan_cell_mix(
+                i,
+                c + dx + m * dy,
+                0.0,
+                0.0,
+                t,
+                xi,
+                yi,
+                vxi,
+                vyi,
+                ri,
+                pf,
+                pi,
+                head,
+                fpar,
+                best_t,
+                best_p,
+            )
+            continue
         nc, shx, shy = neighbour_cell(cx, cy, dx, dy, m, periodic, box)
         if nc >= 0:
             best_t, best_p = scan_cell_mix(
@@ -322,7 +401,7 @@ def rescan_mix(i, code, pf, pi, head, ev_t, fpar, ipar):
     ev_t[i] = event_time(i, pf)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def predict_all_before(horizon, pf, pi, head, ev_t, fpar, ipar):
     """Predict every disk's events afresh, ignoring anything later than ``horizon``.
 
@@ -338,7 +417,7 @@ def predict_all_before(horizon, pf, pi, head, ev_t, fpar, ipar):
         _all_before(horizon, pf, pi, head, ev_t, fpar, ipar, False)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def predict_all_before_mix(horizon, pf, pi, head, ev_t, fpar, ipar):
     """:func:`predict_all_before` for a mixture."""
     _all_before(horizon, pf, pi, head, ev_t, fpar, ipar, True)
@@ -478,7 +557,7 @@ def scan_cell_field(
     return best_t, best_p
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def predict_crossing_box(i, t, pf, pi, fpar, ipar):
     """:func:`predict_crossing` in the box: ``mx x my`` cells, walled or periodic axes.
 
@@ -495,8 +574,7 @@ def predict_crossing_box(i, t, pf, pi, fpar, ipar):
     wy = fpar[L.F_CELL_WY]
     oy = fpar[L.F_ORIGIN_Y]
     c = pi[i, L.PI_CELL]
-    cx = c % mx
-    cy = c // mx
+    cx, cy = cell_xy(c, mx, fpar)
     if ipar[L.I_GRAV] == 1:
         _predict_crossing_field(i, t, cx, cy, mx, my, perx, pery, w, o, wy, oy, pf, pi, fpar)
         return
@@ -531,7 +609,7 @@ def predict_crossing_box(i, t, pf, pi, fpar, ipar):
     pi[i, L.PI_CROSS] = cdx
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _predict_crossing_field(i, t, cx, cy, mx, my, perx, pery, w, o, wy, oy, pf, pi, fpar):
     """:func:`predict_crossing` under gravity: the earliest of the four faces' exact roots."""
     x = pf[i, L.PF_X]
@@ -566,7 +644,7 @@ def _predict_crossing_field(i, t, cx, cy, mx, my, perx, pery, w, o, wy, oy, pf, 
     pi[i, L.PI_CROSS] = code
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def predict_box(i, pf, pi, head, ev_t, fpar, ipar):
     """:func:`predict` in the box; under gravity :func:`predict_box_field` does it (a separate
     compiled variant, so that straight flights pay one branch per call, not one per
@@ -592,13 +670,15 @@ def predict_box(i, pf, pi, head, ev_t, fpar, ipar):
     vxi = pf[i, L.PF_VX]
     vyi = pf[i, L.PF_VY]
     c = pi[i, L.PI_CELL]
-    cx = c % mx
-    cy = c // mx
+    cx, cy = cell_xy(c, mx, fpar)
     best_t = INF
     best_p = -1
     for dy in range(-1, 2):
         for dx in range(-1, 2):
-            nc, shx, shy = neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
+            if interior(cx, cy, mx, my):
+                nc, shx, shy = c + dx + mx * dy, 0.0, 0.0
+            else:
+                nc, shx, shy = neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
             if nc >= 0:
                 best_t, best_p = scan_cell(
                     i,
@@ -625,7 +705,7 @@ def predict_box(i, pf, pi, head, ev_t, fpar, ipar):
     ev_t[i] = event_time(i, pf)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def rescan_after_crossing_box(i, code, pf, pi, head, ev_t, fpar, ipar):
     """:func:`rescan_after_crossing` in the box (mixtures:
     :func:`rescan_after_crossing_box_mix`)."""
@@ -653,8 +733,7 @@ def rescan_after_crossing_box(i, code, pf, pi, head, ev_t, fpar, ipar):
     vxi = pf[i, L.PF_VX]
     vyi = pf[i, L.PF_VY]
     c = pi[i, L.PI_CELL]
-    cx = c % mx
-    cy = c // mx
+    cx, cy = cell_xy(c, mx, fpar)
     best_t = pf[i, L.PF_CAND_T]
     best_p = p
     for s in range(-1, 2):
@@ -666,7 +745,10 @@ def rescan_after_crossing_box(i, code, pf, pi, head, ev_t, fpar, ipar):
             dx, dy = s, 1
         else:
             dx, dy = s, -1
-        nc, shx, shy = neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
+        if interior(cx, cy, mx, my):
+            nc, shx, shy = c + dx + mx * dy, 0.0, 0.0
+        else:
+            nc, shx, shy = neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
         if nc >= 0:
             best_t, best_p = scan_cell(
                 i,
@@ -695,7 +777,7 @@ def rescan_after_crossing_box(i, code, pf, pi, head, ev_t, fpar, ipar):
     ev_t[i] = event_time(i, pf)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def predict_box_field(i, pf, pi, head, ev_t, fpar, ipar):
     """:func:`predict_box` under gravity: partners brought to time t on their parabolas."""
     t = pf[i, L.PF_TLOC]
@@ -714,13 +796,15 @@ def predict_box_field(i, pf, pi, head, ev_t, fpar, ipar):
     vxi = pf[i, L.PF_VX]
     vyi = pf[i, L.PF_VY]
     c = pi[i, L.PI_CELL]
-    cx = c % mx
-    cy = c // mx
+    cx, cy = cell_xy(c, mx, fpar)
     best_t = INF
     best_p = -1
     for dy in range(-1, 2):
         for dx in range(-1, 2):
-            nc, shx, shy = neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
+            if interior(cx, cy, mx, my):
+                nc, shx, shy = c + dx + mx * dy, 0.0, 0.0
+            else:
+                nc, shx, shy = neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
             if nc >= 0:
                 best_t, best_p = scan_cell_field(
                     i,
@@ -749,7 +833,7 @@ def predict_box_field(i, pf, pi, head, ev_t, fpar, ipar):
     ev_t[i] = event_time(i, pf)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def rescan_after_crossing_box_field(i, code, pf, pi, head, ev_t, fpar, ipar):
     """:func:`rescan_after_crossing_box` under gravity."""
     p = pi[i, L.PI_CAND_P]
@@ -772,8 +856,7 @@ def rescan_after_crossing_box_field(i, code, pf, pi, head, ev_t, fpar, ipar):
     vxi = pf[i, L.PF_VX]
     vyi = pf[i, L.PF_VY]
     c = pi[i, L.PI_CELL]
-    cx = c % mx
-    cy = c // mx
+    cx, cy = cell_xy(c, mx, fpar)
     best_t = pf[i, L.PF_CAND_T]
     best_p = p
     for s in range(-1, 2):
@@ -785,7 +868,10 @@ def rescan_after_crossing_box_field(i, code, pf, pi, head, ev_t, fpar, ipar):
             dx, dy = s, 1
         else:
             dx, dy = s, -1
-        nc, shx, shy = neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
+        if interior(cx, cy, mx, my):
+            nc, shx, shy = c + dx + mx * dy, 0.0, 0.0
+        else:
+            nc, shx, shy = neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
         if nc >= 0:
             best_t, best_p = scan_cell_field(
                 i,
@@ -842,7 +928,7 @@ def scan_cell_field_mix(
     return best_t, best_p
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def predict_box_mix(i, pf, pi, head, ev_t, fpar, ipar):
     """:func:`predict_box` for a mixture (straight or parabolic flights): per-pair contact
     distances and the disk's own radius for the sides."""
@@ -864,13 +950,15 @@ def predict_box_mix(i, pf, pi, head, ev_t, fpar, ipar):
     vxi = pf[i, L.PF_VX]
     vyi = pf[i, L.PF_VY]
     c = pi[i, L.PI_CELL]
-    cx = c % mx
-    cy = c // mx
+    cx, cy = cell_xy(c, mx, fpar)
     best_t = INF
     best_p = -1
     for dy in range(-1, 2):
         for dx in range(-1, 2):
-            nc, shx, shy = neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
+            if interior(cx, cy, mx, my):
+                nc, shx, shy = c + dx + mx * dy, 0.0, 0.0
+            else:
+                nc, shx, shy = neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
             if nc >= 0:
                 best_t, best_p = scan_cell_field_mix(
                     i,
@@ -900,7 +988,7 @@ def predict_box_mix(i, pf, pi, head, ev_t, fpar, ipar):
     ev_t[i] = event_time(i, pf)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def rescan_after_crossing_box_mix(i, code, pf, pi, head, ev_t, fpar, ipar):
     """:func:`rescan_after_crossing_box` for a mixture."""
     p = pi[i, L.PI_CAND_P]
@@ -925,8 +1013,7 @@ def rescan_after_crossing_box_mix(i, code, pf, pi, head, ev_t, fpar, ipar):
     vxi = pf[i, L.PF_VX]
     vyi = pf[i, L.PF_VY]
     c = pi[i, L.PI_CELL]
-    cx = c % mx
-    cy = c // mx
+    cx, cy = cell_xy(c, mx, fpar)
     best_t = pf[i, L.PF_CAND_T]
     best_p = p
     for s in range(-1, 2):
@@ -938,7 +1025,10 @@ def rescan_after_crossing_box_mix(i, code, pf, pi, head, ev_t, fpar, ipar):
             dx, dy = s, 1
         else:
             dx, dy = s, -1
-        nc, shx, shy = neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
+        if interior(cx, cy, mx, my):
+            nc, shx, shy = c + dx + mx * dy, 0.0, 0.0
+        else:
+            nc, shx, shy = neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
         if nc >= 0:
             best_t, best_p = scan_cell_field_mix(
                 i,

@@ -7,7 +7,7 @@ import numba as nb
 from granulargas._core import layout as L
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def choose_subset(perm, k, rng):
     """Move k distinct random particles to the front of ``perm`` (partial Fisher-Yates, O(k))."""
     n = perm.shape[0]
@@ -19,7 +19,7 @@ def choose_subset(perm, k, rng):
         perm[b] = tmp
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def uniform_kicks(idx, k, t, pf, pi, kick_buf, kick_std, acc, rng):
     """Give the disks ``idx[:k]`` Gaussian kicks that sum to zero momentum, at time t.
 
@@ -73,7 +73,7 @@ def wall_kick_speed(mode, scale, rng):
     return 0.0
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def uniform_kicks_mix(idx, k, t, pf, pi, spec, pcount, kick_buf, kick_std, momentum, acc, rng):
     """:func:`uniform_kicks` for disks of several masses.
 

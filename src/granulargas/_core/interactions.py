@@ -118,7 +118,7 @@ def pair_collide(i, j, t, pf, tlast, pi, omega, spec, pcount, fpar, ipar, acc, c
     tlast[j] = t
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def pair_collide_particle(i, j, t, pf, tlast, pi, omega, spec, pcount, fpar, ipar, acc, cnt):
     """The collision of disks with their own radius, mass and inertia, smooth or rough.
 

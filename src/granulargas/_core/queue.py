@@ -30,7 +30,7 @@ def new_queue(n):
     return qtime, qwho
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def queue_update(qtime, qwho, key, i):
     """Restore the tree after disk ``i``'s event time changed to ``key[i]``."""
     p = qtime.shape[0] >> 1
@@ -52,7 +52,7 @@ def queue_update(qtime, qwho, key, i):
         qwho[c] = w
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def queue_build(qtime, qwho, key):
     """Fill the tree from every disk's event time in O(N)."""
     p = qtime.shape[0] >> 1

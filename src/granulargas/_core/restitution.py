@@ -73,7 +73,7 @@ def _rhs(w, v, x):
     return 0.5 * v, -w2 * (x * v + w2), w
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _rk4(w, v, t, x, h):
     a1, b1, c1 = _rhs(w, v, x)
     a2, b2, c2 = _rhs(w + 0.5 * h * a1, v + 0.5 * h * b1, x)
@@ -87,7 +87,7 @@ def _rk4(w, v, t, x, h):
     )
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _rk4_double(w, v, t, x, h):
     """Two half steps, extrapolated with the full step (fifth order), and the error estimate."""
     w1, v1, t1 = _rk4(w, v, t, x, h)
@@ -98,7 +98,7 @@ def _rk4_double(w, v, t, x, h):
     return w2 + ew, v2 + ev, t2 + (t2 - t1) / 15.0, max(abs(ew), abs(ev))
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def contact(x):
     """Solve one viscoelastic contact: (eps, contact duration) for the damping ``x >= 0``.
 

@@ -41,7 +41,7 @@ def new_moments():
     return np.zeros(N_MOMENTS, dtype=np.float64)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def accumulate_rows(v, count, cx, cy, hist, lo, inv_width, moments):
     """Add the velocities ``v[:count] - (cx, cy)`` to a histogram and the power sums.
 
@@ -107,7 +107,7 @@ def accumulate_rows(v, count, cx, cy, hist, lo, inv_width, moments):
     return f_v2, f_v4
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def centre_of_mass_velocity(vel):
     """Mean velocity of all particles, ``vel`` of shape (N, 2)."""
     n = vel.shape[0]
@@ -119,7 +119,7 @@ def centre_of_mass_velocity(vel):
     return sx / n, sy / n
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def accumulate_all(vel, hist, lo, inv_width, moments):
     """Add every particle's velocity, in the centre-of-mass frame, to the accumulators.
 
@@ -129,7 +129,7 @@ def accumulate_all(vel, hist, lo, inv_width, moments):
     return accumulate_rows(vel, vel.shape[0], cx, cy, hist, lo, inv_width, moments)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def kinetic_energy_com(vel):
     """Kinetic energy (m = 1) in the centre-of-mass frame."""
     cx, cy = centre_of_mass_velocity(vel)

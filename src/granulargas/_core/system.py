@@ -110,7 +110,7 @@ def heating_step(
     acc[L.A_HEAT_NEXT] = t + heat_dt
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def sample(t, pf, buf, hist, moments, prof, fpar, ipar):
     """Gather the sampled disks' c.o.m.-frame velocities at time t, then bin them.
 
@@ -153,7 +153,7 @@ def sample(t, pf, buf, hist, moments, prof, fpar, ipar):
     accumulate_rows(buf, count, 0.0, 0.0, hist, fpar[L.F_HIST_LO], fpar[L.F_HIST_INVW], moments)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def sample_box(t, pf, buf, hist, moments, prof, fpar, ipar):
     """:func:`sample` in the box: velocities and positions at t on the parabolas, the profile
     along the axis ``I_PROF_AXIS`` and, with ``I_BAND``, velocities only from the band
@@ -212,7 +212,7 @@ def sample_box(t, pf, buf, hist, moments, prof, fpar, ipar):
     accumulate_rows(buf, count, 0.0, 0.0, hist, fpar[L.F_HIST_LO], fpar[L.F_HIST_INVW], moments)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def sample_box_mix(t, pf, pi, spec, buf, hist, moments, prof, fpar, ipar):
     """:func:`sample_box` for a mixture: the c.o.m. velocity is mass-weighted, the profile's
     columns 1, 2 sum m v_x^2, m v_y^2 (so that their mean per disk is a temperature) and its
@@ -273,7 +273,7 @@ def sample_box_mix(t, pf, pi, spec, buf, hist, moments, prof, fpar, ipar):
     accumulate_rows(buf, count, 0.0, 0.0, hist, fpar[L.F_HIST_LO], fpar[L.F_HIST_INVW], moments)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def sample_species(t, pf, pi, omega, spec, sp_mom, fpar, ipar):
     """Per-species sums of |v|^2, |v|^4 (c.o.m. frame: mass-weighted mean velocity removed)
     and I w^2 over every disk at time t, added to ``sp_mom`` (mixtures and rough disks).

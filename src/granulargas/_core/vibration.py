@@ -88,7 +88,7 @@ def _tri_times(n, kind, omega, phase, rise):
     return t0, t1
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def wall_motion(t, amp, omega, phase, wave, rise):
     """Excursion and velocity of a vibrating wall at time t.
 
@@ -193,7 +193,7 @@ def gap_tolerance(z0, u0, g, tau, zb, r, amp, omega, t, phase):
     return 8.0 * EPS * s
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def contact_time(t0, z0, u0, g, side, zb, r, amp, omega, phase, wave, rise, horizon):
     """First time t > t0 at which a disk meets a vibrating wall while approaching it.
 
@@ -227,7 +227,7 @@ def contact_time(t0, z0, u0, g, side, zb, r, amp, omega, phase, wave, rise, hori
     return _contact_smooth(t0, z0, u0, g, side, zb, r, amp, omega, phase, wave, rise, horizon)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _contact_smooth(t0, z0, u0, g, side, zb, r, amp, omega, phase, wave, rise, horizon):
     """Sine wave (or a wall at rest) by conservative advancement on three lower bounds."""
     sg = side * g
@@ -295,7 +295,7 @@ def _contact_smooth(t0, z0, u0, g, side, zb, r, amp, omega, phase, wave, rise, h
         tau = tn
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _contact_triangle(t0, z0, u0, g, side, zb, r, amp, omega, phase, rise, horizon):
     """Triangle wave: exact quadratic roots on each linear piece, pieces in order."""
     sg = side * g

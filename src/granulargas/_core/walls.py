@@ -112,7 +112,7 @@ def side_normal(s):
     return 0.0, 1.0
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def box_wall_time(t, x, y, vx, vy, r, fpar, ipar, horizon=INF):
     """Time until a disk of radius r at (x, y) with velocity (vx, vy) at time t reaches the
     first wall side of the box (under gravity ``F_GX``, ``F_GY``; 0 without), inf if none lies
@@ -146,7 +146,7 @@ def box_wall_time(t, x, y, vx, vy, r, fpar, ipar, horizon=INF):
     return best
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def box_wall_hit(i, t, pf, pi, omega, spec, pcount, fpar, ipar, acc, cnt, rng):
     """Execute disk i's wall hit at time t in the box (i already advanced to t).
 
@@ -263,7 +263,7 @@ def box_wall_hit(i, t, pf, pi, omega, spec, pcount, fpar, ipar, acc, cnt, rng):
             pcount[sp, pcount.shape[0]] += 1  # per-species kicks: the last column
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def vibrating_hit(i, s, t, r, m, sp, pf, pi, pcount, fpar, ipar, acc, cnt):
     """Disk i (radius r, mass m) hits vibrating side s at time t: put it on the plate, apply
     the rule in the plate's frame (:func:`~granulargas._core.vibration.wall_collision`, an
@@ -388,7 +388,7 @@ def rough_wall(vx, vy, w, nx, ny, r, kappa, beta):
     return vx + pt * tx, vy + pt * ty, w + pt / (kappa * r)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def wall_hit_particle(i, t, pf, pi, omega, spec, pcount, fpar, ipar, acc, cnt, rng):
     """:func:`wall_hit` for a disk with its own mass (mixture) or for a rough wall."""
     x = pf[i, L.PF_X]

@@ -379,6 +379,9 @@ class Engine:
         self.params = params
         for name in _STATE_ARRAYS:
             setattr(self, name, arrays[name])
+        # set here rather than at creation so that a checkpoint written before the slot existed
+        # reads correctly (the kernels find a cell's row as (c + 1/2) * fpar[F_INV_M])
+        self.fpar[L.F_INV_M] = 1.0 / self.ipar[L.I_M]
         # the queue is a function of ev_t alone (see _core.queue), so it is rebuilt, not stored
         self.qtime, self.qwho = new_queue(self.ev_t.shape[0])
         queue_build(self.qtime, self.qwho, self.ev_t)

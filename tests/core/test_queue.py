@@ -1,0 +1,48 @@
+"""The event queue (_core/queue.py) against a brute-force minimum."""
+
+import numpy as np
+import pytest
+
+from granulargas._core.queue import new_queue, queue_build, queue_update
+
+
+def _argmin_first(key):
+    """The earliest event, ties to the lowest disk index (the queue's documented rule)."""
+    t = key.min()
+    return int(np.flatnonzero(key == t)[0]), t
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 7, 8, 9, 100, 1000])
+def test_root_is_the_earliest_event_after_random_updates(n):
+    rng = np.random.default_rng(n)
+    # a coarse grid of times makes ties common, so that the tie rule is exercised too
+    key = rng.integers(0, 20, n).astype(float)
+    key[rng.random(n) < 0.1] = np.inf
+    qtime, qwho = new_queue(n)
+    queue_build(qtime, qwho, key)
+    for step in range(3000):
+        i = int(qwho[1]) if step % 3 == 0 else int(rng.integers(n))
+        key[i] = np.inf if rng.random() < 0.05 else float(rng.integers(0, 20))
+        queue_update(qtime, qwho, key, i)
+        who, t = _argmin_first(key)
+        assert qtime[1] == t
+        if np.isfinite(t):
+            assert qwho[1] == who
+
+
+@pytest.mark.parametrize("n", [5, 64, 777])
+def test_tree_is_a_function_of_the_keys(n):
+    """Incremental updates leave exactly the tree a rebuild gives (what makes it safe not to
+    store the queue in checkpoints)."""
+    rng = np.random.default_rng(7)
+    key = rng.random(n)
+    qtime, qwho = new_queue(n)
+    queue_build(qtime, qwho, key)
+    for _ in range(2000):
+        i = int(rng.integers(n))
+        key[i] = float(rng.integers(0, 5)) if rng.random() < 0.5 else rng.random()
+        queue_update(qtime, qwho, key, i)
+    t2, w2 = new_queue(n)
+    queue_build(t2, w2, key)
+    assert np.array_equal(qtime, t2)
+    assert np.array_equal(qwho, w2)
