@@ -25,9 +25,11 @@ from granulargas.errors import InfeasibleRunError
 #: Most heating steps, pair collisions or mean-field events a run may need.
 MAX_STEPS = 1e12
 #: Bytes per disk of the engine's tables: ``pf`` and ``pi`` rows, ``tlast``, the event times,
-#: the heating permutation, the angular velocities, the kick buffer and the event queue (at
-#: most 4 N nodes of 16 bytes, _core/queue.py) (api/engine.py).
-ENGINE_BYTES_PER_DISK = 8 * L.PF_COLS + 4 * L.PI_COLS + 8 * 4 + 16 + 64
+#: the heating permutation, the angular velocities and the kick buffer (api/engine.py).
+ENGINE_BYTES_PER_DISK = 8 * L.PF_COLS + 4 * L.PI_COLS + 8 * 4 + 16
+#: Bytes per disk of the event queue at the most: 2 P < 4 N nodes of 16 bytes (_core/queue.py);
+#: it is rebuilt from the event times, not part of the engine's state.
+QUEUE_BYTES_PER_DISK = 64
 #: Bytes per disk held besides the tables: positions and velocities at placement and in the
 #: result's final state.
 STATE_BYTES_PER_DISK = 4 * 16
@@ -62,7 +64,7 @@ def simulation_memory(params) -> int:
     side = params.length if params.geometry == "periodic" else 2.0 * params.length
     cells = min(int(side / (2.0 * params.radius_max)), int(math.sqrt(2.0 * n)) + 1) ** 2
     running = (
-        n * (ENGINE_BYTES_PER_DISK + STATE_BYTES_PER_DISK)
+        n * (ENGINE_BYTES_PER_DISK + QUEUE_BYTES_PER_DISK + STATE_BYTES_PER_DISK)
         + 8 * cells
         + 8 * params.nbins
         + n * SNAPSHOT_BYTES_PER_DISK * params.snapshots
