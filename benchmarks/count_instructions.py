@@ -104,6 +104,12 @@ CASES = {
     "dilute": lambda: _engine(1000, 0.1, 1.0, 100_000),
     "boundary": lambda: _engine(350, 0.05, 0.8, 50_000, geometry="circle", heating="boundary"),
     "uniform": lambda: _engine(350, 0.05, 0.8, 50_000, heating="uniform", dt=0.05, kick=0.1),
+    # issue 12's uniform heating: N = 10^4, phi = 0.05, eta = 0.8, a kick of 0.1 to every disk
+    # every 0.1 Enskog collision times at the steady temperature T ~ 0.7 (dt = 0.977, q ~ 11;
+    # the row "uniform N=10000 ... dt=0.1*tau" of bench_driven.py)
+    "uniform10k": lambda: _engine(
+        10_000, 0.05, 0.8, 20_000, heating="uniform", dt=0.9773469725611703, kick=0.1
+    ),
     "subset": lambda: _engine(
         350, 0.05, 0.8, 50_000, heating="uniform", dt=0.05, kick=0.1, fraction=0.2
     ),

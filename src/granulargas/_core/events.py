@@ -345,9 +345,58 @@ def predict_all_before_mix(horizon, pf, pi, head, ev_t, fpar, ipar):
 
 
 @nb.njit(cache=True, inline="always")
+def _half_shell_cell(s, c, cx, cy, m, interior, periodic, box):
+    """The s-th cell (1..4: E, NE, N, NW) of cell c's half shell and its image shift.
+
+    ``interior``: c is neither on the grid's last row nor on its first or last column, so the
+    four cells are c + 1, c + 1 + m, c + m, c - 1 + m, unshifted, without the wrap's branches.
+    """
+    if interior:
+        return c + (1 if s == 1 else (1 + m if s == 2 else (m if s == 3 else m - 1))), 0.0, 0.0
+    dx = 1 if s <= 2 else (0 if s == 3 else -1)
+    dy = 0 if s == 1 else 1
+    return neighbour_cell(cx, cy, dx, dy, m, periodic, box)
+
+
+@nb.njit(cache=True, inline="always")
+def _crossing_before(i, horizon, lim, pf, pi, fpar, ipar):
+    """:func:`predict_crossing` of disk i if it may leave its cell before ``horizon``, else
+    none (inf, code -1).
+
+    A disk that is further from both faces ahead than its speed times ``lim`` (horizon - t
+    with a margin far above round-off) cannot cross before the horizon: the divisions of
+    :func:`predict_crossing` are skipped for it. Where they are not, its result and the
+    cut at the horizon are exactly those of before, so the prefilter changes no bit.
+    """
+    m = ipar[L.I_M]
+    w = fpar[L.F_CELL_W]
+    o = fpar[L.F_ORIGIN]
+    c = pi[i, L.PI_CELL]
+    cx = c % m
+    cy = c // m
+    vx = pf[i, L.PF_VX]
+    vy = pf[i, L.PF_VY]
+    # distance to the face ahead on each axis (a grid edge without a face ahead: the
+    # division below is done anyway, and predict_crossing leaves that axis out)
+    ddx = o + (cx + 1) * w - pf[i, L.PF_X] if vx > 0.0 else pf[i, L.PF_X] - (o + cx * w)
+    ddy = o + (cy + 1) * w - pf[i, L.PF_Y] if vy > 0.0 else pf[i, L.PF_Y] - (o + cy * w)
+    if ddx < abs(vx) * lim or ddy < abs(vy) * lim:
+        predict_crossing(i, pf[i, L.PF_TLOC], pf, pi, fpar, ipar)
+        if pf[i, L.PF_CROSS_T] < horizon:
+            return
+    pf[i, L.PF_CROSS_T] = INF
+    pi[i, L.PI_CROSS] = -1
+
+
+@nb.njit(cache=True, inline="always")
 def _all_before(horizon, pf, pi, head, ev_t, fpar, ipar, mix):
     """The body of :func:`predict_all_before`; ``mix`` is a constant in each caller, so the
-    compiled one-species copy has no trace of the mixture branch."""
+    compiled one-species copy has no trace of the mixture branch.
+
+    Every disk is at the same local time t (the heating step has just brought it there), so
+    a partner's position is its stored one, not advanced by (t - t_k) v_k: adding 0 * v_k
+    would change no bit, leaving it out saves a load and two multiply-adds per pair.
+    """
     n = pf.shape[0]
     m = ipar[L.I_M]
     periodic = ipar[L.I_GEOM] == L.GEOM_PERIODIC
@@ -357,59 +406,59 @@ def _all_before(horizon, pf, pi, head, ev_t, fpar, ipar, mix):
     for i in range(n):
         pf[i, L.PF_CAND_T] = INF
         pi[i, L.PI_CAND_P] = -1
-    for c in range(m * m):
-        cx = c % m
-        cy = c // m
-        i = head[c]
-        while i >= 0:
-            t = pf[i, L.PF_TLOC]
-            xi = pf[i, L.PF_X]
-            yi = pf[i, L.PF_Y]
-            vxi = pf[i, L.PF_VX]
-            vyi = pf[i, L.PF_VY]
-            ri = fpar[L.F_SPECIES_R + pi[i, L.PI_SPECIES]] if mix else r
-            # the rest of the own cell, then the cells E, NE, N, NW: each pair exactly once
-            for s in range(5):
-                if s == 0:
-                    k = pi[i, L.PI_NEXT]
-                    shx = 0.0
-                    shy = 0.0
-                else:
-                    dx = 1 if s == 1 else (1 if s == 2 else (0 if s == 3 else -1))
-                    dy = 0 if s == 1 else 1
-                    nc, shx, shy = neighbour_cell(cx, cy, dx, dy, m, periodic, box)
-                    if nc < 0:
-                        continue
-                    k = head[nc]
-                while k >= 0:
-                    dtk = t - pf[k, L.PF_TLOC]
-                    vxk = pf[k, L.PF_VX]
-                    vyk = pf[k, L.PF_VY]
-                    ddx = xi - (pf[k, L.PF_X] + vxk * dtk + shx)
-                    ddy = yi - (pf[k, L.PF_Y] + vyk * dtk + shy)
-                    d2 = diam2
-                    if mix:
-                        sig = ri + fpar[L.F_SPECIES_R + pi[k, L.PI_SPECIES]]
-                        d2 = sig * sig
-                    tc = t + pair_predict(ddx, ddy, vxi - vxk, vyi - vyk, d2)
-                    if tc < horizon:
-                        if tc < pf[i, L.PF_CAND_T]:
-                            pf[i, L.PF_CAND_T] = tc
-                            pi[i, L.PI_CAND_P] = k
-                        if tc < pf[k, L.PF_CAND_T]:
-                            pf[k, L.PF_CAND_T] = tc
-                            pi[k, L.PI_CAND_P] = i
-                    k = pi[k, L.PI_NEXT]
-            i = pi[i, L.PI_NEXT]
+    for cy in range(m):
+        for cx in range(m):
+            c = cx + m * cy
+            i = head[c]
+            if i < 0:
+                continue
+            interior = 0 < cx < m - 1 and cy < m - 1
+            while i >= 0:
+                t = pf[i, L.PF_TLOC]
+                xi = pf[i, L.PF_X]
+                yi = pf[i, L.PF_Y]
+                vxi = pf[i, L.PF_VX]
+                vyi = pf[i, L.PF_VY]
+                ri = fpar[L.F_SPECIES_R + pi[i, L.PI_SPECIES]] if mix else r
+                # the rest of the own cell, then the cells E, NE, N, NW: each pair exactly once
+                for s in range(5):
+                    if s == 0:
+                        k = pi[i, L.PI_NEXT]
+                        shx = 0.0
+                        shy = 0.0
+                    else:
+                        nc, shx, shy = _half_shell_cell(s, c, cx, cy, m, interior, periodic, box)
+                        if nc < 0:
+                            continue
+                        k = head[nc]
+                    while k >= 0:
+                        vxk = pf[k, L.PF_VX]
+                        vyk = pf[k, L.PF_VY]
+                        ddx = xi - (pf[k, L.PF_X] + shx)
+                        ddy = yi - (pf[k, L.PF_Y] + shy)
+                        d2 = diam2
+                        if mix:
+                            sig = ri + fpar[L.F_SPECIES_R + pi[k, L.PI_SPECIES]]
+                            d2 = sig * sig
+                        tc = t + pair_predict(ddx, ddy, vxi - vxk, vyi - vyk, d2)
+                        if tc < horizon:
+                            if tc < pf[i, L.PF_CAND_T]:
+                                pf[i, L.PF_CAND_T] = tc
+                                pi[i, L.PI_CAND_P] = k
+                            if tc < pf[k, L.PF_CAND_T]:
+                                pf[k, L.PF_CAND_T] = tc
+                                pi[k, L.PI_CAND_P] = i
+                        k = pi[k, L.PI_NEXT]
+                i = pi[i, L.PI_NEXT]
     for i in range(n):
         p = pi[i, L.PI_CAND_P]
         pi[i, L.PI_CAND_C] = pi[p, L.PI_COUNT] if p >= 0 else 0
-        predict_crossing(i, pf[i, L.PF_TLOC], pf, pi, fpar, ipar)
-        if pf[i, L.PF_CROSS_T] >= horizon:
-            pf[i, L.PF_CROSS_T] = INF
-            pi[i, L.PI_CROSS] = -1
+        t = pf[i, L.PF_TLOC]
+        _crossing_before(
+            i, horizon, (horizon - t) * (1.0 + 1e-6) + 1e-12 * abs(horizon), pf, pi, fpar, ipar
+        )
         pf[i, L.PF_WALL_T] = wall_predict(
-            pf[i, L.PF_TLOC],
+            t,
             pf[i, L.PF_X],
             pf[i, L.PF_Y],
             pf[i, L.PF_VX],
