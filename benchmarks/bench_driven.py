@@ -7,18 +7,24 @@
 - the box under gravity, N = 350, eta = 0.8, x periodic: a thermal floor at T_w = 1, and a
   floor vibrating sinusoidally (Gamma = A omega^2 / g = 10).
 
-    python benchmarks/bench_driven.py
+    python benchmarks/bench_driven.py            # every row
+    python benchmarks/bench_driven.py N=10000    # the rows whose name contains each argument
+
+kicks/s is kicks per second of kernel time (``kernel_time_s``: heating steps, sampling on the
+heating clock and the collisions and crossings between steps); issue 12's uniform-heating row
+is "uniform N=10000 phi=0.05 eta=0.8 dt=0.1*tau" (kick = 0.1, q ~ 11).
 """
 
 from __future__ import annotations
 
 import math
+import sys
 
 import granulargas as gg
 from granulargas.api.engine import enskog_collision_rate, warm_up_compiler
 
 
-def main() -> list[dict]:
+def main(only: list[str] | None = None) -> list[dict]:
     warm_up_compiler()
     rows = []
     print(f"{'system':<44} {'q':>7} {'coll/s':>10} {'kicks/s':>10}")
@@ -61,6 +67,8 @@ def main() -> list[dict]:
         )
     )
     for name, kw in cases:
+        if only and not all(word in name for word in only):
+            continue
         r = gg.simulate(collisions_per_disk=200, seed=1, **kw).summary()
         kicks_per_s = r["heatings"] / r["kernel_time_s"]
         rows.append(dict(system=name, **r))
@@ -72,4 +80,4 @@ def main() -> list[dict]:
 
 
 if __name__ == "__main__":
-    main()
+    main(sys.argv[1:])

@@ -32,10 +32,11 @@ def _engine(n, phi, eta, collisions, **kw):
     from granulargas.api.engine import Engine
     from granulargas.api.params import SimulationParams
 
+    sample_dt = kw.pop("sample_dt", 0.05)
     p = SimulationParams(n=n, phi=phi, eta=eta, **kw)
     e = Engine.create(p, np.random.default_rng(1))
     if kw.get("heating", "none") != "none":
-        e.start_sampling(5.0, 100, 0.05)
+        e.start_sampling(5.0, 100, sample_dt)
     e.run_until(collision_target=collisions)
     return e.cnt.copy()
 
@@ -107,8 +108,16 @@ CASES = {
     # issue 12's uniform heating: N = 10^4, phi = 0.05, eta = 0.8, a kick of 0.1 to every disk
     # every 0.1 Enskog collision times at the steady temperature T ~ 0.7 (dt = 0.977, q ~ 11;
     # the row "uniform N=10000 ... dt=0.1*tau" of bench_driven.py)
+    # ``granulargas run``'s sampling on the heating clock (sample_dt = dt)
     "uniform10k": lambda: _engine(
-        10_000, 0.05, 0.8, 20_000, heating="uniform", dt=0.9773469725611703, kick=0.1
+        10_000,
+        0.05,
+        0.8,
+        20_000,
+        heating="uniform",
+        dt=0.9773469725611703,
+        kick=0.1,
+        sample_dt=0.9773469725611703,
     ),
     "subset": lambda: _engine(
         350, 0.05, 0.8, 50_000, heating="uniform", dt=0.05, kick=0.1, fraction=0.2
