@@ -1,4 +1,9 @@
-"""Run every benchmark and print their tables: ``python benchmarks/run.py [--quick]``."""
+"""Run every benchmark and print their tables.
+
+    python benchmarks/run.py [--quick] [--anchor /path/to/md2d]
+
+``--anchor`` is passed to bench_speed.py (the issue-12 goal table beside the anchor code).
+"""
 
 import sys
 from pathlib import Path
@@ -9,9 +14,12 @@ import bench_driven
 import bench_engine
 import bench_meanfield
 import bench_particles
+import bench_speed
 
 if __name__ == "__main__":
-    quick = "--quick" in sys.argv[1:]
+    argv = sys.argv[1:]
+    quick = "--quick" in argv
+    anchor = argv[argv.index("--anchor") + 1 :][:1] if "--anchor" in argv else []
     print("## event-driven engine (periodic box, no heating)")
     bench_engine.main(["--quick"] if quick else [])
     print("\n## driven runs")
@@ -20,3 +28,5 @@ if __name__ == "__main__":
     bench_particles.main(["--per-disk", "5"] if quick else [])
     print("\n## mean-field model")
     bench_meanfield.main(["--quick"] if quick else [])
+    print("\n## speed goals of issue 12 (side by side with the anchor when given)")
+    bench_speed.main((["--quick"] if quick else []) + (["--anchor", *anchor] if anchor else []))
