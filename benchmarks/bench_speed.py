@@ -58,6 +58,9 @@ GOALS = {(10_000, 0.1): 1.2, (10_000, 0.4): 2.0, (1_000_000, 0.1): 0.3, (1_000_0
 
 EQUIL_PER_DISK = 20
 
+#: sampled collisions C of the shorter of the two runs: max(RUN_COLLISIONS, N) (--run-collisions)
+RUN_COLLISIONS = 500_000
+
 
 def gravity_box(n: int, phi: float, g: float = 0.2) -> dict:
     """A box of width n / 10 whose height gives mean area fraction ``phi``, under gravity g.
@@ -181,7 +184,7 @@ def edmd_table(sizes, phis, anchor, quick) -> list[dict]:
             fields = dict(n=n, phi=phi)
             e = engine_rate(fields)
             big = n >= 1_000_000
-            r = run_rate(fields, max(500_000, n), repeats=1 if big or quick else 2)
+            r = run_rate(fields, max(RUN_COLLISIONS, n), repeats=1 if big or quick else 2)
             s = r.pop("run_summary")
             a = anchor_rate(anchor, n, phi, 1 if big else 3) if anchor else {}
             temp = s["temperature"]
@@ -211,7 +214,7 @@ def model_table(n: int, phi: float, quick: bool) -> list[dict]:
     base = None
     for label, fields, _ in models(n, phi):
         e = engine_rate(fields)
-        r = run_rate(fields, max(500_000, n), repeats=1 if quick else 2)
+        r = run_rate(fields, max(RUN_COLLISIONS, n), repeats=1 if quick else 2)
         r.pop("run_summary")
         if base is None:
             base = (e["engine_Mcoll_s"], r["run_Mcoll_s"])
@@ -236,7 +239,7 @@ def heating_row(n: int = 10_000, quick: bool = False) -> dict:
     phi, temp = 0.05, 0.7
     tau = 1.0 / enskog_collision_rate(phi / math.pi, 1.0, phi, temp)
     fields = dict(n=n, phi=phi, eta=0.8, heating="uniform", dt=0.1 * tau, kick=0.1)
-    c = max(500_000, 25 * n)
+    c = max(RUN_COLLISIONS, 25 * n)
     t1 = t2 = math.inf
     for _ in range(1 if quick else 2):
         a, s1 = _timed_run(fields, 1, collisions=c)
@@ -279,15 +282,20 @@ def meanfield_rows(quick: bool) -> list[dict]:
 
 
 def main(argv=None) -> dict:
+    global RUN_COLLISIONS
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="N = 10^4 and 10^5 only, fewer repeats")
     ap.add_argument("--anchor", help="path of the anchor binary (md2d N phi ...)")
     ap.add_argument("--json", help="also write every number to this JSON file")
     ap.add_argument("--sizes", help="comma-separated N of the EDMD rows instead of the default")
+    ap.add_argument(
+        "--run-collisions", type=int, default=RUN_COLLISIONS, help="C of the two-length runs"
+    )
     ap.add_argument("--model-n", type=int, default=10_000, help="N of the model/heating rows")
     a = ap.parse_args(argv)
     if a.anchor and not os.access(a.anchor, os.X_OK):
         ap.error(f"--anchor: {a.anchor} is not an executable file")
+    RUN_COLLISIONS = a.run_collisions
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else math.nan
     print(f"# {platform.processor() or platform.machine()}, {os.cpu_count()} logical CPUs, "
           f"load {load:.2f} at start, granulargas {gg.__version__}, wall-clock")  # fmt: skip
