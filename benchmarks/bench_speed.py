@@ -175,10 +175,11 @@ def _n(n: int) -> str:
 def edmd_table(sizes, phis, anchor, quick) -> list[dict]:
     rows = []
     print(
-        "| N | phi | engine M coll/s | run M coll/s | goal | anchor M coll/s | run/anchor "
+        "| N | phi | engine M coll/s | run M coll/s | goal | anchor M coll/s | engine/anchor "
+        "| run/anchor "
         "| ev/coll (ours, anchor) | Z run, anchor, Henderson | rate/Enskog run, anchor |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for n in sizes:
         for phi in phis:
             fields = dict(n=n, phi=phi)
@@ -193,11 +194,13 @@ def edmd_table(sizes, phis, anchor, quick) -> list[dict]:
             row["Z_run"] = s.get("compressibility")
             row["rate_over_enskog_run"] = s["collision_rate"] / enskog
             row["ratio_run_anchor"] = r["run_Mcoll_s"] / a["Mcoll_per_s"] if a else None
+            row["ratio_engine_anchor"] = e["engine_Mcoll_s"] / a["Mcoll_per_s"] if a else None
             rows.append(row)
             print(
                 f"| {_n(n)} | {phi} | {e['engine_Mcoll_s']:.2f} "
                 f"| {r['run_Mcoll_s']:.2f} | {_f(row['goal'], '.1f')} "
-                f"| {_f(a.get('Mcoll_per_s'))} | {_f(row['ratio_run_anchor'])} "
+                f"| {_f(a.get('Mcoll_per_s'))} | {_f(row['ratio_engine_anchor'])} "
+                f"| {_f(row['ratio_run_anchor'])} "
                 f"| {e['events_per_coll']:.2f}, {_f(a.get('events_per_coll'))} "
                 f"| {row['Z_run']:.4f}, {_f(a.get('Z'), '.4f')}, {henderson_z(phi):.4f} "
                 f"| {row['rate_over_enskog_run']:.4f}, {_f(a.get('ratio'), '.4f')} |",
@@ -208,7 +211,10 @@ def edmd_table(sizes, phis, anchor, quick) -> list[dict]:
 
 def model_table(n: int, phi: float, quick: bool) -> list[dict]:
     rows = []
-    print(f"\nmodels at N = {n}, phi = {phi} (elastic; gravity: mean phi in the box)\n")
+    print(
+        f"\nmodels at N = {n}, phi = {phi} (eta = 1; beta = 0.5 still dissipates; "
+        "gravity: the box's mean phi)\n"
+    )
     print("| model | engine M coll/s | run M coll/s | engine / smooth | run / smooth | ev/coll |")
     print("|---|---|---|---|---|---|")
     base = None
