@@ -25,6 +25,7 @@ import time
 import numpy as np
 
 from granulargas._core import meanfield as k
+from granulargas._core import rng as r
 from granulargas._core import sampling as s
 from granulargas.api.meanfield import KERNELS, MeanFieldParams
 
@@ -60,17 +61,19 @@ def time_kernel(kernel: str, n: int, q: float, frames: bool, collisions: int, re
         rng = np.random.Generator(np.random.PCG64(rep))
         vel = rng.standard_normal((n, 2)) * np.sqrt(t_pred)
         vel -= vel.mean(axis=0)
+        rs = r.seed_state(rng)
         istate, fstate = k.new_state()
+        hd, hdf = k.new_classes(n)
         hist = np.zeros(p.nbins, dtype=np.int64)
         vmax = p.vmax_sigma * np.sqrt(t_pred)
         moments = s.new_moments()
         series = np.zeros((collisions // every + 1, k.N_SERIES))
-        k.init_state(vel, istate, fstate, 0 if frames else -1, p.bound_every)
+        k.init_state(vel, istate, fstate, 0 if frames else -1, p.bound_every, hd, hdf)
         args = (p.p_heat, p.kick, p.eta, KERNELS[kernel], p.bound_every, every, istate, fstate,
-                hist, -vmax, p.nbins / (2 * vmax), moments, series)  # fmt: skip
-        k.run_events(vel, rng, 0, *args)  # compiled already; keeps the timing honest
+                hd, hdf, hist, -vmax, p.nbins / (2 * vmax), moments, series)  # fmt: skip
+        k.run_events(vel, rs, 0, *args)  # compiled already; keeps the timing honest
         t0 = time.perf_counter()
-        k.run_events(vel, rng, collisions, *args)
+        k.run_events(vel, rs, collisions, *args)
         dt = time.perf_counter() - t0
         events = istate[k.IST_COLLISIONS] + istate[k.IST_HEATINGS]
         row = (dt / collisions * 1e9, dt / events * 1e9, istate[k.IST_CANDIDATES] / collisions)

@@ -40,21 +40,24 @@ def _engine(n, phi, eta, collisions, **kw):
     return e.cnt.copy()
 
 
-def _meanfield(kernel, n, collisions):
+def _meanfield(kernel, n, collisions, q=2.0):
     from granulargas._core import meanfield as k
+    from granulargas._core import rng as r
     from granulargas._core import sampling as s
     from granulargas.api.meanfield import KERNELS, MeanFieldParams
 
-    p = MeanFieldParams(n=n, eta=0.8, q=2.0, kernel=kernel)
+    p = MeanFieldParams(n=n, eta=0.8, q=q, kernel=kernel)
     rng = np.random.Generator(np.random.PCG64(1))
     vel = rng.standard_normal((n, 2)) * np.sqrt(p.temperature_theory)
+    rs = r.seed_state(rng)
     istate, fstate = k.new_state()
+    hd, hdf = k.new_classes(n)
     every = n // 2
     series = np.zeros((collisions // every + 1, k.N_SERIES))
-    k.init_state(vel, istate, fstate, 0, p.bound_every)
+    k.init_state(vel, istate, fstate, 0, p.bound_every, hd, hdf)
     k.run_events(
         vel,
-        rng,
+        rs,
         collisions,
         p.p_heat,
         p.kick,
@@ -64,6 +67,8 @@ def _meanfield(kernel, n, collisions):
         every,
         istate,
         fstate,
+        hd,
+        hdf,
         np.zeros(p.nbins, dtype=np.int64),
         -5.0,
         p.nbins / 10.0,
@@ -159,6 +164,9 @@ CASES = {
     "mf-models-hard": lambda: _meanfield_models("hard-disk", 10_000, 1_000_000),
     "mf-maxwell": lambda: _meanfield("maxwell", 10_000, 1_000_000),
     "mf-hard": lambda: _meanfield("hard-disk", 10_000, 1_000_000),
+    # the rows of issue 12's goals: N = 10^4, q = 0.1, eta = 0.8, frames every N/2 collisions
+    "mf-maxwell-q01": lambda: _meanfield("maxwell", 10_000, 1_000_000, q=0.1),
+    "mf-hard-q01": lambda: _meanfield("hard-disk", 10_000, 1_000_000, q=0.1),
 }
 
 

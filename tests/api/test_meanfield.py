@@ -16,6 +16,7 @@ import pytest
 from click.testing import CliRunner
 
 from granulargas._core import meanfield as k
+from granulargas._core import rng as R
 from granulargas._core import sampling as s
 from granulargas.api import meanfield as mf
 from granulargas.api.histogram import VelocityHistogram
@@ -38,7 +39,7 @@ def _fresh(n, seed, scale=1.0):
     rng = np.random.Generator(np.random.PCG64(seed))
     vel = rng.standard_normal((n, 2)) * scale
     vel -= vel.mean(axis=0)
-    return rng, np.ascontiguousarray(vel)
+    return R.seed_state(rng), np.ascontiguousarray(vel)
 
 
 def _buffers(frames, nbins=40, vmax=8.0):
@@ -62,15 +63,16 @@ def test_kernel_matches_reference_bit_for_bit(kernel, q_pair, collisions):
     p = q_pair / (1 + q_pair)
     out = []
     for impl, init in ((k.run_events, k.init_state), (ref.run_reference, ref.init_state)):
-        rng, vel = _fresh(n, 2024)
+        rs, vel = _fresh(n, 2024)
         istate, fstate = k.new_state()
+        hd, hdf = k.new_classes(vel.shape[0])
         hist, lo, inv_w, moments, series = _buffers(collisions // every + 1)
-        init(vel, istate, fstate, 0, bound_every)
+        init(vel, istate, fstate, 0, bound_every, hd, hdf)
         # two calls: the state carried between chunks must be complete
         for chunk in (collisions // 3, collisions - collisions // 3):
             impl(
                 vel,
-                rng,
+                rs,
                 chunk,
                 p,
                 kick,
@@ -80,13 +82,15 @@ def test_kernel_matches_reference_bit_for_bit(kernel, q_pair, collisions):
                 every,
                 istate,
                 fstate,
+                hd,
+                hdf,
                 hist,
                 lo,
                 inv_w,
                 moments,
                 series,
             )
-        out.append((vel, istate, fstate, hist, moments, series, rng.random()))
+        out.append((vel, istate, fstate, hd, hdf, hist, moments, series, rs))
     for fast, slow in zip(*out, strict=True):
         assert np.array_equal(fast, slow), (fast, slow)
     assert out[0][1][k.IST_FRAMES] == collisions // every
@@ -112,10 +116,11 @@ def test_shared_accumulator_against_numpy():
 def test_each_collision_is_eq1_with_random_impact_parameter():
     """Every collision against eq. (1) with r_hat built from b, for disks of any radius r."""
     n, eta, r = 6, 0.6, 0.37
-    rng, vel = _fresh(n, 11)
+    rs, vel = _fresh(n, 11)
     istate, fstate = k.new_state()
+    hd, hdf = k.new_classes(vel.shape[0])
     hist, lo, inv_w, moments, series = _buffers(0)
-    ref.init_state(vel, istate, fstate, -1, n)
+    ref.init_state(vel, istate, fstate, -1, n, hd, hdf)
     for kernel in (k.KERNEL_MAXWELL, k.KERNEL_HARD_DISK):
         for _ in range(200):
             before = vel.copy()
@@ -123,7 +128,7 @@ def test_each_collision_is_eq1_with_random_impact_parameter():
             log = []
             ref.run_reference(
                 vel,
-                rng,
+                rs,
                 1,
                 0.0,
                 1.0,
@@ -133,6 +138,8 @@ def test_each_collision_is_eq1_with_random_impact_parameter():
                 1,
                 istate,
                 fstate,
+                hd,
+                hdf,
                 hist,
                 lo,
                 inv_w,
@@ -162,14 +169,15 @@ def test_each_collision_is_eq1_with_random_impact_parameter():
 
 def test_impact_parameter_is_uniform_and_pairs_are_distinct():
     n = 4
-    rng, vel = _fresh(n, 5)
+    rs, vel = _fresh(n, 5)
     istate, fstate = k.new_state()
+    hd, hdf = k.new_classes(vel.shape[0])
     hist, lo, inv_w, moments, series = _buffers(0)
-    ref.init_state(vel, istate, fstate, -1, n)
+    ref.init_state(vel, istate, fstate, -1, n, hd, hdf)
     log = []
     ref.run_reference(
         vel,
-        rng,
+        rs,
         6000,
         0.0,
         1.0,
@@ -179,6 +187,8 @@ def test_impact_parameter_is_uniform_and_pairs_are_distinct():
         1,
         istate,
         fstate,
+        hd,
+        hdf,
         hist,
         lo,
         inv_w,
@@ -202,15 +212,16 @@ def test_impact_parameter_is_uniform_and_pairs_are_distinct():
 def test_hard_disk_pairs_are_chosen_in_proportion_to_relative_speed():
     """With eta = -1 a collision changes nothing, so the selection sees one fixed state."""
     n = 5
-    rng, vel = _fresh(n, 8, scale=2.0)
+    rs, vel = _fresh(n, 8, scale=2.0)
     vel[0] *= 4.0  # one fast particle makes the speeds of the pairs very different
     istate, fstate = k.new_state()
+    hd, hdf = k.new_classes(vel.shape[0])
     hist, lo, inv_w, moments, series = _buffers(0)
-    ref.init_state(vel, istate, fstate, -1, 10**9)
+    ref.init_state(vel, istate, fstate, -1, 10**9, hd, hdf)
     log = []
     ref.run_reference(
         vel,
-        rng,
+        rs,
         6000,
         0.0,
         1.0,
@@ -220,6 +231,8 @@ def test_hard_disk_pairs_are_chosen_in_proportion_to_relative_speed():
         1,
         istate,
         fstate,
+        hd,
+        hdf,
         hist,
         lo,
         inv_w,
@@ -235,24 +248,26 @@ def test_hard_disk_pairs_are_chosen_in_proportion_to_relative_speed():
     expected = len(log) * g / g.sum()
     chi2 = np.sum((counts[iu] - expected) ** 2 / expected)
     assert chi2 < 35  # 9 degrees of freedom: p ~ 5e-5
-    # candidates per collision: geometric with mean B / <|g|> over pairs
-    bound = 2 * math.sqrt(fstate[k.FST_S2])
+    # candidates per collision: geometric with success probability
+    # sum_{i<j} |g_ij| / ((n - 1) sum_k U_k), U_k the bound of particle k's speed class
+    u = hdf[k.HD_KMAX + hd[:n]]
     mean_cand = istate[k.IST_CANDIDATES] / istate[k.IST_COLLISIONS]
-    p_acc = g.mean() / bound
+    p_acc = g.sum() / ((n - 1) * u.sum())
     sd = math.sqrt((1 - p_acc) / p_acc**2 / len(log))
     assert abs(mean_cand - 1 / p_acc) < 5 * sd
 
 
 def test_fast_kernel_selection_and_bound_bookkeeping():
     """The compiled hard-disk kernel: bound valid for every particle, candidates >= collisions."""
-    rng, vel = _fresh(300, 9)
+    rs, vel = _fresh(300, 9)
     istate, fstate = k.new_state()
+    hd, hdf = k.new_classes(vel.shape[0])
     hist, lo, inv_w, moments, series = _buffers(0)
-    k.init_state(vel, istate, fstate, -1, 1000)
+    k.init_state(vel, istate, fstate, -1, 1000, hd, hdf)
     for _ in range(5):
         k.run_events(
             vel,
-            rng,
+            rs,
             777,
             0.6,
             1.3,
@@ -262,6 +277,8 @@ def test_fast_kernel_selection_and_bound_bookkeeping():
             1,
             istate,
             fstate,
+            hd,
+            hdf,
             hist,
             lo,
             inv_w,
@@ -375,10 +392,12 @@ def test_api_run_is_the_reference_run():
     res = meanfield(p, seed=99)
     rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(99)))
     vel = mf.initial_velocities(p, rng)
+    rs = R.seed_state(rng)
     istate, fstate = k.new_state()
+    hd, hdf = k.new_classes(vel.shape[0])
     hist = VelocityHistogram.empty(p.vmax_sigma * math.sqrt(p.temperature_theory), p.nbins)
     series = np.zeros((900 // 4, k.N_SERIES))
-    ref.init_state(vel, istate, fstate, -1, p.bound_every)
+    ref.init_state(vel, istate, fstate, -1, p.bound_every, hd, hdf)
     args = (
         p.p_heat,
         p.kick,
@@ -388,15 +407,17 @@ def test_api_run_is_the_reference_run():
         4,
         istate,
         fstate,
+        hd,
+        hdf,
         hist.counts,
         hist.lo,
         hist.inv_width,
         hist.moments,
         series,
     )
-    ref.run_reference(vel, rng, 400, *args)
+    ref.run_reference(vel, rs, 400, *args)
     istate[k.IST_NEXT_SAMPLE] = istate[k.IST_COLLISIONS]
-    ref.run_reference(vel, rng, 900, *args)
+    ref.run_reference(vel, rs, 900, *args)
     assert np.array_equal(res.state["velocities"], vel)
     assert np.array_equal(res.histogram.counts, hist.counts)
     assert np.array_equal(res.histogram.moments, hist.moments)
@@ -477,12 +498,14 @@ def test_maxwell_kernel_moments_follow_their_closed_equations(eta):
     phi = 2 * np.pi * rng.random(n)
     vel = np.ascontiguousarray(np.column_stack((np.cos(phi), np.sin(phi))))
     vel -= vel.mean(axis=0)
+    rs = R.seed_state(rng)
     istate, fstate = k.new_state()
+    hd, hdf = k.new_classes(vel.shape[0])
     hist, lo, inv_w, moments, series = _buffers(13, vmax=4.0)
-    k.init_state(vel, istate, fstate, 0, n)
+    k.init_state(vel, istate, fstate, 0, n, hd, hdf)
     k.run_events(
         vel,
-        rng,
+        rs,
         12 * n // 2 + 1,
         0.0,
         1.0,
@@ -492,6 +515,8 @@ def test_maxwell_kernel_moments_follow_their_closed_equations(eta):
         n // 2,
         istate,
         fstate,
+        hd,
+        hdf,
         hist,
         lo,
         inv_w,

@@ -59,6 +59,7 @@ import numpy as np
 
 from granulargas._core import meanfield as _m
 from granulargas._core import restitution as _r
+from granulargas._core import rng as _rng
 from granulargas._core import sampling as _s
 
 LAW_CONSTANT = 0
@@ -268,7 +269,7 @@ def run_events_models(
     omega,
     sp,
     spec,
-    rng,
+    rs,
     max_collisions,
     p_heat,
     kick,
@@ -301,7 +302,8 @@ def run_events_models(
         Species of each particle.
     spec : (S, N_SPC) float64 ndarray
         Mass, radius and moment of inertia of each species.
-    rng : numpy.random.Generator
+    rs : (4,) uint64 ndarray
+        State of the xoshiro256++ generator (:mod:`granulargas._core.rng`), advanced in place.
     max_collisions, p_heat, kick, kernel, bound_every, sample_every :
         As for :func:`granulargas._core.meanfield.run_events`.
     law : int
@@ -363,13 +365,14 @@ def run_events_models(
     end = collisions + max_collisions
 
     while collisions < end:
-        x = rng.random()
+        x = _rng.uniform(rs)
         if x < p_heat:
-            kp, _ = _m._index(x if reuse_h else rng.random(), scale_h, n)
+            kp, _ = _m._index(x if reuse_h else _rng.uniform(rs), scale_h, n)
             m = spec[sp[kp], SPC_MASS]
             kv = kick / m if momentum == 1 else kick
-            dx = kv * rng.standard_normal()
-            dy = kv * rng.standard_normal()
+            zx, zy = _rng.normal_pair(rs)
+            dx = kv * zx
+            dy = kv * zy
             # energy change in the c.o.m. frame: m u.d + m |d|^2 (1 - m / M) / 2
             ux = vel[kp, 0] - px / mtot
             uy = vel[kp, 1] - py / mtot
@@ -406,7 +409,7 @@ def run_events_models(
                 ebuf,
             )
             next_sample += sample_every
-        i, fi = _m._index((x - p_heat) if reuse_c else rng.random(), scale_c, n)
+        i, fi = _m._index((x - p_heat) if reuse_c else _rng.uniform(rs), scale_c, n)
         if hard and collisions >= next_bound:
             _reset_bound_models(vel, sp, spec, fstate)
             cx = fstate[_m.FST_CX]
@@ -416,7 +419,7 @@ def run_events_models(
             dt_hard = dt_cand / np.sqrt(bsq) if bsq > 0.0 else 0.0
             next_bound += bound_every
         while True:
-            j, frac = _m._partner(i, n, nm1, rng)
+            j, frac = _m._partner(i, n, nm1, rs)
             gx, gy, g2 = _m._relative(vel, i, j)
             candidates += 1
             sig = spec[sp[i], SPC_RADIUS] + spec[sp[j], SPC_RADIUS] if mixture else sigmax
@@ -430,7 +433,7 @@ def run_events_models(
                 t += dt_cand
                 if not mixture or fi * sigmax <= sig:
                     break
-            i, fi = _m._index(rng.random(), nf, n)
+            i, fi = _m._index(_rng.uniform(rs), nf, n)
         dissipated += collide(vel, omega, sp, spec, i, j, gx, gy, g2, frac, law, rough, mpar, vtab)
         collisions += 1
         if hard:

@@ -25,6 +25,7 @@ import numpy as np
 from granulargas import __version__
 from granulargas._core import meanfield as _k
 from granulargas._core import meanfield_models as _km
+from granulargas._core import rng as _rng
 from granulargas._core import sampling as _s
 from granulargas.api import particle_params as shared
 from granulargas.api.declare import Param, check_fields, declared, param
@@ -620,6 +621,12 @@ def meanfield(
         vel = initial_velocities(params, rng)
         ke_initial = float(_s.kinetic_energy_com(vel))
         rot_initial = 0.0
+    # the kernels' own generator, seeded from this run's Generator after the initial state
+    rs = _rng.seed_state(rng)
+    if kernel == _k.KERNEL_HARD_DISK and not models:
+        hd, hdf = _k.new_classes(n)
+    else:
+        hd, hdf = np.zeros(0, dtype=np.int64), np.zeros(0)
 
     def kernel_call(count: int) -> None:
         if models:
@@ -628,7 +635,7 @@ def meanfield(
                 omega,
                 sp,
                 spec,
-                rng,
+                rs,
                 count,
                 params.p_heat,
                 params.kick,
@@ -652,7 +659,7 @@ def meanfield(
             return
         _k.run_events(
             vel,
-            rng,
+            rs,
             count,
             params.p_heat,
             params.kick,
@@ -662,6 +669,8 @@ def meanfield(
             every,
             istate,
             fstate,
+            hd,
+            hdf,
             hist.counts,
             hist.lo,
             hist.inv_width,
@@ -686,7 +695,7 @@ def meanfield(
     if models:
         _km.init_state_models(vel, sp, spec, istate, fstate, -1, params.bound_every)
     else:
-        _k.init_state(vel, istate, fstate, -1, params.bound_every)
+        _k.init_state(vel, istate, fstate, -1, params.bound_every, hd, hdf)
     kernel_call(0)
     compile_time = time.perf_counter() - t0
 
