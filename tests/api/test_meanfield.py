@@ -257,6 +257,51 @@ def test_hard_disk_pairs_are_chosen_in_proportion_to_relative_speed():
     assert abs(mean_cand - 1 / p_acc) < 5 * sd
 
 
+def test_hard_disk_speed_classes_give_the_g_weighted_pair_distribution():
+    """Accepted pairs of a fixed, heavy-tailed velocity set spread over many speed classes
+    against the |g|-weighted distribution over all pairs: per pair and in |g| bins (chi^2).
+
+    The reference is the compiled kernel bit for bit (test_kernel_matches_reference_bit_for_bit);
+    with eta = -1 a collision changes nothing, so every selection sees the same state.
+    """
+    n, draws = 40, 20000
+    rs, vel = _fresh(n, 21)
+    vel *= np.exp(1.5 * np.random.default_rng(22).standard_normal(n))[:, None]  # speeds over ~4
+    # decades: particles in many classes, most far below the top one
+    istate, fstate = k.new_state()
+    hd, hdf = k.new_classes(n)
+    hist, lo, inv_w, moments, series = _buffers(0)
+    ref.init_state(vel, istate, fstate, -1, 10**9, hd, hdf)
+    assert len(set(hd[:n].tolist())) >= 8
+    log = []
+    ref.run_reference(
+        vel, rs, draws, 0.0, 1.0, -1.0, k.KERNEL_HARD_DISK, 10**9, 1,
+        istate, fstate, hd, hdf, hist, lo, inv_w, moments, series, log,
+    )  # fmt: skip
+    iu = np.triu_indices(n, 1)
+    g = np.linalg.norm(vel[iu[0]] - vel[iu[1]], axis=1)
+    index = -np.ones((n, n), dtype=np.int64)
+    index[iu] = np.arange(g.size)
+    picked = np.array([index[min(e[1], e[2]), max(e[1], e[2])] for e in log])
+    counts = np.bincount(picked, minlength=g.size)
+    expected = draws * g / g.sum()
+    # per pair: 779 degrees of freedom, chi^2 mean 779 and sd sqrt(2 * 779) = 39.5
+    chi2 = np.sum((counts - expected) ** 2 / expected)
+    assert chi2 < g.size - 1 + 5 * math.sqrt(2 * (g.size - 1))
+    # ten |g| bins of equal expected weight: 9 degrees of freedom, p ~ 1e-5 at 37
+    order = np.argsort(g)
+    cum = np.cumsum(g[order]) / g.sum()
+    bins = np.minimum((cum * 10).astype(np.int64), 9)
+    obs = np.bincount(bins, weights=counts[order], minlength=10)
+    exp_b = np.bincount(bins, weights=expected[order], minlength=10)
+    assert np.sum((obs - exp_b) ** 2 / exp_b) < 37
+    # candidates per collision: geometric, mean (n - 1) sum U / sum_{i<j} |g|
+    u = hdf[k.HD_KMAX + hd[:n]]
+    p_acc = g.sum() / ((n - 1) * u.sum())
+    mean_cand = istate[k.IST_CANDIDATES] / draws
+    assert abs(mean_cand - 1 / p_acc) < 5 * math.sqrt((1 - p_acc) / p_acc**2 / draws)
+
+
 def test_fast_kernel_selection_and_bound_bookkeeping():
     """The compiled hard-disk kernel: bound valid for every particle, candidates >= collisions."""
     rs, vel = _fresh(300, 9)
