@@ -63,14 +63,13 @@ def time_kernel(kernel: str, n: int, q: float, frames: bool, collisions: int, re
         vel -= vel.mean(axis=0)
         rs = r.seed_state(rng)
         istate, fstate = k.new_state()
-        hd, hdf = k.new_classes(n)
         hist = np.zeros(p.nbins, dtype=np.int64)
         vmax = p.vmax_sigma * np.sqrt(t_pred)
         moments = s.new_moments()
         series = np.zeros((collisions // every + 1, k.N_SERIES))
-        k.init_state(vel, istate, fstate, 0 if frames else -1, p.bound_every, hd, hdf)
+        k.init_state(vel, istate, fstate, 0 if frames else -1, p.bound_every)
         args = (p.p_heat, p.kick, p.eta, KERNELS[kernel], p.bound_every, every, istate, fstate,
-                hd, hdf, hist, -vmax, p.nbins / (2 * vmax), moments, series)  # fmt: skip
+                hist, -vmax, p.nbins / (2 * vmax), moments, series)  # fmt: skip
         k.run_events(vel, rs, 0, *args)  # compiled already; keeps the timing honest
         t0 = time.perf_counter()
         k.run_events(vel, rs, collisions, *args)

@@ -51,10 +51,9 @@ def _meanfield(kernel, n, collisions, q=2.0):
     vel = rng.standard_normal((n, 2)) * np.sqrt(p.temperature_theory)
     rs = r.seed_state(rng)
     istate, fstate = k.new_state()
-    hd, hdf = k.new_classes(n)
     every = n // 2
     series = np.zeros((collisions // every + 1, k.N_SERIES))
-    k.init_state(vel, istate, fstate, 0, p.bound_every, hd, hdf)
+    k.init_state(vel, istate, fstate, 0, p.bound_every)
     k.run_events(
         vel,
         rs,
@@ -67,8 +66,6 @@ def _meanfield(kernel, n, collisions, q=2.0):
         every,
         istate,
         fstate,
-        hd,
-        hdf,
         np.zeros(p.nbins, dtype=np.int64),
         -5.0,
         p.nbins / 10.0,

@@ -65,9 +65,8 @@ def test_kernel_matches_reference_bit_for_bit(kernel, q_pair, collisions):
     for impl, init in ((k.run_events, k.init_state), (ref.run_reference, ref.init_state)):
         rs, vel = _fresh(n, 2024)
         istate, fstate = k.new_state()
-        hd, hdf = k.new_classes(vel.shape[0])
         hist, lo, inv_w, moments, series = _buffers(collisions // every + 1)
-        init(vel, istate, fstate, 0, bound_every, hd, hdf)
+        init(vel, istate, fstate, 0, bound_every)
         # two calls: the state carried between chunks must be complete
         for chunk in (collisions // 3, collisions - collisions // 3):
             impl(
@@ -82,15 +81,13 @@ def test_kernel_matches_reference_bit_for_bit(kernel, q_pair, collisions):
                 every,
                 istate,
                 fstate,
-                hd,
-                hdf,
                 hist,
                 lo,
                 inv_w,
                 moments,
                 series,
             )
-        out.append((vel, istate, fstate, hd, hdf, hist, moments, series, rs))
+        out.append((vel, istate, fstate, hist, moments, series, rs))
     for fast, slow in zip(*out, strict=True):
         assert np.array_equal(fast, slow), (fast, slow)
     assert out[0][1][k.IST_FRAMES] == collisions // every
@@ -118,9 +115,8 @@ def test_each_collision_is_eq1_with_random_impact_parameter():
     n, eta, r = 6, 0.6, 0.37
     rs, vel = _fresh(n, 11)
     istate, fstate = k.new_state()
-    hd, hdf = k.new_classes(vel.shape[0])
     hist, lo, inv_w, moments, series = _buffers(0)
-    ref.init_state(vel, istate, fstate, -1, n, hd, hdf)
+    ref.init_state(vel, istate, fstate, -1, n)
     for kernel in (k.KERNEL_MAXWELL, k.KERNEL_HARD_DISK):
         for _ in range(200):
             before = vel.copy()
@@ -138,8 +134,6 @@ def test_each_collision_is_eq1_with_random_impact_parameter():
                 1,
                 istate,
                 fstate,
-                hd,
-                hdf,
                 hist,
                 lo,
                 inv_w,
@@ -171,9 +165,8 @@ def test_impact_parameter_is_uniform_and_pairs_are_distinct():
     n = 4
     rs, vel = _fresh(n, 5)
     istate, fstate = k.new_state()
-    hd, hdf = k.new_classes(vel.shape[0])
     hist, lo, inv_w, moments, series = _buffers(0)
-    ref.init_state(vel, istate, fstate, -1, n, hd, hdf)
+    ref.init_state(vel, istate, fstate, -1, n)
     log = []
     ref.run_reference(
         vel,
@@ -187,8 +180,6 @@ def test_impact_parameter_is_uniform_and_pairs_are_distinct():
         1,
         istate,
         fstate,
-        hd,
-        hdf,
         hist,
         lo,
         inv_w,
@@ -215,9 +206,8 @@ def test_hard_disk_pairs_are_chosen_in_proportion_to_relative_speed():
     rs, vel = _fresh(n, 8, scale=2.0)
     vel[0] *= 4.0  # one fast particle makes the speeds of the pairs very different
     istate, fstate = k.new_state()
-    hd, hdf = k.new_classes(vel.shape[0])
     hist, lo, inv_w, moments, series = _buffers(0)
-    ref.init_state(vel, istate, fstate, -1, 10**9, hd, hdf)
+    ref.init_state(vel, istate, fstate, -1, 10**9)
     log = []
     ref.run_reference(
         vel,
@@ -231,8 +221,6 @@ def test_hard_disk_pairs_are_chosen_in_proportion_to_relative_speed():
         1,
         istate,
         fstate,
-        hd,
-        hdf,
         hist,
         lo,
         inv_w,
@@ -248,35 +236,32 @@ def test_hard_disk_pairs_are_chosen_in_proportion_to_relative_speed():
     expected = len(log) * g / g.sum()
     chi2 = np.sum((counts[iu] - expected) ** 2 / expected)
     assert chi2 < 35  # 9 degrees of freedom: p ~ 5e-5
-    # candidates per collision: geometric with success probability
-    # sum_{i<j} |g_ij| / ((n - 1) sum_k U_k), U_k the bound of particle k's speed class
-    u = hdf[k.HD_KMAX + hd[:n]]
+    # candidates per collision: geometric with mean B / <|g|> over pairs
+    bound = 2 * math.sqrt(fstate[k.FST_S2])
     mean_cand = istate[k.IST_CANDIDATES] / istate[k.IST_COLLISIONS]
-    p_acc = g.sum() / ((n - 1) * u.sum())
+    p_acc = g.mean() / bound
     sd = math.sqrt((1 - p_acc) / p_acc**2 / len(log))
     assert abs(mean_cand - 1 / p_acc) < 5 * sd
 
 
-def test_hard_disk_speed_classes_give_the_g_weighted_pair_distribution():
-    """Accepted pairs of a fixed, heavy-tailed velocity set spread over many speed classes
-    against the |g|-weighted distribution over all pairs: per pair and in |g| bins (chi^2).
+def test_hard_disk_pairs_of_a_heavy_tailed_set_follow_the_g_weighted_distribution():
+    """Accepted pairs of a fixed velocity set with speeds over decades (most pairs far below
+    the bound) against the |g|-weighted distribution over all pairs: per pair and in |g| bins
+    (chi^2), with the generator of the kernel.
 
     The reference is the compiled kernel bit for bit (test_kernel_matches_reference_bit_for_bit);
     with eta = -1 a collision changes nothing, so every selection sees the same state.
     """
     n, draws = 40, 20000
     rs, vel = _fresh(n, 21)
-    vel *= np.exp(1.5 * np.random.default_rng(22).standard_normal(n))[:, None]  # speeds over ~4
-    # decades: particles in many classes, most far below the top one
+    vel *= np.exp(1.5 * np.random.default_rng(22).standard_normal(n))[:, None]  # ~4 decades
     istate, fstate = k.new_state()
-    hd, hdf = k.new_classes(n)
     hist, lo, inv_w, moments, series = _buffers(0)
-    ref.init_state(vel, istate, fstate, -1, 10**9, hd, hdf)
-    assert len(set(hd[:n].tolist())) >= 8
+    ref.init_state(vel, istate, fstate, -1, 10**9)
     log = []
     ref.run_reference(
         vel, rs, draws, 0.0, 1.0, -1.0, k.KERNEL_HARD_DISK, 10**9, 1,
-        istate, fstate, hd, hdf, hist, lo, inv_w, moments, series, log,
+        istate, fstate, hist, lo, inv_w, moments, series, log,
     )  # fmt: skip
     iu = np.triu_indices(n, 1)
     g = np.linalg.norm(vel[iu[0]] - vel[iu[1]], axis=1)
@@ -295,9 +280,8 @@ def test_hard_disk_speed_classes_give_the_g_weighted_pair_distribution():
     obs = np.bincount(bins, weights=counts[order], minlength=10)
     exp_b = np.bincount(bins, weights=expected[order], minlength=10)
     assert np.sum((obs - exp_b) ** 2 / exp_b) < 37
-    # candidates per collision: geometric, mean (n - 1) sum U / sum_{i<j} |g|
-    u = hdf[k.HD_KMAX + hd[:n]]
-    p_acc = g.sum() / ((n - 1) * u.sum())
+    # candidates per collision: geometric, success probability <|g|> / B over pairs
+    p_acc = g.mean() / (2 * math.sqrt(fstate[k.FST_S2] * ref.BOUND_PAD))
     mean_cand = istate[k.IST_CANDIDATES] / draws
     assert abs(mean_cand - 1 / p_acc) < 5 * math.sqrt((1 - p_acc) / p_acc**2 / draws)
 
@@ -306,9 +290,8 @@ def test_fast_kernel_selection_and_bound_bookkeeping():
     """The compiled hard-disk kernel: bound valid for every particle, candidates >= collisions."""
     rs, vel = _fresh(300, 9)
     istate, fstate = k.new_state()
-    hd, hdf = k.new_classes(vel.shape[0])
     hist, lo, inv_w, moments, series = _buffers(0)
-    k.init_state(vel, istate, fstate, -1, 1000, hd, hdf)
+    k.init_state(vel, istate, fstate, -1, 1000)
     for _ in range(5):
         k.run_events(
             vel,
@@ -322,8 +305,6 @@ def test_fast_kernel_selection_and_bound_bookkeeping():
             1,
             istate,
             fstate,
-            hd,
-            hdf,
             hist,
             lo,
             inv_w,
@@ -439,10 +420,9 @@ def test_api_run_is_the_reference_run():
     vel = mf.initial_velocities(p, rng)
     rs = R.seed_state(rng)
     istate, fstate = k.new_state()
-    hd, hdf = k.new_classes(vel.shape[0])
     hist = VelocityHistogram.empty(p.vmax_sigma * math.sqrt(p.temperature_theory), p.nbins)
     series = np.zeros((900 // 4, k.N_SERIES))
-    ref.init_state(vel, istate, fstate, -1, p.bound_every, hd, hdf)
+    ref.init_state(vel, istate, fstate, -1, p.bound_every)
     args = (
         p.p_heat,
         p.kick,
@@ -452,8 +432,6 @@ def test_api_run_is_the_reference_run():
         4,
         istate,
         fstate,
-        hd,
-        hdf,
         hist.counts,
         hist.lo,
         hist.inv_width,
@@ -545,9 +523,8 @@ def test_maxwell_kernel_moments_follow_their_closed_equations(eta):
     vel -= vel.mean(axis=0)
     rs = R.seed_state(rng)
     istate, fstate = k.new_state()
-    hd, hdf = k.new_classes(vel.shape[0])
     hist, lo, inv_w, moments, series = _buffers(13, vmax=4.0)
-    k.init_state(vel, istate, fstate, 0, n, hd, hdf)
+    k.init_state(vel, istate, fstate, 0, n)
     k.run_events(
         vel,
         rs,
@@ -560,8 +537,6 @@ def test_maxwell_kernel_moments_follow_their_closed_equations(eta):
         n // 2,
         istate,
         fstate,
-        hd,
-        hdf,
         hist,
         lo,
         inv_w,

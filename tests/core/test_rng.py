@@ -102,23 +102,3 @@ def test_normals_match_the_python_ziggurat_draw_for_draw():
     assert z.tolist() == [ref.normal(b) for _ in range(z.size)]
     assert np.array_equal(a, b)
     assert np.sum(np.abs(z) > R.ZIG_R) >= 1
-
-
-def test_below_is_exactly_uniform_on_the_integers():
-    m, n = 7, 700_000
-    out = np.zeros(n, dtype=np.int64)
-    R.fill_below(_state(6), m, out)
-    counts = np.bincount(out, minlength=m)
-    assert counts.size == m
-    chi2 = np.sum((counts - n / m) ** 2 / (n / m))
-    assert chi2 < 35  # 6 degrees of freedom: p ~ 5e-6
-    # a large range (the hard-disk kernel's class weights reach 2^61): mean (m - 1) / 2 with
-    # standard error m / sqrt(12 n); every value below m
-    m = (1 << 60) + 12345
-    out = np.zeros(100_000, dtype=np.int64)
-    st = _state(7)
-    st_ref = st.copy()
-    R.fill_below(st, m, out)
-    assert out.min() >= 0 and out.max() < m
-    assert abs(out.mean() / m - 0.5) < 5 / math.sqrt(12 * out.size)
-    assert out[:500].tolist() == [ref.below(st_ref, m) for _ in range(500)]

@@ -9,8 +9,7 @@ its geometric form.
 
 Arrays are the kernel's: ``istate``/``fstate`` laid out by the ``I_*``/``F_*`` constants,
 ``series`` by the ``S_*`` constants, ``hist``/``moments`` as in ``granulargas._core.sampling``,
-the generator state ``rs`` and the speed classes ``hd``/``hdf`` as in
-``granulargas._core.rng``/``granulargas._core.meanfield``. The generator (xoshiro256++, the
+the generator state ``rs`` as in ``granulargas._core.rng``. The generator (xoshiro256++, the
 ziggurat for normals) is written out here on Python integers from the published algorithms.
 """
 
@@ -45,15 +44,6 @@ def uniform(rs):
     return (next_u64(rs) >> 11) * 2.0**-53
 
 
-def below(rs, m):
-    """Uniform integer in [0, m): the low bits under the smallest all-ones mask >= m - 1."""
-    mask = (1 << (m - 1).bit_length()) - 1
-    while True:
-        r = next_u64(rs) & mask
-        if r < m:
-            return r
-
-
 def normal(rs):
     """Ziggurat normal (Marsaglia & Tsang, NumPy's 256-layer layout; tables of the module)."""
     while True:
@@ -82,14 +72,8 @@ def normal(rs):
 BOUND_PAD = 1.0 + 1e-12
 
 
-def n_classes(n):
-    """K: n 2^(K-1) < 2^62, at most HD_KMAX."""
-    return min(k.HD_KMAX, 62 - n.bit_length())
-
-
-def reset_bound(vel, istate, fstate, hd, hdf):
-    """Centre-of-mass velocity r, exact max |v - r|^2 and the speed classes rebuilt from them,
-    as the kernel's bound reset (laid out as ``granulargas._core.meanfield.new_classes``)."""
+def reset_bound(vel, fstate):
+    """Centre-of-mass velocity and exact max |v - c|^2, as the kernel's bound reset."""
     n = vel.shape[0]
     cx = 0.0
     cy = 0.0
@@ -98,77 +82,17 @@ def reset_bound(vel, istate, fstate, hd, hdf):
         cy += float(vel[i, 1])
     cx /= n
     cy /= n
-    d2 = []
+    s2 = 0.0
     for i in range(n):
         dx = float(vel[i, 0]) - cx
         dy = float(vel[i, 1]) - cy
-        d2.append(dx * dx + dy * dy)
-    s2 = max([*d2, 0.0])
+        s2 = max(s2, dx * dx + dy * dy)
     fstate[k.FST_CX] = cx
     fstate[k.FST_CY] = cy
     fstate[k.FST_S2] = s2
-    kk = n_classes(n)
-    if hd.shape[0] < 3 * n + kk + 1:
-        return
-    b2 = s2
-    for _ in range(kk - 1 - k._HD_HEAD):
-        b2 *= 0.25
-    fstate[k.FST_BASE2] = b2
-    thr = []
-    t = b2
-    for c in range(kk):
-        thr.append(t)
-        hdf[c] = t
-        hdf[k.HD_KMAX + c] = math.sqrt(t) * BOUND_PAD
-        t *= 4.0
-    # class: the smallest c with d2 <= b2 4^c; members grouped by class in index order
-    cls = [next(c for c in range(kk) if d2[i] <= thr[c] or c == kk - 1) for i in range(n)]
-    members = sorted(range(n), key=lambda i: (cls[i], i))
-    for p, i in enumerate(members):
-        hd[2 * n + p] = i
-        hd[n + i] = p
-        hd[i] = cls[i]
-    for c in range(kk + 1):
-        hd[3 * n + c] = sum(1 for x in cls if x < c)
-    istate[k.IST_TOP] = max(cls)
-    istate[k.IST_WEIGHT] = sum(1 << c for c in cls)
 
 
-def reclass(p, e2, n, hd, hdf, istate):
-    """Move particle p into the class of e2 = |v_p - r|^2 by the kernel's swaps; False if e2
-    is above the top class (nothing moved)."""
-    kk = n_classes(n)
-    thr = [float(hdf[c]) for c in range(kk)]
-    if e2 > thr[kk - 1]:
-        return False
-    b = next(c for c in range(kk) if e2 <= thr[c])
-    a = int(hd[p])
-    if a == b:
-        return True
-    istate[k.IST_WEIGHT] += (1 << b) - (1 << a)
-    st = 3 * n
-    pp = int(hd[n + p])
-    step = 1 if b > a else -1
-    for c in range(a, b, step):
-        # up: swap into the last slot of class c, which becomes the first of c + 1;
-        # down: into the first slot of class c, which becomes the last of c - 1
-        slot = int(hd[st + c + 1]) - 1 if step == 1 else int(hd[st + c])
-        q = int(hd[2 * n + slot])
-        hd[2 * n + pp] = q
-        hd[n + q] = pp
-        pp = slot
-        if step == 1:
-            hd[st + c + 1] = slot
-        else:
-            hd[st + c] = slot + 1
-    hd[2 * n + pp] = p
-    hd[n + p] = pp
-    hd[p] = b
-    istate[k.IST_TOP] = max(int(istate[k.IST_TOP]), b)
-    return True
-
-
-def init_state(vel, istate, fstate, next_sample, bound_every, hd, hdf):
+def init_state(vel, istate, fstate, next_sample, bound_every):
     """Reference of ``granulargas._core.meanfield.init_state``."""
     px = 0.0
     py = 0.0
@@ -178,7 +102,7 @@ def init_state(vel, istate, fstate, next_sample, bound_every, hd, hdf):
     fstate[k.FST_PX] = px
     fstate[k.FST_PY] = py
     istate[k.IST_NEXT_SAMPLE] = next_sample
-    reset_bound(vel, istate, fstate, hd, hdf)
+    reset_bound(vel, fstate)
     istate[k.IST_NEXT_BOUND] = istate[k.IST_COLLISIONS] + bound_every
 
 
@@ -245,11 +169,6 @@ def _partner(rs, i, n):
     return j, frac
 
 
-def _rebuild_if(ok, vel, istate, fstate, hd, hdf):
-    if not ok:  # a speed above the top class: the classes are rebuilt at once
-        reset_bound(vel, istate, fstate, hd, hdf)
-
-
 def run_reference(
     vel,
     rs,
@@ -262,8 +181,6 @@ def run_reference(
     sample_every,
     istate,
     fstate,
-    hd,
-    hdf,
     hist,
     lo,
     inv_width,
@@ -302,8 +219,7 @@ def run_reference(
             if hard:
                 ex = float(vel[kp, 0]) - fstate[k.FST_CX]
                 ey = float(vel[kp, 1]) - fstate[k.FST_CY]
-                ok = reclass(kp, ex * ex + ey * ey, n, hd, hdf, istate)
-                _rebuild_if(ok, vel, istate, fstate, hd, hdf)
+                fstate[k.FST_S2] = max(fstate[k.FST_S2], ex * ex + ey * ey)
             if log is not None:
                 log.append(("heat", kp, dx, dy))
             continue
@@ -320,36 +236,26 @@ def run_reference(
             istate[k.IST_FRAMES] += 1
             istate[k.IST_NEXT_SAMPLE] += sample_every
 
+        if 1.0 - p_heat >= k.REUSE_MIN:
+            i, fi = _index_and_fraction(x - p_heat, n / (1.0 - p_heat), n)
+        else:
+            i, fi = _index_and_fraction(uniform(rs), float(n), n)
         examined = 0
         if hard:
             if istate[k.IST_COLLISIONS] >= istate[k.IST_NEXT_BOUND]:
-                reset_bound(vel, istate, fstate, hd, hdf)
+                reset_bound(vel, fstate)
                 istate[k.IST_NEXT_BOUND] += bound_every
-            kk = n_classes(n)
-            counts = [int(hd[3 * n + c + 1] - hd[3 * n + c]) for c in range(kk)]
+            bound_sq = 4.0 * fstate[k.FST_S2] * BOUND_PAD  # B^2, B = 2 max |v - c|
             while True:
-                # i with probability U_i / sum U: t uniform on [0, W), W = sum_c n_c 2^c,
-                # read off from the top class down
-                t = below(rs, int(istate[k.IST_WEIGHT]))
-                c = int(istate[k.IST_TOP])
-                while t >= counts[c] << c:
-                    t -= counts[c] << c
-                    c -= 1
-                i = int(hd[2 * n + int(hd[3 * n + c]) + (t >> c)])
                 j, frac = _partner(rs, i, n)
                 gx = float(vel[i, 0]) - float(vel[j, 0])
                 gy = float(vel[i, 1]) - float(vel[j, 1])
                 g2 = gx * gx + gy * gy
                 examined += 1
-                u = float(hdf[k.HD_KMAX + c]) + float(hdf[k.HD_KMAX + int(hd[j])])
-                f = uniform(rs)
-                if f * f * (u * u) <= g2:  # accept with probability |g| / (U_i + U_j)
+                if fi * fi * bound_sq <= g2:  # accept with probability |g| / B
                     break
+                i, fi = _index_and_fraction(uniform(rs), float(n), n)
         else:
-            if 1.0 - p_heat >= k.REUSE_MIN:
-                i, _ = _index_and_fraction(x - p_heat, n / (1.0 - p_heat), n)
-            else:
-                i, _ = _index_and_fraction(uniform(rs), float(n), n)
             j, frac = _partner(rs, i, n)
             gx = float(vel[i, 0]) - float(vel[j, 0])
             gy = float(vel[i, 1]) - float(vel[j, 1])
@@ -370,15 +276,10 @@ def run_reference(
         fstate[k.FST_DISSIPATED] += 0.25 * (1.0 - eta * eta) * g2 * cos2
         istate[k.IST_COLLISIONS] += 1
         if hard:
-            ok = True
             for p in (i, j):
-                if ok:
-                    ex = float(vel[p, 0]) - fstate[k.FST_CX]
-                    ey = float(vel[p, 1]) - fstate[k.FST_CY]
-                    ok = reclass(p, ex * ex + ey * ey, n, hd, hdf, istate)
-            _rebuild_if(ok, vel, istate, fstate, hd, hdf)
+                ex = float(vel[p, 0]) - fstate[k.FST_CX]
+                ey = float(vel[p, 1]) - fstate[k.FST_CY]
+                fstate[k.FST_S2] = max(fstate[k.FST_S2], ex * ex + ey * ey)
         if log is not None:
             log.append(("collide", i, j, sin_t, examined))
         done += 1
-    if hard:
-        fstate[k.FST_S2] = hdf[int(istate[k.IST_TOP])]

@@ -26,57 +26,41 @@ lost is ``(1 - eta^2) / 4 * (g . r_hat)^2 = (1 - eta^2) / 4 * |g|^2 c2`` exactly
 Pair selection
 --------------
 ``KERNEL_MAXWELL``: the pair is uniform over distinct pairs (the paper's rule; the "Maxwell
-molecule" collision rate, independent of ``|g|``). ``KERNEL_HARD_DISK``: a pair is chosen with
-probability proportional to ``|g|`` (DSMC of the homogeneous 2D Boltzmann equation for hard
-disks), by exact rejection from a proposal close to it, built on *speed classes*:
-
-* Every particle ``k`` is in class ``c(k)``, the smallest ``c`` with ``|v_k - r|^2 <= b2 4^c``
-  (``r`` a reference velocity, ``b2`` a base), and carries the bound ``U_k = sqrt(b2) 2^c(k)``
-  (padded by ``_BOUND_PAD`` against rounding) of ``|v_k - r|``, so that
-  ``|g| <= |v_i - r| + |v_j - r| <= U_i + U_j`` for every pair, always.
-* A candidate is ``i`` with probability ``U_i / sum_k U_k`` and ``j`` uniform among the others;
-  the unordered pair ``{i, j}`` is then proposed with probability ``(U_i + U_j) / ((N - 1) sum
-  U)``, and it is accepted with probability ``|g| / (U_i + U_j)``: accepted pairs have
-  probability exactly proportional to ``|g|`` (the collision rule is symmetric in ``i, j`` for
-  the same ``s``). A rejected candidate changes nothing; candidates are counted apart
-  (``IST_CANDIDATES``): ``(N - 1) sum U / sum_{i<j} |g_ij|`` per collision, about 2 for a
-  Maxwellian (the bound of a class overshoots a speed by a factor ``2^f``, ``f`` in [0, 1)) where
-  the single bound ``B = 2 max |v - r|`` of uniform candidates needs about 8.
-* ``i`` is drawn exactly: class ``c`` weighs ``n_c 2^c`` in integer units of ``sqrt(b2)``; an
-  integer ``t`` uniform on ``[0, W)``, ``W = sum_c n_c 2^c``, falls into a class (scanned from the
-  top class down, where the weight is) and its offset in that class, ``>> c``, into one member.
-  The members of each class are contiguous in one array, so a particle whose velocity changes
-  moves between neighbouring classes with one swap per class crossed.
-* ``r`` is the centre-of-mass velocity and ``b2`` puts the largest speed ``S`` at class
-  ``K - 1 - _HD_HEAD``: speeds may grow ``2^_HD_HEAD`` times before they leave the top class
-  (``K`` classes, as many as ``N 2^(K-1) < 2^62`` allows, at most ``HD_KMAX``). The classes are
-  rebuilt exactly (new ``r``, ``b2``) every ``bound_every`` collisions, at fixed collision counts
-  so that the random stream does not depend on how a run is cut into chunks, and at once when a
-  speed leaves the top class.
+molecule" collision rate, independent of ``|g|``). ``KERNEL_HARD_DISK``: candidates are uniform
+pairs accepted with probability ``|g| / B`` (DSMC of the homogeneous 2D Boltzmann equation for
+hard disks). ``B = 2 S`` where ``S`` bounds ``|v_k - c|`` for *every* particle ``k`` around a fixed
+reference velocity ``c``, so ``|g| <= |v_i - c| + |v_j - c| <= B`` always holds: there is never an
+``|g| > B`` candidate whose acceptance would have to be clipped (the bias of NTC's running
+maximum). ``S`` is raised whenever a velocity moves outside it and is recomputed exactly (``c`` =
+centre-of-mass velocity) every ``bound_every`` collisions, at fixed collision counts so that the
+random stream does not depend on how a run is cut into chunks. ``B`` only changes when the state
+changes, so within the selection of one collision every candidate sees the same ``B`` and the
+accepted pair has probability exactly proportional to ``|g|``. Rejected candidates change nothing
+and are counted separately (``IST_CANDIDATES``).
 
 Random numbers
 --------------
 All randomness comes from the xoshiro256++ generator of :mod:`granulargas._core.rng`, whose
-state (``rs``, 4 uint64 words, seeded from the run's ``numpy.random.Generator``) the caller
-keeps between calls: a run cut into chunks draws the numbers of an uninterrupted one. A uniform
-costs about 1 ns (the kernel was bound by Numba's Generator, about 5 ns per uniform and 6 ns per
-normal), and uniforms are still drawn only where needed and reused where exact enough:
+state ``rs`` (4 uint64 words, seeded from the run's ``numpy.random.Generator``) the caller keeps
+between calls, so that a run cut into chunks draws the numbers of an uninterrupted one. A
+uniform costs about 1 ns, a ziggurat normal about 3 ns (Numba's ``numpy.random.Generator``:
+about 5 and 6 ns, through the bit generator's function pointers, which bound this kernel). The
+uniforms are still drawn only where needed and reused where exact enough:
 
-* Indices are ``int(u * n)`` with ``u`` uniform on the grid ``m / 2**53``, so each index
-  receives ``floor`` or ``ceil`` of ``2**53 / n`` values of ``m``: a relative bias of at most
+* Indices are ``int(u * n)`` with ``u`` uniform on the grid ``m / 2**53``, so each index receives
+  ``floor`` or ``ceil`` of ``2**53 / n`` values of ``m``: a relative bias of at most
   ``n / 2**53`` (1e-10 for n = 10^6).
 * The event uniform ``x`` also picks a particle: given ``x < p`` the value ``x / p`` is uniform
   and picks the heated particle; given ``x >= p``, ``(x - p) / (1 - p)`` picks the first collision
-  partner (Maxwell kernel). Their grid is ``2**-53 / p`` or ``2**-53 / (1 - p)``; this reuse is
-  made only when that probability is at least ``REUSE_MIN = 1e-3``, so the index bias stays below
-  ``n 2**-53 / 1e-3`` (1e-6 for n = 10^7). The bias concerns only *which label* is chosen,
-  independently of the velocities, and the particles are exchangeable.
+  partner. Their grid is ``2**-53 / p`` or ``2**-53 / (1 - p)``; this reuse is made only when that
+  probability is at least ``REUSE_MIN = 1e-3``, so the index bias stays below ``n 2**-53 / 1e-3``
+  (1e-6 for n = 10^7). The bias concerns only *which label* is chosen, independently of the
+  velocities, and the particles are exchangeable.
 * ``s = b / 2r`` is ``2 f - 1`` with ``f`` the leftover fraction ``y - int(y)`` of ``y = u (n - 1)``
   that chose the second partner. ``f`` is uniform on [0, 1) on a grid of ``(n - 1) 2**-53``
   (1e-9 for n = 10^7) and independent of the partner chosen.
-* The hard-disk candidate's ``i`` comes from an exact integer draw (:func:`rng.below`), its
-  acceptance uniform is a fresh uniform.
-* Kicks are ziggurat normals (:func:`rng.normal_pair`).
+* The hard-disk acceptance uniform is likewise the leftover fraction of the uniform that chose
+  the first partner of the candidate pair (independent of both partners and of ``s``).
 
 Every guard against an index reaching ``n`` through rounding is kept although ``u < 1`` makes
 ``int(u * n) <= n - 1`` hold in exact arithmetic.
@@ -108,20 +92,17 @@ IST_CANDIDATES = 2  # hard-disk kernel: candidate pairs examined (accepted + rej
 IST_FRAMES = 3  # sampling frames taken (rows of ``series`` filled)
 IST_NEXT_SAMPLE = 4  # collision count at which the next frame is taken; < 0: not sampling
 IST_NEXT_BOUND = 5  # collision count at which the hard-disk speed bound is recomputed
-IST_TOP = 6  # hard-disk kernel: no class above this one holds a particle
-IST_WEIGHT = 7  # hard-disk kernel: W = sum over classes of n_c 2^c
-N_ISTATE = 8
+N_ISTATE = 6
 
 FST_PX = 0  # total momentum, maintained incrementally (only kicks change it)
 FST_PY = 1
-FST_CX = 2  # reference velocity r of the hard-disk speed bound / classes
+FST_CX = 2  # reference velocity c of the hard-disk speed bound
 FST_CY = 3
-FST_S2 = 4  # S^2: upper bound on |v_k - r|^2 for every particle k
+FST_S2 = 4  # S^2: upper bound on |v_k - c|^2 for every particle k
 FST_INJECTED = 5  # energy injected by kicks, centre-of-mass frame
 FST_DISSIPATED = 6  # energy lost in collisions (the same in every frame)
 FST_TIME = 7  # model time (the particle-model kernel of meanfield_models only)
-FST_BASE2 = 8  # hard-disk kernel: b2, class c holds |v - r|^2 <= b2 4^c
-N_FSTATE = 9
+N_FSTATE = 8
 
 # ``series``: one row per sampling frame
 SER_COLLISIONS = 0
@@ -138,45 +119,18 @@ REUSE_MIN = 1e-3
 # push a candidate above it.
 _BOUND_PAD = 1.0 + 1e-12
 
-# Speed classes of the hard-disk kernel (module docstring): at most HD_KMAX classes; the
-# largest speed sits _HD_HEAD classes (a factor 2^_HD_HEAD in speed) below the top one.
-HD_KMAX = 48
-_HD_HEAD = 4
-
 
 def new_state():
     """Zeroed ``(istate, fstate)`` vectors of lengths ``N_ISTATE`` and ``N_FSTATE``."""
     return np.zeros(N_ISTATE, dtype=np.int64), np.zeros(N_FSTATE, dtype=np.float64)
 
 
-def new_classes(n):
-    """Zeroed speed-class arrays of the hard-disk kernel for ``n`` particles: ``(hd, hdf)``.
-
-    ``hd`` (int64, ``3 n + HD_KMAX + 1``): each particle's class, its position in the member
-    array, the member array (particles grouped by class, classes in increasing order) and the
-    first position of each class (``K + 1`` entries). ``hdf`` (float64, ``2 HD_KMAX``): each
-    class's threshold ``b2 4^c`` and bound ``sqrt(b2) 2^c`` (padded). They are filled by
-    :func:`init_state` and kept by the caller between kernel calls, like ``istate``.
-    """
-    return np.zeros(3 * n + HD_KMAX + 1, dtype=np.int64), np.zeros(2 * HD_KMAX, dtype=np.float64)
-
-
 @nb.njit(cache=True)
-def hd_classes(n):
-    """Number of speed classes K for n particles: n 2^(K-1) < 2^62, at most HD_KMAX."""
-    bits = 0
-    while (n >> bits) > 0:
-        bits += 1
-    return min(HD_KMAX, 62 - bits)
-
-
-@nb.njit(cache=True)
-def init_state(vel, istate, fstate, next_sample, bound_every, hd, hdf):
+def init_state(vel, istate, fstate, next_sample, bound_every):
     """Set the derived parts of the state from the velocities ``vel`` (N, 2).
 
-    Counters and energy sums are left as they are; momentum, the hard-disk bound and the speed
-    classes (``hd``, ``hdf`` from :func:`new_classes`) are computed from ``vel``; the next
-    sampling frame is set to ``next_sample`` (< 0: none).
+    Counters and energy sums are left as they are; momentum and the hard-disk bound are computed
+    from ``vel``; the next sampling frame is set to ``next_sample`` (< 0: none).
     """
     n = vel.shape[0]
     px = 0.0
@@ -187,14 +141,13 @@ def init_state(vel, istate, fstate, next_sample, bound_every, hd, hdf):
     fstate[FST_PX] = px
     fstate[FST_PY] = py
     istate[IST_NEXT_SAMPLE] = next_sample
-    _reset_bound(vel, istate, fstate, hd, hdf)
+    _reset_bound(vel, fstate)
     istate[IST_NEXT_BOUND] = istate[IST_COLLISIONS] + bound_every
 
 
 @nb.njit(cache=True)
-def _reset_bound(vel, istate, fstate, hd, hdf):
-    # Exact max of |v - r|^2 around the current centre-of-mass velocity r, and the classes
-    # rebuilt from it (module docstring).
+def _reset_bound(vel, fstate):
+    # Exact max of |v - c|^2 around the current centre-of-mass velocity c.
     n = vel.shape[0]
     cx = 0.0
     cy = 0.0
@@ -213,102 +166,6 @@ def _reset_bound(vel, istate, fstate, hd, hdf):
     fstate[FST_CX] = cx
     fstate[FST_CY] = cy
     fstate[FST_S2] = s2
-    kk = hd_classes(n)
-    if hd.shape[0] < 3 * n + kk + 1:  # no classes (a Maxwell-kernel caller may pass none)
-        return
-    # b2 4^(K - 1 - HEAD) = s2, in exact powers of two
-    b2 = s2
-    for _ in range(kk - 1 - _HD_HEAD):
-        b2 *= 0.25
-    fstate[FST_BASE2] = b2
-    _fill_thresholds(b2, kk, hdf)
-    # classify, then a counting sort into the member array (index order within a class)
-    start = 3 * n
-    for c in range(kk + 1):
-        hd[start + c] = 0
-    top = 0
-    weight = 0
-    for i in range(n):
-        dx = vel[i, 0] - cx
-        dy = vel[i, 1] - cy
-        d2 = dx * dx + dy * dy
-        c = kk - 1 - _HD_HEAD
-        while c < kk - 1 and d2 > hdf[c]:  # only if b2 underflowed
-            c += 1
-        while c > 0 and d2 <= hdf[c - 1]:
-            c -= 1
-        hd[i] = c
-        hd[start + c + 1] += 1
-        weight += np.int64(1) << c
-        if c > top:
-            top = c
-    for c in range(kk):
-        hd[start + c + 1] += hd[start + c]
-    for i in range(n):  # place in index order: positions from the class starts
-        c = hd[i]
-        p = hd[start + c]
-        hd[2 * n + p] = i
-        hd[n + i] = p
-        hd[start + c] = p + 1
-    for c in range(kk, 0, -1):  # the starts were advanced to the ends: shift back
-        hd[start + c] = hd[start + c - 1]
-    hd[start] = 0
-    istate[IST_TOP] = top
-    istate[IST_WEIGHT] = weight
-
-
-@nb.njit(cache=True)
-def _fill_thresholds(b2, kk, hdf):
-    t = b2
-    for c in range(kk):
-        hdf[c] = t
-        hdf[HD_KMAX + c] = np.sqrt(t) * _BOUND_PAD
-        t *= 4.0
-
-
-@nb.njit(cache=True, inline="always")
-def _reclass(p, e2, n, kk, hd, hdf, top, weight):
-    """Move particle p, now at |v - r|^2 = e2, into its class; returns (top, weight, ok).
-
-    ok is False if e2 is above the top class (then nothing moved: the caller rebuilds).
-    """
-    start = 3 * n
-    mem = 2 * n
-    a = hd[p]
-    b = a
-    while b < kk - 1 and e2 > hdf[b]:
-        b += 1
-    if e2 > hdf[b]:
-        return top, weight, False
-    while b > 0 and e2 <= hdf[b - 1]:
-        b -= 1
-    if b == a:
-        return top, weight, True
-    weight += (np.int64(1) << b) - (np.int64(1) << a)
-    c = a
-    pp = hd[n + p]
-    while c < b:  # to the last slot of class c, which becomes the first of class c + 1
-        last = hd[start + c + 1] - 1
-        q = hd[mem + last]
-        hd[mem + pp] = q
-        hd[n + q] = pp
-        pp = last
-        hd[start + c + 1] = last
-        c += 1
-    while c > b:  # to the first slot of class c, which becomes the last of class c - 1
-        first = hd[start + c]
-        q = hd[mem + first]
-        hd[mem + pp] = q
-        hd[n + q] = pp
-        pp = first
-        hd[start + c] = first + 1
-        c -= 1
-    hd[mem + pp] = p
-    hd[n + p] = pp
-    hd[p] = b
-    if b > top:
-        top = b
-    return top, weight, True
 
 
 @nb.njit(cache=True, inline="always")
@@ -401,34 +258,24 @@ def maxwell_pair(i, n, nm1, vel, rs, candidates):
 
 
 @nb.njit(cache=True, inline="always")
-def hard_disk_pair(n, nm1, top, weight, hd, hdf, vel, rs, candidates):
-    """Hard-disk kernel: i by its class bound, j uniform, accepted with |g| / (U_i + U_j).
+def hard_disk_pair(i, fi, n, nf, nm1, bsq, vel, rs, candidates):
+    """Hard-disk kernel: candidate pairs accepted with probability |g| / B (B^2 = bsq).
 
-    All candidates of this selection see the same classes: nothing changes until one is
-    accepted. Returns (i, j, frac, gx, gy, g2) and ``candidates`` raised by the candidates
-    examined.
+    The first candidate's i (and its leftover fraction fi, the acceptance uniform) comes from
+    the event uniform, later ones from fresh uniforms. All candidates of this selection see the
+    same B: nothing changes until one is accepted. Returns (i, j, frac, gx, gy, g2) and
+    ``candidates`` raised by the candidates examined.
     """
-    start = 3 * n
-    mem = 2 * n
     while True:
-        t = _rng.below(rs, weight)
-        c = top
-        while True:
-            w = (hd[start + c + 1] - hd[start + c]) << c
-            if t < w:
-                break
-            t -= w
-            c -= 1
-        i = hd[mem + hd[start + c] + (t >> c)]
         j, frac = _partner(i, n, nm1, rs)
         gx, gy, g2 = _relative(vel, i, j)
         candidates += 1
-        u = hdf[HD_KMAX + c] + hdf[HD_KMAX + hd[j]]
-        # Accept if f <= |g| / (U_i + U_j), without a square root; ``<=`` also ends the loop
-        # in the degenerate state where every velocity is equal (all bounds 0).
-        f = _rng.uniform(rs)
-        if f * f * (u * u) <= g2:
+        # Accept if fi <= |g| / B, without a square root; fi is uniform and independent
+        # of i, j and of the fraction that gives s. ``<=`` also ends the loop in the
+        # degenerate state where every velocity is equal (B = 0).
+        if fi * fi * bsq <= g2:
             break
+        i, fi = _index(_rng.uniform(rs), nf, n)
     return i, j, frac, gx, gy, g2, candidates
 
 
@@ -473,8 +320,6 @@ def run_events(
     sample_every,
     istate,
     fstate,
-    hd,
-    hdf,
     hist,
     lo,
     inv_width,
@@ -500,16 +345,13 @@ def run_events(
     kernel : int
         ``KERNEL_MAXWELL`` or ``KERNEL_HARD_DISK``.
     bound_every : int
-        The hard-disk speed classes are rebuilt every ``bound_every`` collisions.
+        The hard-disk speed bound is recomputed every ``bound_every`` collisions.
     sample_every : int
         Collisions between sampling frames.
     istate : (N_ISTATE,) int64 ndarray
         Counters, updated in place (see the ``IST_*`` constants).
     fstate : (N_FSTATE,) float64 ndarray
         Momentum, bound and energy sums, updated in place (see the ``FST_*`` constants).
-    hd, hdf : int64 and float64 ndarrays
-        Speed classes (:func:`new_classes`, filled by :func:`init_state`), updated in place;
-        read by the hard-disk kernel only.
     hist : (nbins,) int64 ndarray
         Velocity-component histogram (shared accumulator), updated at each frame.
     lo, inv_width : float
@@ -538,7 +380,6 @@ def run_events(
     scale_c = nf / (1.0 - p_heat) if reuse_c else nf
     nm1 = float(n - 1)
     hard = kernel == KERNEL_HARD_DISK
-    kk = hd_classes(n)
 
     # The state lives in local scalars during the loop (registers), and goes back to the
     # state vectors once at the end.
@@ -546,6 +387,8 @@ def run_events(
     py = fstate[FST_PY]
     cx = fstate[FST_CX]
     cy = fstate[FST_CY]
+    s2 = fstate[FST_S2]
+    bsq = 4.0 * s2 * _BOUND_PAD
     injected = fstate[FST_INJECTED]
     dissipated = fstate[FST_DISSIPATED]
     collisions = istate[IST_COLLISIONS]
@@ -553,8 +396,6 @@ def run_events(
     candidates = istate[IST_CANDIDATES]
     next_sample = istate[IST_NEXT_SAMPLE]
     next_bound = istate[IST_NEXT_BOUND]
-    top = istate[IST_TOP]
-    weight = istate[IST_WEIGHT]
     end = collisions + max_collisions
 
     while collisions < end:
@@ -567,60 +408,51 @@ def run_events(
             py += dy
             heatings += 1
             if hard:
-                top, weight, ok = _reclass(
-                    kp, _distance2(wx, wy, cx, cy), n, kk, hd, hdf, top, weight
-                )
-                if not ok:  # a speed above the top class: rebuild the classes now
-                    _reset_bound(vel, istate, fstate, hd, hdf)
-                    cx = fstate[FST_CX]
-                    cy = fstate[FST_CY]
-                    top = istate[IST_TOP]
-                    weight = istate[IST_WEIGHT]
+                e2 = _distance2(wx, wy, cx, cy)
+                if e2 > s2:
+                    s2 = e2
+                    bsq = 4.0 * s2 * _BOUND_PAD
             continue
 
         # A pair collision. Frames are taken just before it (see module docstring).
         if collisions == next_sample:
             sampling_frame(vel, collisions, heatings, istate, hist, lo, inv_width, moments, series)
             next_sample += sample_every
+        # i and, for the hard-disk acceptance test, the leftover fraction fi of its uniform
+        i, fi = _index((x - p_heat) if reuse_c else _rng.uniform(rs), scale_c, n)
         if hard:
             if collisions >= next_bound:
-                _reset_bound(vel, istate, fstate, hd, hdf)
+                _reset_bound(vel, fstate)
                 cx = fstate[FST_CX]
                 cy = fstate[FST_CY]
-                top = istate[IST_TOP]
-                weight = istate[IST_WEIGHT]
+                s2 = fstate[FST_S2]
+                bsq = 4.0 * s2 * _BOUND_PAD
                 next_bound += bound_every
             # candidates goes through the helpers and is raised there, not summed from a
             # returned count: one counter in the loop instead of two (measured: fewer
             # instructions for both kernels).
             i, j, frac, gx, gy, g2, candidates = hard_disk_pair(
-                n, nm1, top, weight, hd, hdf, vel, rs, candidates
+                i, fi, n, nf, nm1, bsq, vel, rs, candidates
             )
         else:
-            i, _ = _index((x - p_heat) if reuse_c else _rng.uniform(rs), scale_c, n)
             i, j, frac, gx, gy, g2, candidates = maxwell_pair(i, n, nm1, vel, rs, candidates)
         ax, ay, bx, by, c2 = pair_collision(vel, i, j, gx, gy, frac, k_coll)
         dissipated += loss * g2 * c2
         collisions += 1
         if hard:
-            top, weight, ok = _reclass(i, _distance2(ax, ay, cx, cy), n, kk, hd, hdf, top, weight)
-            if ok:
-                top, weight, ok = _reclass(
-                    j, _distance2(bx, by, cx, cy), n, kk, hd, hdf, top, weight
-                )
-            if not ok:
-                _reset_bound(vel, istate, fstate, hd, hdf)
-                cx = fstate[FST_CX]
-                cy = fstate[FST_CY]
-                top = istate[IST_TOP]
-                weight = istate[IST_WEIGHT]
+            e2 = _distance2(ax, ay, cx, cy)
+            if e2 > s2:
+                s2 = e2
+            e2 = _distance2(bx, by, cx, cy)
+            if e2 > s2:
+                s2 = e2
+            bsq = 4.0 * s2 * _BOUND_PAD
 
     fstate[FST_PX] = px
     fstate[FST_PY] = py
     fstate[FST_CX] = cx
     fstate[FST_CY] = cy
-    if hard:  # every |v - r|^2 is at most the top occupied class's threshold
-        fstate[FST_S2] = hdf[top]
+    fstate[FST_S2] = s2
     fstate[FST_INJECTED] = injected
     fstate[FST_DISSIPATED] = dissipated
     istate[IST_COLLISIONS] = collisions
@@ -628,5 +460,3 @@ def run_events(
     istate[IST_CANDIDATES] = candidates
     istate[IST_NEXT_SAMPLE] = next_sample
     istate[IST_NEXT_BOUND] = next_bound
-    istate[IST_TOP] = top
-    istate[IST_WEIGHT] = weight

@@ -22,8 +22,6 @@ still a function of its seed alone.
   rounding of the tables, like NumPy's own. Measured here: about 3 ns, against about 9 ns for
   one logarithm (which the polar method needs per pair, plus 27 % rejections).
 * :func:`normal_pair`: two such normals.
-* :func:`below`: an integer uniform on ``[0, m)`` exactly (masked rejection, fewer than two
-  draws on average).
 """
 
 import numba as nb
@@ -148,23 +146,6 @@ def normal_pair(st):
     return a, b
 
 
-@nb.njit(cache=True, inline="always")
-def below(st, m):
-    """An integer uniform on [0, m) exactly, for 1 <= m < 2**63 (masked rejection)."""
-    mask = np.uint64(m - 1)
-    mask |= mask >> np.uint64(1)
-    mask |= mask >> np.uint64(2)
-    mask |= mask >> np.uint64(4)
-    mask |= mask >> np.uint64(8)
-    mask |= mask >> np.uint64(16)
-    mask |= mask >> np.uint64(32)
-    while True:
-        # the low bits: every bit of xoshiro256++'s output passes BigCrush
-        r = np.int64(next_u64(st) & mask)
-        if r < m:
-            return r
-
-
 @nb.njit(cache=True)
 def fill_uniform(st, out):
     """``out[:] = uniform(st)`` one after another (tests and tools)."""
@@ -186,10 +167,3 @@ def fill_u64(st, out):
     """``out[:]`` = raw 64-bit outputs (tests against the published algorithm)."""
     for i in range(out.shape[0]):
         out[i] = next_u64(st)
-
-
-@nb.njit(cache=True)
-def fill_below(st, m, out):
-    """``out[:] = below(st, m)`` (tests)."""
-    for i in range(out.shape[0]):
-        out[i] = below(st, m)

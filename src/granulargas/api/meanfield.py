@@ -623,10 +623,6 @@ def meanfield(
         rot_initial = 0.0
     # the kernels' own generator, seeded from this run's Generator after the initial state
     rs = _rng.seed_state(rng)
-    if kernel == _k.KERNEL_HARD_DISK and not models:
-        hd, hdf = _k.new_classes(n)
-    else:
-        hd, hdf = np.zeros(0, dtype=np.int64), np.zeros(0)
 
     def kernel_call(count: int) -> None:
         if models:
@@ -669,8 +665,6 @@ def meanfield(
             every,
             istate,
             fstate,
-            hd,
-            hdf,
             hist.counts,
             hist.lo,
             hist.inv_width,
@@ -695,7 +689,7 @@ def meanfield(
     if models:
         _km.init_state_models(vel, sp, spec, istate, fstate, -1, params.bound_every)
     else:
-        _k.init_state(vel, istate, fstate, -1, params.bound_every, hd, hdf)
+        _k.init_state(vel, istate, fstate, -1, params.bound_every)
     kernel_call(0)
     compile_time = time.perf_counter() - t0
 
