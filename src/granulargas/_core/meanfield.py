@@ -198,6 +198,21 @@ def _partner(i, n, nm1, rs):
 
 
 @nb.njit(cache=True, inline="always")
+def _partner_t(i, n, nm1, s):
+    """:func:`_partner` on the tuple state ``s`` of :mod:`granulargas._core.rng`; returns it too."""
+    u, s = _rng.uniform_t(s)
+    y = u * nm1
+    j = int(y)
+    frac = y - j
+    if j > n - 2:  # cannot happen (module docstring); keeps j valid anyway
+        j = n - 2
+        frac = 0.0
+    if j >= i:
+        j += 1
+    return j, frac, s
+
+
+@nb.njit(cache=True, inline="always")
 def _relative(vel, i, j):
     gx = vel[i, 0] - vel[j, 0]
     gy = vel[i, 1] - vel[j, 1]
@@ -217,9 +232,10 @@ def heating_event(vel, kp, kick, px, py, inv_n, half_com, rs):
     """Heating: a Gaussian kick of std ``kick`` per component on particle kp.
 
     Returns the energy it injects in the c.o.m. frame (u.d + |d|^2 (1 - 1/N) / 2, see
-    docs/meanfield.md; ``half_com`` = (1 - 1/N) / 2), the kick (dx, dy) and the new velocity.
+    docs/meanfield.md; ``half_com`` = (1 - 1/N) / 2), the kick (dx, dy), the new velocity and
+    the generator's tuple state ``rs``.
     """
-    zx, zy = _rng.normal_pair(rs)
+    zx, zy, rs = _rng.normal_pair_t(rs)
     dx = kick * zx
     dy = kick * zy
     ux = vel[kp, 0] - px * inv_n
@@ -229,7 +245,7 @@ def heating_event(vel, kp, kick, px, py, inv_n, half_com, rs):
     wy = vel[kp, 1] + dy
     vel[kp, 0] = wx
     vel[kp, 1] = wy
-    return de, dx, dy, wx, wy
+    return de, dx, dy, wx, wy, rs
 
 
 @nb.njit(cache=True, inline="always")
@@ -250,11 +266,11 @@ def sampling_frame(vel, collisions, heatings, istate, hist, lo, inv_width, momen
 def maxwell_pair(i, n, nm1, vel, rs, candidates):
     """Maxwell kernel: partner uniform among the others, every candidate accepted.
 
-    Returns (i, j, frac, gx, gy, g2) and ``candidates`` raised by one.
+    Returns (i, j, frac, gx, gy, g2), ``candidates`` raised by one and the tuple state.
     """
-    j, frac = _partner(i, n, nm1, rs)
+    j, frac, rs = _partner_t(i, n, nm1, rs)
     gx, gy, g2 = _relative(vel, i, j)
-    return i, j, frac, gx, gy, g2, candidates + 1
+    return i, j, frac, gx, gy, g2, candidates + 1, rs
 
 
 @nb.njit(cache=True, inline="always")
@@ -263,11 +279,11 @@ def hard_disk_pair(i, fi, n, nf, nm1, bsq, vel, rs, candidates):
 
     The first candidate's i (and its leftover fraction fi, the acceptance uniform) comes from
     the event uniform, later ones from fresh uniforms. All candidates of this selection see the
-    same B: nothing changes until one is accepted. Returns (i, j, frac, gx, gy, g2) and
-    ``candidates`` raised by the candidates examined.
+    same B: nothing changes until one is accepted. Returns (i, j, frac, gx, gy, g2),
+    ``candidates`` raised by the candidates examined and the generator's tuple state ``rs``.
     """
     while True:
-        j, frac = _partner(i, n, nm1, rs)
+        j, frac, rs = _partner_t(i, n, nm1, rs)
         gx, gy, g2 = _relative(vel, i, j)
         candidates += 1
         # Accept if fi <= |g| / B, without a square root; fi is uniform and independent
@@ -275,8 +291,9 @@ def hard_disk_pair(i, fi, n, nf, nm1, bsq, vel, rs, candidates):
         # degenerate state where every velocity is equal (B = 0).
         if fi * fi * bsq <= g2:
             break
-        i, fi = _index(_rng.uniform(rs), nf, n)
-    return i, j, frac, gx, gy, g2, candidates
+        u, rs = _rng.uniform_t(rs)
+        i, fi = _index(u, nf, n)
+    return i, j, frac, gx, gy, g2, candidates, rs
 
 
 @nb.njit(cache=True, inline="always")
@@ -397,12 +414,15 @@ def run_events(
     next_sample = istate[IST_NEXT_SAMPLE]
     next_bound = istate[IST_NEXT_BOUND]
     end = collisions + max_collisions
+    st = _rng.load(rs)  # the generator's state in registers (granulargas._core.rng)
 
     while collisions < end:
-        x = _rng.uniform(rs)
+        x, st = _rng.uniform_t(st)
         if x < p_heat:
-            kp, _ = _index(x if reuse_h else _rng.uniform(rs), scale_h, n)
-            de, dx, dy, wx, wy = heating_event(vel, kp, kick, px, py, inv_n, half_com, rs)
+            if not reuse_h:
+                x, st = _rng.uniform_t(st)
+            kp, _ = _index(x, scale_h, n)
+            de, dx, dy, wx, wy, st = heating_event(vel, kp, kick, px, py, inv_n, half_com, st)
             injected += de
             px += dx
             py += dy
@@ -419,7 +439,11 @@ def run_events(
             sampling_frame(vel, collisions, heatings, istate, hist, lo, inv_width, moments, series)
             next_sample += sample_every
         # i and, for the hard-disk acceptance test, the leftover fraction fi of its uniform
-        i, fi = _index((x - p_heat) if reuse_c else _rng.uniform(rs), scale_c, n)
+        if reuse_c:
+            x -= p_heat
+        else:
+            x, st = _rng.uniform_t(st)
+        i, fi = _index(x, scale_c, n)
         if hard:
             if collisions >= next_bound:
                 _reset_bound(vel, fstate)
@@ -431,11 +455,11 @@ def run_events(
             # candidates goes through the helpers and is raised there, not summed from a
             # returned count: one counter in the loop instead of two (measured: fewer
             # instructions for both kernels).
-            i, j, frac, gx, gy, g2, candidates = hard_disk_pair(
-                i, fi, n, nf, nm1, bsq, vel, rs, candidates
+            i, j, frac, gx, gy, g2, candidates, st = hard_disk_pair(
+                i, fi, n, nf, nm1, bsq, vel, st, candidates
             )
         else:
-            i, j, frac, gx, gy, g2, candidates = maxwell_pair(i, n, nm1, vel, rs, candidates)
+            i, j, frac, gx, gy, g2, candidates, st = maxwell_pair(i, n, nm1, vel, st, candidates)
         ax, ay, bx, by, c2 = pair_collision(vel, i, j, gx, gy, frac, k_coll)
         dissipated += loss * g2 * c2
         collisions += 1
@@ -448,6 +472,7 @@ def run_events(
                 s2 = e2
             bsq = 4.0 * s2 * _BOUND_PAD
 
+    _rng.store(rs, st)
     fstate[FST_PX] = px
     fstate[FST_PY] = py
     fstate[FST_CX] = cx

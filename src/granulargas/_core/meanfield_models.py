@@ -4,7 +4,8 @@ A separate compiled kernel (selected once per run by the API) so that the paper'
 :func:`granulargas._core.meanfield.run_events`, keeps its instructions and its results bit for
 bit. The event scheme is the same (heating with probability ``p_heat``, else a pair collision;
 Maxwell or hard-disk pair selection; the impact parameter ``s = sin(theta)`` uniform in (-1, 1)
-from the leftover fraction of the partner's uniform; frames just before a collision), with:
+from the leftover fraction of the partner's uniform; frames just before a collision; random
+numbers from the xoshiro256++ state ``rs`` of :mod:`granulargas._core.rng`), with:
 
 Species
 -------

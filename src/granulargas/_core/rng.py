@@ -46,13 +46,34 @@ def seed_state(rng):
             return st
 
 
+# Each draw exists in two forms: on the state array ``st`` (advanced in place), and on the
+# state as a tuple of four uint64 values ``s``, returned advanced (the ``_t`` functions). A
+# kernel loads the array into a tuple once (:func:`load`), draws on the tuple, which then lives
+# in registers, and stores it back at the end (:func:`store`): on the array every draw loads and
+# stores the four words, because the compiler cannot prove that the kernel's other array
+# stores leave them alone (measured: about 15 % of the hard-disk selection). Both forms give the
+# same stream.
+
+
 @nb.njit(cache=True, inline="always")
-def next_u64(st):
-    """The next 64-bit output of xoshiro256++; advances ``st``."""
-    s0 = st[0]
-    s1 = st[1]
-    s2 = st[2]
-    s3 = st[3]
+def load(st):
+    """The state array as a tuple."""
+    return (st[0], st[1], st[2], st[3])
+
+
+@nb.njit(cache=True, inline="always")
+def store(st, s):
+    """Write the tuple state ``s`` back into the array ``st``."""
+    st[0] = s[0]
+    st[1] = s[1]
+    st[2] = s[2]
+    st[3] = s[3]
+
+
+@nb.njit(cache=True, inline="always")
+def next_u64_t(s):
+    """The next 64-bit output of xoshiro256++ and the advanced tuple state."""
+    s0, s1, s2, s3 = s
     a = s0 + s3
     r = ((a << _U23) | (a >> _U41)) + s0
     t = s1 << _U17
@@ -62,18 +83,31 @@ def next_u64(st):
     s0 ^= s3
     s2 ^= t
     s3 = (s3 << _U45) | (s3 >> _U19)
-    st[0] = s0
-    st[1] = s1
-    st[2] = s2
-    st[3] = s3
+    return r, (s0, s1, s2, s3)
+
+
+@nb.njit(cache=True, inline="always")
+def uniform_t(s):
+    """A uniform on [0, 1) (the 53 high bits of the next output times 2**-53), and the state."""
+    r, s = next_u64_t(s)
+    # through int64: the uint64 -> float conversion has no single instruction before AVX-512
+    return np.int64(r >> _U11) * _INV53, s
+
+
+@nb.njit(cache=True, inline="always")
+def next_u64(st):
+    """The next 64-bit output of xoshiro256++; advances ``st``."""
+    r, s = next_u64_t(load(st))
+    store(st, s)
     return r
 
 
 @nb.njit(cache=True, inline="always")
 def uniform(st):
     """A uniform on [0, 1): the 53 high bits of the next output times 2**-53."""
-    # through int64: the uint64 -> float conversion has no single instruction before AVX-512
-    return np.int64(next_u64(st) >> _U11) * _INV53
+    u, s = uniform_t(load(st))
+    store(st, s)
+    return u
 
 
 def _ziggurat_tables():
@@ -114,10 +148,10 @@ _INV_R = 1.0 / ZIG_R
 
 
 @nb.njit(cache=True, inline="always")
-def normal(st):
-    """A standard normal (ziggurat, module docstring)."""
+def normal_t(s):
+    """A standard normal (ziggurat, module docstring) and the advanced tuple state."""
     while True:
-        r = next_u64(st)
+        r, s = next_u64_t(s)
         idx = np.int64(r & _UFF)
         r >>= _U8
         neg = (r & _U1) != 0
@@ -126,23 +160,43 @@ def normal(st):
         if neg:
             x = -x
         if rabs < ZIG_K[idx]:
-            return x
+            return x, s
         if idx == 0:
             # the tail |x| > R: x = R + E / R, accepted with probability exp(-E^2 / 2R^2)
             while True:
-                xx = -_INV_R * np.log1p(-uniform(st))
-                yy = -np.log1p(-uniform(st))
+                u1, s = uniform_t(s)
+                u2, s = uniform_t(s)
+                xx = -_INV_R * np.log1p(-u1)
+                yy = -np.log1p(-u2)
                 if yy + yy > xx * xx:
-                    return -(ZIG_R + xx) if neg else ZIG_R + xx
-        elif (ZIG_F[idx - 1] - ZIG_F[idx]) * uniform(st) + ZIG_F[idx] < np.exp(-0.5 * x * x):
-            return x
+                    return (-(ZIG_R + xx) if neg else ZIG_R + xx), s
+        else:
+            u1, s = uniform_t(s)
+            if (ZIG_F[idx - 1] - ZIG_F[idx]) * u1 + ZIG_F[idx] < np.exp(-0.5 * x * x):
+                return x, s
+
+
+@nb.njit(cache=True, inline="always")
+def normal_pair_t(s):
+    """Two independent standard normals, drawn in this order, and the state."""
+    a, s = normal_t(s)
+    b, s = normal_t(s)
+    return a, b, s
+
+
+@nb.njit(cache=True, inline="always")
+def normal(st):
+    """A standard normal (ziggurat, module docstring)."""
+    z, s = normal_t(load(st))
+    store(st, s)
+    return z
 
 
 @nb.njit(cache=True, inline="always")
 def normal_pair(st):
     """Two independent standard normals, drawn in this order."""
-    a = normal(st)
-    b = normal(st)
+    a, b, s = normal_pair_t(load(st))
+    store(st, s)
     return a, b
 
 
