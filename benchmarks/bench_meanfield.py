@@ -7,7 +7,9 @@ Run from the repository root::
 
 Each row times the compiled kernel alone (``run_events``) on a state at the predicted steady
 temperature, with eta = 0.8, sampling every N/2 collisions as in a real run ("frames") or not at
-all; the best of ``--repeats`` runs is reported, because the machine may be shared. The first
+all; the best of ``--repeats`` runs is reported, because the machine may be shared
+(``--cpu-time``: the process's CPU time instead of the wall clock, steadier when other
+processes compete for the cores; say which in a report). The first
 lines report the compile time of the kernels in a fresh process with an empty Numba cache, and
 with the cache filled (``meta["compile_time_s"]`` of a tiny run, plus the whole process).
 """
@@ -51,7 +53,15 @@ def compile_times() -> tuple[tuple[float, float], tuple[float, float]]:
     return out[0], out[1]
 
 
-def time_kernel(kernel: str, n: int, q: float, frames: bool, collisions: int, repeats: int):
+def time_kernel(
+    kernel: str,
+    n: int,
+    q: float,
+    frames: bool,
+    collisions: int,
+    repeats: int,
+    clock=time.perf_counter,
+):
     """Best (ns per collision, ns per event, candidates per collision) over ``repeats`` runs."""
     p = MeanFieldParams(n=n, eta=0.8, q=q, kernel=kernel)
     t_pred = p.temperature_theory
@@ -71,9 +81,9 @@ def time_kernel(kernel: str, n: int, q: float, frames: bool, collisions: int, re
         args = (p.p_heat, p.kick, p.eta, KERNELS[kernel], p.bound_every, every, istate, fstate,
                 hist, -vmax, p.nbins / (2 * vmax), moments, series)  # fmt: skip
         k.run_events(vel, rs, 0, *args)  # compiled already; keeps the timing honest
-        t0 = time.perf_counter()
+        t0 = clock()
         k.run_events(vel, rs, collisions, *args)
-        dt = time.perf_counter() - t0
+        dt = clock() - t0
         events = istate[k.IST_COLLISIONS] + istate[k.IST_HEATINGS]
         row = (dt / collisions * 1e9, dt / events * 1e9, istate[k.IST_CANDIDATES] / collisions)
         best = row if best is None or row[0] < best[0] else best
@@ -89,6 +99,7 @@ def main(argv=None) -> None:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--quick", action="store_true", help="N = 1e4 only, fewer collisions")
     ap.add_argument("--no-compile", action="store_true", help="skip the compile-time probe")
+    ap.add_argument("--cpu-time", action="store_true", help="time by process CPU time")
     a = ap.parse_args(argv)
     ns = [10_000] if a.quick else [int(float(x)) for x in a.n.split(",")]
     qs = [float(x) for x in a.q.split(",")]
@@ -111,7 +122,8 @@ def main(argv=None) -> None:
             for q in qs:
                 for frames in (True, False):
                     c = coll if kernel == "maxwell" else coll // 4
-                    ns_c, ns_e, cand = time_kernel(kernel, n, q, frames, c, a.repeats)
+                    clock = time.process_time if a.cpu_time else time.perf_counter
+                    ns_c, ns_e, cand = time_kernel(kernel, n, q, frames, c, a.repeats, clock)
                     print(f"{kernel:<10} {n:>8.0e} {q:>5g} {'yes' if frames else 'no':>6} "
                           f"{1e3 / ns_c:>8.1f} {ns_c:>8.1f} {1e3 / ns_e:>9.1f} {ns_e:>8.1f} "
                           f"{cand:>9.2f}", flush=True)  # fmt: skip
