@@ -16,6 +16,7 @@ import pytest
 from click.testing import CliRunner
 
 from granulargas._core import meanfield as k
+from granulargas._core import rng as R
 from granulargas._core import sampling as s
 from granulargas.api import meanfield as mf
 from granulargas.api.histogram import VelocityHistogram
@@ -38,7 +39,7 @@ def _fresh(n, seed, scale=1.0):
     rng = np.random.Generator(np.random.PCG64(seed))
     vel = rng.standard_normal((n, 2)) * scale
     vel -= vel.mean(axis=0)
-    return rng, np.ascontiguousarray(vel)
+    return R.seed_state(rng), np.ascontiguousarray(vel)
 
 
 def _buffers(frames, nbins=40, vmax=8.0):
@@ -62,7 +63,7 @@ def test_kernel_matches_reference_bit_for_bit(kernel, q_pair, collisions):
     p = q_pair / (1 + q_pair)
     out = []
     for impl, init in ((k.run_events, k.init_state), (ref.run_reference, ref.init_state)):
-        rng, vel = _fresh(n, 2024)
+        rs, vel = _fresh(n, 2024)
         istate, fstate = k.new_state()
         hist, lo, inv_w, moments, series = _buffers(collisions // every + 1)
         init(vel, istate, fstate, 0, bound_every)
@@ -70,7 +71,7 @@ def test_kernel_matches_reference_bit_for_bit(kernel, q_pair, collisions):
         for chunk in (collisions // 3, collisions - collisions // 3):
             impl(
                 vel,
-                rng,
+                rs,
                 chunk,
                 p,
                 kick,
@@ -86,7 +87,7 @@ def test_kernel_matches_reference_bit_for_bit(kernel, q_pair, collisions):
                 moments,
                 series,
             )
-        out.append((vel, istate, fstate, hist, moments, series, rng.random()))
+        out.append((vel, istate, fstate, hist, moments, series, rs))
     for fast, slow in zip(*out, strict=True):
         assert np.array_equal(fast, slow), (fast, slow)
     assert out[0][1][k.IST_FRAMES] == collisions // every
@@ -112,7 +113,7 @@ def test_shared_accumulator_against_numpy():
 def test_each_collision_is_eq1_with_random_impact_parameter():
     """Every collision against eq. (1) with r_hat built from b, for disks of any radius r."""
     n, eta, r = 6, 0.6, 0.37
-    rng, vel = _fresh(n, 11)
+    rs, vel = _fresh(n, 11)
     istate, fstate = k.new_state()
     hist, lo, inv_w, moments, series = _buffers(0)
     ref.init_state(vel, istate, fstate, -1, n)
@@ -123,7 +124,7 @@ def test_each_collision_is_eq1_with_random_impact_parameter():
             log = []
             ref.run_reference(
                 vel,
-                rng,
+                rs,
                 1,
                 0.0,
                 1.0,
@@ -162,14 +163,14 @@ def test_each_collision_is_eq1_with_random_impact_parameter():
 
 def test_impact_parameter_is_uniform_and_pairs_are_distinct():
     n = 4
-    rng, vel = _fresh(n, 5)
+    rs, vel = _fresh(n, 5)
     istate, fstate = k.new_state()
     hist, lo, inv_w, moments, series = _buffers(0)
     ref.init_state(vel, istate, fstate, -1, n)
     log = []
     ref.run_reference(
         vel,
-        rng,
+        rs,
         6000,
         0.0,
         1.0,
@@ -202,7 +203,7 @@ def test_impact_parameter_is_uniform_and_pairs_are_distinct():
 def test_hard_disk_pairs_are_chosen_in_proportion_to_relative_speed():
     """With eta = -1 a collision changes nothing, so the selection sees one fixed state."""
     n = 5
-    rng, vel = _fresh(n, 8, scale=2.0)
+    rs, vel = _fresh(n, 8, scale=2.0)
     vel[0] *= 4.0  # one fast particle makes the speeds of the pairs very different
     istate, fstate = k.new_state()
     hist, lo, inv_w, moments, series = _buffers(0)
@@ -210,7 +211,7 @@ def test_hard_disk_pairs_are_chosen_in_proportion_to_relative_speed():
     log = []
     ref.run_reference(
         vel,
-        rng,
+        rs,
         6000,
         0.0,
         1.0,
@@ -243,16 +244,58 @@ def test_hard_disk_pairs_are_chosen_in_proportion_to_relative_speed():
     assert abs(mean_cand - 1 / p_acc) < 5 * sd
 
 
+def test_hard_disk_pairs_of_a_heavy_tailed_set_follow_the_g_weighted_distribution():
+    """Accepted pairs of a fixed velocity set with speeds over decades (most pairs far below
+    the bound) against the |g|-weighted distribution over all pairs: per pair and in |g| bins
+    (chi^2), with the generator of the kernel.
+
+    The reference is the compiled kernel bit for bit (test_kernel_matches_reference_bit_for_bit);
+    with eta = -1 a collision changes nothing, so every selection sees the same state.
+    """
+    n, draws = 40, 20000
+    rs, vel = _fresh(n, 21)
+    vel *= np.exp(1.5 * np.random.default_rng(22).standard_normal(n))[:, None]  # ~4 decades
+    istate, fstate = k.new_state()
+    hist, lo, inv_w, moments, series = _buffers(0)
+    ref.init_state(vel, istate, fstate, -1, 10**9)
+    log = []
+    ref.run_reference(
+        vel, rs, draws, 0.0, 1.0, -1.0, k.KERNEL_HARD_DISK, 10**9, 1,
+        istate, fstate, hist, lo, inv_w, moments, series, log,
+    )  # fmt: skip
+    iu = np.triu_indices(n, 1)
+    g = np.linalg.norm(vel[iu[0]] - vel[iu[1]], axis=1)
+    index = -np.ones((n, n), dtype=np.int64)
+    index[iu] = np.arange(g.size)
+    picked = np.array([index[min(e[1], e[2]), max(e[1], e[2])] for e in log])
+    counts = np.bincount(picked, minlength=g.size)
+    expected = draws * g / g.sum()
+    # per pair: 779 degrees of freedom, chi^2 mean 779 and sd sqrt(2 * 779) = 39.5
+    chi2 = np.sum((counts - expected) ** 2 / expected)
+    assert chi2 < g.size - 1 + 5 * math.sqrt(2 * (g.size - 1))
+    # ten |g| bins of equal expected weight: 9 degrees of freedom, p ~ 1e-5 at 37
+    order = np.argsort(g)
+    cum = np.cumsum(g[order]) / g.sum()
+    bins = np.minimum((cum * 10).astype(np.int64), 9)
+    obs = np.bincount(bins, weights=counts[order], minlength=10)
+    exp_b = np.bincount(bins, weights=expected[order], minlength=10)
+    assert np.sum((obs - exp_b) ** 2 / exp_b) < 37
+    # candidates per collision: geometric, success probability <|g|> / B over pairs
+    p_acc = g.mean() / (2 * math.sqrt(fstate[k.FST_S2] * ref.BOUND_PAD))
+    mean_cand = istate[k.IST_CANDIDATES] / draws
+    assert abs(mean_cand - 1 / p_acc) < 5 * math.sqrt((1 - p_acc) / p_acc**2 / draws)
+
+
 def test_fast_kernel_selection_and_bound_bookkeeping():
     """The compiled hard-disk kernel: bound valid for every particle, candidates >= collisions."""
-    rng, vel = _fresh(300, 9)
+    rs, vel = _fresh(300, 9)
     istate, fstate = k.new_state()
     hist, lo, inv_w, moments, series = _buffers(0)
     k.init_state(vel, istate, fstate, -1, 1000)
     for _ in range(5):
         k.run_events(
             vel,
-            rng,
+            rs,
             777,
             0.6,
             1.3,
@@ -375,6 +418,7 @@ def test_api_run_is_the_reference_run():
     res = meanfield(p, seed=99)
     rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(99)))
     vel = mf.initial_velocities(p, rng)
+    rs = R.seed_state(rng)
     istate, fstate = k.new_state()
     hist = VelocityHistogram.empty(p.vmax_sigma * math.sqrt(p.temperature_theory), p.nbins)
     series = np.zeros((900 // 4, k.N_SERIES))
@@ -394,9 +438,9 @@ def test_api_run_is_the_reference_run():
         hist.moments,
         series,
     )
-    ref.run_reference(vel, rng, 400, *args)
+    ref.run_reference(vel, rs, 400, *args)
     istate[k.IST_NEXT_SAMPLE] = istate[k.IST_COLLISIONS]
-    ref.run_reference(vel, rng, 900, *args)
+    ref.run_reference(vel, rs, 900, *args)
     assert np.array_equal(res.state["velocities"], vel)
     assert np.array_equal(res.histogram.counts, hist.counts)
     assert np.array_equal(res.histogram.moments, hist.moments)
@@ -477,12 +521,13 @@ def test_maxwell_kernel_moments_follow_their_closed_equations(eta):
     phi = 2 * np.pi * rng.random(n)
     vel = np.ascontiguousarray(np.column_stack((np.cos(phi), np.sin(phi))))
     vel -= vel.mean(axis=0)
+    rs = R.seed_state(rng)
     istate, fstate = k.new_state()
     hist, lo, inv_w, moments, series = _buffers(13, vmax=4.0)
     k.init_state(vel, istate, fstate, 0, n)
     k.run_events(
         vel,
-        rng,
+        rs,
         12 * n // 2 + 1,
         0.0,
         1.0,

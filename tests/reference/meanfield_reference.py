@@ -8,7 +8,9 @@ record every event, which the tests use to check each collision against eq. (1) 
 its geometric form.
 
 Arrays are the kernel's: ``istate``/``fstate`` laid out by the ``I_*``/``F_*`` constants,
-``series`` by the ``S_*`` constants, ``hist``/``moments`` as in ``granulargas._core.sampling``.
+``series`` by the ``S_*`` constants, ``hist``/``moments`` as in ``granulargas._core.sampling``,
+the generator state ``rs`` as in ``granulargas._core.rng``. The generator (xoshiro256++, the
+ziggurat for normals) is written out here on Python integers from the published algorithms.
 """
 
 from __future__ import annotations
@@ -16,7 +18,56 @@ from __future__ import annotations
 import math
 
 from granulargas._core import meanfield as k
+from granulargas._core import rng as R
 from granulargas._core import sampling as s
+
+MASK64 = (1 << 64) - 1
+
+
+def next_u64(rs):
+    """xoshiro256++ (Blackman & Vigna) on the (4,) uint64 array ``rs``, with Python integers."""
+    s0, s1, s2, s3 = (int(x) for x in rs)
+    a = (s0 + s3) & MASK64
+    r = ((((a << 23) | (a >> 41)) & MASK64) + s0) & MASK64
+    t = (s1 << 17) & MASK64
+    s2 ^= s0
+    s3 ^= s1
+    s1 ^= s2
+    s0 ^= s3
+    s2 ^= t
+    s3 = ((s3 << 45) | (s3 >> 19)) & MASK64
+    rs[0], rs[1], rs[2], rs[3] = s0, s1, s2, s3
+    return r
+
+
+def uniform(rs):
+    return (next_u64(rs) >> 11) * 2.0**-53
+
+
+def normal(rs):
+    """Ziggurat normal (Marsaglia & Tsang, NumPy's 256-layer layout; tables of the module)."""
+    while True:
+        r = next_u64(rs)
+        idx = r & 0xFF
+        r >>= 8
+        neg = r & 1
+        rabs = (r >> 1) & ((1 << 52) - 1)
+        x = rabs * float(R.ZIG_W[idx])
+        if neg:
+            x = -x
+        if rabs < int(R.ZIG_K[idx]):
+            return x
+        if idx == 0:
+            while True:
+                xx = -(1.0 / R.ZIG_R) * math.log1p(-uniform(rs))
+                yy = -math.log1p(-uniform(rs))
+                if yy + yy > xx * xx:
+                    return -(R.ZIG_R + xx) if neg else R.ZIG_R + xx
+        elif (float(R.ZIG_F[idx - 1]) - float(R.ZIG_F[idx])) * uniform(rs) + float(
+            R.ZIG_F[idx]
+        ) < math.exp(-0.5 * x * x):
+            return x
+
 
 BOUND_PAD = 1.0 + 1e-12
 
@@ -106,9 +157,9 @@ def _index_and_fraction(u, scale, n):
     return i, y - i
 
 
-def _partner(rng, i, n):
+def _partner(rs, i, n):
     """Second particle uniform over j != i, and the leftover fraction of its uniform."""
-    y = rng.random() * float(n - 1)
+    y = uniform(rs) * float(n - 1)
     j = int(y)
     frac = y - j
     if j > n - 2:
@@ -120,7 +171,7 @@ def _partner(rng, i, n):
 
 def run_reference(
     vel,
-    rng,
+    rs,
     max_collisions,
     p_heat,
     kick,
@@ -147,15 +198,15 @@ def run_reference(
     hard = kernel == k.KERNEL_HARD_DISK
     done = 0
     while done < max_collisions:
-        x = rng.random()
+        x = uniform(rs)
         if x < p_heat:
             # the event uniform picks the particle unless heatings are rare (kernel docstring)
             if p_heat >= k.REUSE_MIN:
                 kp = _index(x, n / p_heat, n)
             else:
-                kp = _index(rng.random(), float(n), n)
-            dx = kick * rng.standard_normal()
-            dy = kick * rng.standard_normal()
+                kp = _index(uniform(rs), float(n), n)
+            dx = kick * normal(rs)
+            dy = kick * normal(rs)
             # Energy change in the centre-of-mass frame (see docs/meanfield.md).
             ux = float(vel[kp, 0]) - fstate[k.FST_PX] * inv_n
             uy = float(vel[kp, 1]) - fstate[k.FST_PY] * inv_n
@@ -188,7 +239,7 @@ def run_reference(
         if 1.0 - p_heat >= k.REUSE_MIN:
             i, fi = _index_and_fraction(x - p_heat, n / (1.0 - p_heat), n)
         else:
-            i, fi = _index_and_fraction(rng.random(), float(n), n)
+            i, fi = _index_and_fraction(uniform(rs), float(n), n)
         examined = 0
         if hard:
             if istate[k.IST_COLLISIONS] >= istate[k.IST_NEXT_BOUND]:
@@ -196,16 +247,16 @@ def run_reference(
                 istate[k.IST_NEXT_BOUND] += bound_every
             bound_sq = 4.0 * fstate[k.FST_S2] * BOUND_PAD  # B^2, B = 2 max |v - c|
             while True:
-                j, frac = _partner(rng, i, n)
+                j, frac = _partner(rs, i, n)
                 gx = float(vel[i, 0]) - float(vel[j, 0])
                 gy = float(vel[i, 1]) - float(vel[j, 1])
                 g2 = gx * gx + gy * gy
                 examined += 1
                 if fi * fi * bound_sq <= g2:  # accept with probability |g| / B
                     break
-                i, fi = _index_and_fraction(rng.random(), float(n), n)
+                i, fi = _index_and_fraction(uniform(rs), float(n), n)
         else:
-            j, frac = _partner(rng, i, n)
+            j, frac = _partner(rs, i, n)
             gx = float(vel[i, 0]) - float(vel[j, 0])
             gy = float(vel[i, 1]) - float(vel[j, 1])
             g2 = gx * gx + gy * gy

@@ -40,12 +40,14 @@ and are counted separately (``IST_CANDIDATES``).
 
 Random numbers
 --------------
-All randomness comes from the ``numpy.random.Generator`` passed in (Numba shares its state and
-reproduces NumPy's stream). The kernel is limited by random-number generation (about 5 ns per
-uniform, 6 ns per normal), so uniforms are drawn only where needed and reused where exact enough:
+All randomness comes from the xoshiro256++ generator of :mod:`granulargas._core.rng`, whose
+state ``rs`` (4 uint64 words, seeded from the run's ``numpy.random.Generator``) the caller keeps
+between calls, so that a run cut into chunks draws the numbers of an uninterrupted one. A
+uniform costs about 1 ns, a ziggurat normal about 3 ns (Numba's ``numpy.random.Generator``:
+about 5 and 6 ns, through the bit generator's function pointers, which bound this kernel). The
+uniforms are still drawn only where needed and reused where exact enough:
 
-* Indices are ``int(u * n)`` with ``u = rng.random()`` (about 5 ns instead of about 50 ns for
-  ``rng.integers`` inside Numba). ``u = m / 2**53`` with ``m`` uniform, so each index receives
+* Indices are ``int(u * n)`` with ``u`` uniform on the grid ``m / 2**53``, so each index receives
   ``floor`` or ``ceil`` of ``2**53 / n`` values of ``m``: a relative bias of at most
   ``n / 2**53`` (1e-10 for n = 10^6).
 * The event uniform ``x`` also picks a particle: given ``x < p`` the value ``x / p`` is uniform
@@ -75,6 +77,7 @@ energy then equals the exact steady value derived in ``docs/meanfield.md``.
 import numba as nb
 import numpy as np
 
+from granulargas._core import rng as _rng
 from granulargas._core import sampling as _s
 
 KERNEL_MAXWELL = 0
@@ -178,12 +181,12 @@ def _index(u, scale, n):
 
 
 @nb.njit(cache=True, inline="always")
-def _partner(i, n, nm1, rng):
+def _partner(i, n, nm1, rs):
     """A uniform partner j != i and the leftover fraction of the uniform that chose it."""
     # Written out rather than as _index(u, nm1, n - 1): clamping against n - 2 computed from n
     # leaves LLVM one loop invariant (n) in the hard-disk candidate loop instead of three (n,
     # n - 1, n - 2), which spilled registers there (measured: +3 % instructions, hard-disk kernel).
-    y = rng.random() * nm1
+    y = _rng.uniform(rs) * nm1
     j = int(y)
     frac = y - j
     if j > n - 2:  # cannot happen (module docstring); keeps j valid anyway
@@ -192,6 +195,21 @@ def _partner(i, n, nm1, rng):
     if j >= i:
         j += 1
     return j, frac
+
+
+@nb.njit(cache=True, inline="always")
+def _partner_t(i, n, nm1, s):
+    """:func:`_partner` on the tuple state ``s`` of :mod:`granulargas._core.rng`; returns it too."""
+    u, s = _rng.uniform_t(s)
+    y = u * nm1
+    j = int(y)
+    frac = y - j
+    if j > n - 2:  # cannot happen (module docstring); keeps j valid anyway
+        j = n - 2
+        frac = 0.0
+    if j >= i:
+        j += 1
+    return j, frac, s
 
 
 @nb.njit(cache=True, inline="always")
@@ -210,14 +228,16 @@ def _distance2(x, y, cx, cy):
 
 
 @nb.njit(cache=True, inline="always")
-def heating_event(vel, kp, kick, px, py, inv_n, half_com, rng):
+def heating_event(vel, kp, kick, px, py, inv_n, half_com, rs):
     """Heating: a Gaussian kick of std ``kick`` per component on particle kp.
 
     Returns the energy it injects in the c.o.m. frame (u.d + |d|^2 (1 - 1/N) / 2, see
-    docs/meanfield.md; ``half_com`` = (1 - 1/N) / 2), the kick (dx, dy) and the new velocity.
+    docs/meanfield.md; ``half_com`` = (1 - 1/N) / 2), the kick (dx, dy), the new velocity and
+    the generator's tuple state ``rs``.
     """
-    dx = kick * rng.standard_normal()
-    dy = kick * rng.standard_normal()
+    zx, zy, rs = _rng.normal_pair_t(rs)
+    dx = kick * zx
+    dy = kick * zy
     ux = vel[kp, 0] - px * inv_n
     uy = vel[kp, 1] - py * inv_n
     de = ux * dx + uy * dy + half_com * (dx * dx + dy * dy)
@@ -225,7 +245,7 @@ def heating_event(vel, kp, kick, px, py, inv_n, half_com, rng):
     wy = vel[kp, 1] + dy
     vel[kp, 0] = wx
     vel[kp, 1] = wy
-    return de, dx, dy, wx, wy
+    return de, dx, dy, wx, wy, rs
 
 
 @nb.njit(cache=True, inline="always")
@@ -243,27 +263,27 @@ def sampling_frame(vel, collisions, heatings, istate, hist, lo, inv_width, momen
 
 
 @nb.njit(cache=True, inline="always")
-def maxwell_pair(i, n, nm1, vel, rng, candidates):
+def maxwell_pair(i, n, nm1, vel, rs, candidates):
     """Maxwell kernel: partner uniform among the others, every candidate accepted.
 
-    Returns (i, j, frac, gx, gy, g2) and ``candidates`` raised by one.
+    Returns (i, j, frac, gx, gy, g2), ``candidates`` raised by one and the tuple state.
     """
-    j, frac = _partner(i, n, nm1, rng)
+    j, frac, rs = _partner_t(i, n, nm1, rs)
     gx, gy, g2 = _relative(vel, i, j)
-    return i, j, frac, gx, gy, g2, candidates + 1
+    return i, j, frac, gx, gy, g2, candidates + 1, rs
 
 
 @nb.njit(cache=True, inline="always")
-def hard_disk_pair(i, fi, n, nf, nm1, bsq, vel, rng, candidates):
+def hard_disk_pair(i, fi, n, nf, nm1, bsq, vel, rs, candidates):
     """Hard-disk kernel: candidate pairs accepted with probability |g| / B (B^2 = bsq).
 
     The first candidate's i (and its leftover fraction fi, the acceptance uniform) comes from
     the event uniform, later ones from fresh uniforms. All candidates of this selection see the
-    same B: nothing changes until one is accepted. Returns (i, j, frac, gx, gy, g2) and
-    ``candidates`` raised by the candidates examined.
+    same B: nothing changes until one is accepted. Returns (i, j, frac, gx, gy, g2),
+    ``candidates`` raised by the candidates examined and the generator's tuple state ``rs``.
     """
     while True:
-        j, frac = _partner(i, n, nm1, rng)
+        j, frac, rs = _partner_t(i, n, nm1, rs)
         gx, gy, g2 = _relative(vel, i, j)
         candidates += 1
         # Accept if fi <= |g| / B, without a square root; fi is uniform and independent
@@ -271,8 +291,9 @@ def hard_disk_pair(i, fi, n, nf, nm1, bsq, vel, rng, candidates):
         # degenerate state where every velocity is equal (B = 0).
         if fi * fi * bsq <= g2:
             break
-        i, fi = _index(rng.random(), nf, n)
-    return i, j, frac, gx, gy, g2, candidates
+        u, rs = _rng.uniform_t(rs)
+        i, fi = _index(u, nf, n)
+    return i, j, frac, gx, gy, g2, candidates, rs
 
 
 @nb.njit(cache=True, inline="always")
@@ -306,7 +327,7 @@ def pair_collision(vel, i, j, gx, gy, frac, k_coll):
 @nb.njit(cache=True, _nrt=False)
 def run_events(
     vel,
-    rng,
+    rs,
     max_collisions,
     p_heat,
     kick,
@@ -328,8 +349,8 @@ def run_events(
     ----------
     vel : (N, 2) float64 ndarray
         Velocities, updated in place.
-    rng : numpy.random.Generator
-        Source of all randomness (its state advances).
+    rs : (4,) uint64 ndarray
+        State of the xoshiro256++ generator (:mod:`granulargas._core.rng`), advanced in place.
     max_collisions : int
         Pair collisions to perform in this call (heatings are interleaved and not counted).
     p_heat : float
@@ -393,12 +414,15 @@ def run_events(
     next_sample = istate[IST_NEXT_SAMPLE]
     next_bound = istate[IST_NEXT_BOUND]
     end = collisions + max_collisions
+    st = _rng.load(rs)  # the generator's state in registers (granulargas._core.rng)
 
     while collisions < end:
-        x = rng.random()
+        x, st = _rng.uniform_t(st)
         if x < p_heat:
-            kp, _ = _index(x if reuse_h else rng.random(), scale_h, n)
-            de, dx, dy, wx, wy = heating_event(vel, kp, kick, px, py, inv_n, half_com, rng)
+            if not reuse_h:
+                x, st = _rng.uniform_t(st)
+            kp, _ = _index(x, scale_h, n)
+            de, dx, dy, wx, wy, st = heating_event(vel, kp, kick, px, py, inv_n, half_com, st)
             injected += de
             px += dx
             py += dy
@@ -415,7 +439,11 @@ def run_events(
             sampling_frame(vel, collisions, heatings, istate, hist, lo, inv_width, moments, series)
             next_sample += sample_every
         # i and, for the hard-disk acceptance test, the leftover fraction fi of its uniform
-        i, fi = _index((x - p_heat) if reuse_c else rng.random(), scale_c, n)
+        if reuse_c:
+            x -= p_heat
+        else:
+            x, st = _rng.uniform_t(st)
+        i, fi = _index(x, scale_c, n)
         if hard:
             if collisions >= next_bound:
                 _reset_bound(vel, fstate)
@@ -427,11 +455,11 @@ def run_events(
             # candidates goes through the helpers and is raised there, not summed from a
             # returned count: one counter in the loop instead of two (measured: fewer
             # instructions for both kernels).
-            i, j, frac, gx, gy, g2, candidates = hard_disk_pair(
-                i, fi, n, nf, nm1, bsq, vel, rng, candidates
+            i, j, frac, gx, gy, g2, candidates, st = hard_disk_pair(
+                i, fi, n, nf, nm1, bsq, vel, st, candidates
             )
         else:
-            i, j, frac, gx, gy, g2, candidates = maxwell_pair(i, n, nm1, vel, rng, candidates)
+            i, j, frac, gx, gy, g2, candidates, st = maxwell_pair(i, n, nm1, vel, st, candidates)
         ax, ay, bx, by, c2 = pair_collision(vel, i, j, gx, gy, frac, k_coll)
         dissipated += loss * g2 * c2
         collisions += 1
@@ -444,6 +472,7 @@ def run_events(
                 s2 = e2
             bsq = 4.0 * s2 * _BOUND_PAD
 
+    _rng.store(rs, st)
     fstate[FST_PX] = px
     fstate[FST_PY] = py
     fstate[FST_CX] = cx
