@@ -139,3 +139,102 @@ def kinetic_energy_com(vel):
         dy = vel[i, 1] - cy
         e += dx * dx + dy * dy
     return 0.5 * e
+
+
+@nb.njit(cache=True, inline="always")
+def _pairwise_block(a, lo, n):
+    """NumPy's ``pairwise_sum`` of a block of at most 128: eight interleaved lanes."""
+    if n < 8:
+        res = 0.0
+        for i in range(lo, lo + n):
+            res += a[i]
+        return res
+    r0 = a[lo]
+    r1 = a[lo + 1]
+    r2 = a[lo + 2]
+    r3 = a[lo + 3]
+    r4 = a[lo + 4]
+    r5 = a[lo + 5]
+    r6 = a[lo + 6]
+    r7 = a[lo + 7]
+    i = 8
+    end = n - n % 8
+    while i < end:
+        r0 += a[lo + i]
+        r1 += a[lo + i + 1]
+        r2 += a[lo + i + 2]
+        r3 += a[lo + i + 3]
+        r4 += a[lo + i + 4]
+        r5 += a[lo + i + 5]
+        r6 += a[lo + i + 6]
+        r7 += a[lo + i + 7]
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        res += a[lo + i]
+        i += 1
+    return res
+
+
+@nb.njit(cache=True)
+def pairwise_sum(a):
+    """Sum of the 1-D array ``a`` in exactly NumPy's order of additions (the ``pairwise_sum``
+    of its ``add`` reduction: blocks of at most 128 summed in eight lanes, larger ranges split
+    in two halves at a multiple of 8), so that a compiled sum reproduces ``np.sum`` bit for bit.
+
+    The halving is walked with an explicit stack: Numba's cache of a recursive function can
+    crash when it is loaded in another process.
+    """
+    # tasks: (lo, n) to evaluate, or n = -1 to add the two values on top of the value stack
+    task_lo = np.empty(256, dtype=np.int64)
+    task_n = np.empty(256, dtype=np.int64)
+    vals = np.empty(128)
+    nt = 1
+    nv = 0
+    task_lo[0] = 0
+    task_n[0] = a.shape[0]
+    while nt > 0:
+        nt -= 1
+        lo = task_lo[nt]
+        n = task_n[nt]
+        if n < 0:
+            nv -= 1
+            vals[nv - 1] = vals[nv - 1] + vals[nv]
+        elif n <= 128:
+            vals[nv] = _pairwise_block(a, lo, n)
+            nv += 1
+        else:
+            n2 = n // 2
+            n2 -= n2 % 8
+            task_n[nt] = -1
+            task_lo[nt + 1] = lo + n2
+            task_n[nt + 1] = n - n2
+            task_lo[nt + 2] = lo
+            task_n[nt + 2] = n2
+            nt += 3
+    return vals[0]
+
+
+@nb.njit(cache=True)
+def kinetic_energy_numpy_order(vel, scratch):
+    """``0.5 * np.sum((vel - vel.mean(axis=0)) ** 2)`` for ``vel`` (N, 2), bit for bit.
+
+    NumPy's ``mean(axis=0)`` of an (N, 2) array adds the rows in order; its ``np.sum`` over the
+    2N squares is the pairwise sum of :func:`pairwise_sum`. ``vel`` may be a strided view
+    (the engine's rows); ``scratch`` (2N,) holds the squares. A run records this energy at every
+    series point, where NumPy's copies and temporaries cost more than the arithmetic.
+    """
+    n = vel.shape[0]
+    sx = 0.0
+    sy = 0.0
+    for i in range(n):
+        sx += vel[i, 0]
+        sy += vel[i, 1]
+    cx = sx / n
+    cy = sy / n
+    for i in range(n):
+        dx = vel[i, 0] - cx
+        dy = vel[i, 1] - cy
+        scratch[2 * i] = dx * dx
+        scratch[2 * i + 1] = dy * dy
+    return 0.5 * pairwise_sum(scratch[: 2 * n])

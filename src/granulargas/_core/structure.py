@@ -1,14 +1,133 @@
-"""Local structure: neighbour counts, for detecting clusters."""
+"""Local structure: neighbour counts, for detecting clusters.
+
+The counts come from a cell grid of side >= the cutoff: the disks are sorted into cells by a
+counting sort (so that a cell's disks lie next to each other in memory) and every unordered pair
+of neighbouring cells is visited once (a cell, then four of its eight neighbours), each pair of
+disks tested once and counted for both. A run records the cluster fraction once per collision
+per disk; scanning all nine cells around every disk, in the disks' own (random) order, cost
+more than the collisions themselves at phi = 0.4.
+
+The distance of a pair is computed exactly as a scan from either disk would compute it
+(``d = x_i - x_j``, minus the nearest periodic image ``box * round(d / box)``: both are odd in
+``d``), so the counts do not depend on the order of the scan.
+"""
 
 import numba as nb
 import numpy as np
+
+
+@nb.njit(cache=True, inline="always")
+def _sort_into_cells(cell, ncells, pos, order, xs, ys):
+    """Counting sort of the disks by ``cell`` (N,): returns ``start`` (ncells + 1,); fills
+    ``order`` (disk of each sorted slot) and the sorted coordinates ``xs``, ``ys``."""
+    n = cell.shape[0]
+    start = np.zeros(ncells + 1, dtype=np.int64)
+    for i in range(n):
+        start[cell[i] + 1] += 1
+    for c in range(ncells):
+        start[c + 1] += start[c]
+    fill = start[:ncells].copy()
+    for i in range(n):
+        c = cell[i]
+        a = fill[c]
+        fill[c] = a + 1
+        order[a] = i
+        xs[a] = pos[i, 0]
+        ys[a] = pos[i, 1]
+    return start
+
+
+@nb.njit(cache=True, inline="always")
+def _pairs_within(a0, a1, xs, ys, wrap, box, cut2, cnt):
+    for a in range(a0, a1):
+        for b in range(a + 1, a1):
+            ddx = xs[a] - xs[b]
+            ddy = ys[a] - ys[b]
+            if wrap:
+                ddx -= box * round(ddx / box)
+                ddy -= box * round(ddy / box)
+            if ddx * ddx + ddy * ddy < cut2:
+                cnt[a] += 1
+                cnt[b] += 1
+
+
+@nb.njit(cache=True, inline="always")
+def _pairs_between(a0, a1, b0, b1, xs, ys, wrap, box, cut2, cnt):
+    for a in range(a0, a1):
+        for b in range(b0, b1):
+            ddx = xs[a] - xs[b]
+            ddy = ys[a] - ys[b]
+            if wrap:
+                ddx -= box * round(ddx / box)
+                ddy -= box * round(ddy / box)
+            if ddx * ddx + ddy * ddy < cut2:
+                cnt[a] += 1
+                cnt[b] += 1
+
+
+@nb.njit(cache=True)
+def _count_on_grid(pos, cell, gx, gy, periodic, box, cutoff, out):
+    """Neighbour counts of disks already assigned to cells ``cell`` of a gx x gy grid whose
+    cells are at least ``cutoff`` wide (periodic: wrapped, and gx = gy = 1 or both >= 3)."""
+    n = pos.shape[0]
+    ncells = gx * gy
+    order = np.empty(n, dtype=np.int64)
+    xs = np.empty(n)
+    ys = np.empty(n)
+    start = _sort_into_cells(cell, ncells, pos, order, xs, ys)
+    cnt = np.zeros(n, dtype=np.int64)
+    cut2 = cutoff * cutoff
+    # Periodic: two disks in one cell, or in neighbouring cells that do not straddle an edge,
+    # are less than 2 box / g <= box / 2 apart (g >= 4) in each coordinate, where the nearest
+    # image is the pair itself (round(d / box) = 0): the wrap is only computed where it can
+    # matter, and gives the same bits where it is skipped.
+    near = periodic and (gx == 1 or gx == 3)
+    for c in range(ncells):
+        a0 = start[c]
+        a1 = start[c + 1]
+        if a0 == a1:
+            continue
+        _pairs_within(a0, a1, xs, ys, near, box, cut2, cnt)
+        if periodic and gx == 1:
+            continue
+        cy = c // gx
+        cx = c - gx * cy
+        # half of the eight neighbours: (+1, 0), (-1, +1), (0, +1), (+1, +1)
+        for k in range(4):
+            if k == 0:
+                nx = cx + 1
+                ny = cy
+            else:
+                nx = cx + k - 2
+                ny = cy + 1
+            wrap = near
+            if periodic:
+                if nx >= gx:
+                    nx -= gx
+                    wrap = True
+                elif nx < 0:
+                    nx += gx
+                    wrap = True
+                if ny >= gy:
+                    ny -= gy
+                    wrap = True
+            elif nx < 0 or nx >= gx or ny >= gy:
+                continue
+            c2 = nx + gx * ny
+            b0 = start[c2]
+            b1 = start[c2 + 1]
+            if b0 < b1:
+                _pairs_between(a0, a1, b0, b1, xs, ys, wrap, box, cut2, cnt)
+    for a in range(n):
+        out[order[a]] = cnt[a]
 
 
 @nb.njit(cache=True)
 def neighbour_counts(pos, cutoff, periodic, box, out):
     """Number of other disk centres within ``cutoff`` of each disk, written to ``out`` (N,).
 
-    Periodic: positions in [0, box)^2. Circle: within [-box, box]^2.
+    Periodic: positions in [0, box)^2, distances to the nearest image. Circle: within
+    [-box, box]^2.
     """
     n = pos.shape[0]
     if periodic:
@@ -21,40 +140,12 @@ def neighbour_counts(pos, cutoff, periodic, box, out):
     if periodic and g < 3:
         g = 1
     gw = side / g
-    head = np.full(g * g, -1, dtype=np.int64)
-    nxt = np.full(n, -1, dtype=np.int64)
+    cell = np.empty(n, dtype=np.int64)
     for i in range(n):
         cx = min(max(int((pos[i, 0] - go) / gw), 0), g - 1)
         cy = min(max(int((pos[i, 1] - go) / gw), 0), g - 1)
-        c = cx + g * cy
-        nxt[i] = head[c]
-        head[c] = i
-        out[i] = 0
-    cut2 = cutoff * cutoff
-    span = 1 if g > 1 else 0
-    for i in range(n):
-        cx = min(max(int((pos[i, 0] - go) / gw), 0), g - 1)
-        cy = min(max(int((pos[i, 1] - go) / gw), 0), g - 1)
-        for dy in range(-span, span + 1):
-            for dx in range(-span, span + 1):
-                nx = cx + dx
-                ny = cy + dy
-                if periodic:
-                    nx %= g
-                    ny %= g
-                elif nx < 0 or ny < 0 or nx >= g or ny >= g:
-                    continue
-                j = head[nx + g * ny]
-                while j >= 0:
-                    if j != i:
-                        ddx = pos[i, 0] - pos[j, 0]
-                        ddy = pos[i, 1] - pos[j, 1]
-                        if periodic:
-                            ddx -= box * round(ddx / box)
-                            ddy -= box * round(ddy / box)
-                        if ddx * ddx + ddy * ddy < cut2:
-                            out[i] += 1
-                    j = nxt[j]
+        cell[i] = cx + g * cy
+    _count_on_grid(pos, cell, g, g, periodic, box, cutoff, out)
 
 
 @nb.njit(cache=True)
@@ -66,30 +157,9 @@ def neighbour_counts_box(pos, cutoff, w, h, out):
     gy = max(1, int(h / cutoff))
     wx = w / gx
     wy = h / gy
-    head = np.full(gx * gy, -1, dtype=np.int64)
-    nxt = np.full(n, -1, dtype=np.int64)
+    cell = np.empty(n, dtype=np.int64)
     for i in range(n):
         cx = min(max(int(pos[i, 0] / wx), 0), gx - 1)
         cy = min(max(int(pos[i, 1] / wy), 0), gy - 1)
-        c = cx + gx * cy
-        nxt[i] = head[c]
-        head[c] = i
-        out[i] = 0
-    cut2 = cutoff * cutoff
-    for i in range(n):
-        cx = min(max(int(pos[i, 0] / wx), 0), gx - 1)
-        cy = min(max(int(pos[i, 1] / wy), 0), gy - 1)
-        for dy in range(-1, 2):
-            for dx in range(-1, 2):
-                nx = cx + dx
-                ny = cy + dy
-                if nx < 0 or ny < 0 or nx >= gx or ny >= gy:
-                    continue
-                j = head[nx + gx * ny]
-                while j >= 0:
-                    if j != i:
-                        ddx = pos[i, 0] - pos[j, 0]
-                        ddy = pos[i, 1] - pos[j, 1]
-                        if ddx * ddx + ddy * ddy < cut2:
-                            out[i] += 1
-                    j = nxt[j]
+        cell[i] = cx + gx * cy
+    _count_on_grid(pos, cell, gx, gy, False, 0.0, cutoff, out)

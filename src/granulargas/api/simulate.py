@@ -39,6 +39,7 @@ from typing import Any, cast
 import numpy as np
 
 from granulargas._core import layout as L
+from granulargas._core.sampling import kinetic_energy_numpy_order
 from granulargas._core.structure import neighbour_counts, neighbour_counts_box
 from granulargas._version import __version__
 from granulargas.api.engine import Engine, enskog_collision_rate, warm_up_compiler
@@ -126,6 +127,15 @@ def _cluster_fraction(engine: Engine, positions: np.ndarray) -> float:
             positions, CLUSTER_CUTOFF * p.radius, p.geometry == "periodic", p.length, counts
         )
     return float(np.mean(counts >= CLUSTER_NEIGHBOURS))
+
+
+def _series_kinetic_energy(engine: Engine) -> float:
+    """:meth:`Engine.kinetic_energy` bit for bit, compiled for one species: NumPy's copy, mean
+    and temporaries cost 80-100 ns per collision at one series point per N/2 collisions."""
+    if engine.params.mixture is not None:
+        return engine.kinetic_energy()
+    vel = engine.vel if engine.ipar[L.I_GRAV] == 0 else engine.velocities()
+    return float(kinetic_energy_numpy_order(vel, np.empty(2 * engine.n)))
 
 
 class Simulation:
@@ -334,7 +344,7 @@ class Simulation:
         s = d.series
         s["time"].append(e.time)
         s["collisions"].append(e.counter(L.C_COLLISIONS))
-        s["kinetic_energy"].append(e.kinetic_energy())
+        s["kinetic_energy"].append(_series_kinetic_energy(e))
         s["cluster_fraction"].append(_cluster_fraction(e, pos))
         if "potential_energy" in s:
             s["potential_energy"].append(e.potential_energy())

@@ -1,0 +1,85 @@
+"""Neighbour counts and the compiled series reductions against independent NumPy results.
+
+Both are exact computations (integer counts; a sum in a fixed order of additions), so the
+comparisons are for equality, not within a tolerance.
+"""
+
+import numpy as np
+import pytest
+
+from granulargas._core.sampling import kinetic_energy_numpy_order, pairwise_sum
+from granulargas._core.structure import neighbour_counts, neighbour_counts_box
+
+
+def brute_counts(pos, cutoff, periodic=False, box=None):
+    """O(N^2) neighbour counts from the definition (minimum image where periodic)."""
+    d = pos[:, None, :] - pos[None, :, :]
+    if periodic:
+        d -= box * np.round(d / box)
+    r2 = np.sum(d**2, axis=-1)
+    np.fill_diagonal(r2, np.inf)
+    return np.sum(r2 < cutoff**2, axis=1)
+
+
+def clustered(rng, n, extent):
+    """Points in a few tight clumps plus a uniform background, so that cells hold from none
+    to dozens of points and pairs lie across cell edges and the periodic edge."""
+    centres = rng.uniform(0, extent, (5, 2))
+    k = n // 2
+    clump = centres[rng.integers(0, 5, k)] + rng.normal(0, 0.02 * extent, (k, 2))
+    return np.concatenate([clump, rng.uniform(0, extent, (n - k, 2))])
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_periodic_counts_match_brute_force(seed):
+    rng = np.random.default_rng(seed)
+    box = float(rng.uniform(4.0, 60.0))
+    # cutoffs giving a 1 x 1 grid, the smallest wrapped grid (3 x 3) and many cells
+    for cutoff in (0.6 * box, box / 3.2, box / 4.0, float(rng.uniform(0.5, 3.0))):
+        pos = clustered(rng, int(rng.integers(2, 600)), box) % box
+        out = np.empty(len(pos), dtype=np.int64)
+        neighbour_counts(pos, cutoff, True, box, out)
+        np.testing.assert_array_equal(out, brute_counts(pos, cutoff, True, box))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_circle_counts_match_brute_force(seed):
+    rng = np.random.default_rng(100 + seed)
+    radius = float(rng.uniform(3.0, 40.0))
+    for cutoff in (1.5 * radius, radius, float(rng.uniform(0.3, 3.0))):
+        n = int(rng.integers(2, 600))
+        r = radius * np.sqrt(rng.uniform(0, 1, n))
+        a = rng.uniform(0, 2 * np.pi, n)
+        pos = np.c_[r * np.cos(a), r * np.sin(a)]
+        out = np.empty(n, dtype=np.int64)
+        neighbour_counts(pos, cutoff, False, radius, out)
+        np.testing.assert_array_equal(out, brute_counts(pos, cutoff))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_box_counts_match_brute_force(seed):
+    rng = np.random.default_rng(200 + seed)
+    w, h = float(rng.uniform(3.0, 80.0)), float(rng.uniform(3.0, 80.0))
+    for cutoff in (1.2 * max(w, h), float(rng.uniform(0.3, 3.0))):
+        n = int(rng.integers(2, 600))
+        pos = np.c_[rng.uniform(0, w, n), rng.uniform(0, h, n)]
+        out = np.empty(n, dtype=np.int64)
+        neighbour_counts_box(pos, cutoff, w, h, out)
+        np.testing.assert_array_equal(out, brute_counts(pos, cutoff))
+
+
+@pytest.mark.parametrize("n", [0, 1, 7, 8, 9, 127, 128, 129, 136, 1000, 8191, 20_000, 100_001])
+def test_pairwise_sum_is_numpys(n):
+    # values over many decades, so that a different order of additions changes the last bits
+    rng = np.random.default_rng(n)
+    a = rng.standard_normal(n) * 10.0 ** rng.uniform(-8, 8, n)
+    assert pairwise_sum(a) == np.sum(a)
+
+
+@pytest.mark.parametrize("n", [1, 2, 50, 333, 10_000, 65_537])
+def test_kinetic_energy_is_the_numpy_expression_bit_for_bit(n):
+    rng = np.random.default_rng(n)
+    rows = rng.standard_normal((n, 8)) * 3.0 + 0.7
+    vel = rows[:, 2:4]  # a strided view, as the engine's rows give it
+    expected = 0.5 * float(np.sum((vel - vel.mean(axis=0)) ** 2))
+    assert kinetic_energy_numpy_order(vel, np.empty(2 * n)) == expected
