@@ -129,6 +129,21 @@ def _cluster_fraction(engine: Engine, positions: np.ndarray) -> float:
     return float(np.mean(counts >= CLUSTER_NEIGHBOURS))
 
 
+def _warm_up_series() -> float:
+    """Load (or compile) the series' kernels now, so that their first call does not fall in
+    the run's wall-clock time; returns the seconds taken."""
+    start = time.perf_counter()
+    pos = np.array([[0.5, 0.5], [1.0, 1.5]])
+    counts = np.empty(2, dtype=np.int64)
+    neighbour_counts(pos, 1.0, True, 4.0, counts)
+    neighbour_counts(pos, 1.0, False, 4.0, counts)
+    neighbour_counts_box(pos, 1.0, 4.0, 4.0, counts)
+    rows = np.zeros((2, 4))
+    kinetic_energy_numpy_order(rows[:, 1:3], np.empty(4))  # the engine's strided rows
+    kinetic_energy_numpy_order(pos, np.empty(4))  # contiguous velocities (gravity)
+    return time.perf_counter() - start
+
+
 def _series_kinetic_energy(engine: Engine) -> float:
     """:meth:`Engine.kinetic_energy` bit for bit, compiled for one species: NumPy's copy, mean
     and temporaries cost 80-100 ns per collision at one series point per N/2 collisions."""
@@ -158,7 +173,7 @@ class Simulation:
         self.seed = int(seed)
         #: wall-clock seconds spent in :meth:`run`, summed over every resumed segment
         self.wall_seconds = 0.0
-        self.compile_seconds = warm_up_compiler()
+        self.compile_seconds = warm_up_compiler() + _warm_up_series()
         rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(self.seed)))
         self.engine = Engine.create(params, rng)
         self.driver = Driver(kinetic_energy_initial=self.engine.kinetic_energy())
