@@ -12,6 +12,8 @@ The distance of a pair is computed exactly as a scan from either disk would comp
 ``d``), so the counts do not depend on the order of the scan.
 """
 
+import math
+
 import numba as nb
 import numpy as np
 
@@ -137,6 +139,9 @@ def neighbour_counts(pos, cutoff, periodic, box, out):
         side = 2.0 * box
         go = -box
     g = max(1, int(side / cutoff))
+    # no more cells than disks: wider cells still find every pair within the cutoff, and a
+    # dilute gas would otherwise spend its time on empty cells
+    g = min(g, max(1, int(math.sqrt(n))))
     if periodic and g < 3:
         g = 1
     gw = side / g
@@ -155,6 +160,10 @@ def neighbour_counts_box(pos, cutoff, w, h, out):
     n = pos.shape[0]
     gx = max(1, int(w / cutoff))
     gy = max(1, int(h / cutoff))
+    if gx * gy > n:  # no more cells than disks, as in neighbour_counts
+        f = math.sqrt(n / (gx * gy))
+        gx = max(1, int(gx * f))
+        gy = max(1, int(gy * f))
     wx = w / gx
     wy = h / gy
     cell = np.empty(n, dtype=np.int64)
