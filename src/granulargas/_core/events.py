@@ -451,8 +451,7 @@ def _crossing_before(i, horizon, lim, pf, pi, fpar, ipar):
     w = fpar[L.F_CELL_W]
     o = fpar[L.F_ORIGIN]
     c = pi[i, L.PI_CELL]
-    cx = c % m
-    cy = c // m
+    cx, cy = cell_xy(c, m, fpar)
     vx = pf[i, L.PF_VX]
     vy = pf[i, L.PF_VY]
     # distance to the face ahead on each axis (a grid edge without a face ahead: the

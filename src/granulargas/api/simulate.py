@@ -39,6 +39,7 @@ from typing import Any, cast
 import numpy as np
 
 from granulargas._core import layout as L
+from granulargas._core.sampling import kinetic_energy_numpy_order
 from granulargas._core.structure import neighbour_counts, neighbour_counts_box
 from granulargas._version import __version__
 from granulargas.api.engine import Engine, enskog_collision_rate, warm_up_compiler
@@ -128,6 +129,30 @@ def _cluster_fraction(engine: Engine, positions: np.ndarray) -> float:
     return float(np.mean(counts >= CLUSTER_NEIGHBOURS))
 
 
+def _warm_up_series() -> float:
+    """Load (or compile) the series' kernels now, so that their first call does not fall in
+    the run's wall-clock time; returns the seconds taken."""
+    start = time.perf_counter()
+    pos = np.array([[0.5, 0.5], [1.0, 1.5]])
+    counts = np.empty(2, dtype=np.int64)
+    neighbour_counts(pos, 1.0, True, 4.0, counts)
+    neighbour_counts(pos, 1.0, False, 4.0, counts)
+    neighbour_counts_box(pos, 1.0, 4.0, 4.0, counts)
+    rows = np.zeros((2, 4))
+    kinetic_energy_numpy_order(rows[:, 1:3], np.empty(4))  # the engine's strided rows
+    kinetic_energy_numpy_order(pos, np.empty(4))  # contiguous velocities (gravity)
+    return time.perf_counter() - start
+
+
+def _series_kinetic_energy(engine: Engine) -> float:
+    """:meth:`Engine.kinetic_energy` bit for bit, compiled for one species: NumPy's copy, mean
+    and temporaries cost 80-100 ns per collision at one series point per N/2 collisions."""
+    if engine.params.mixture is not None:
+        return engine.kinetic_energy()
+    vel = engine.vel if engine.ipar[L.I_GRAV] == 0 else engine.velocities()
+    return float(kinetic_energy_numpy_order(vel, np.empty(2 * engine.n)))
+
+
 class Simulation:
     """Step-by-step driver of one run; :func:`simulate` is the one-call interface.
 
@@ -148,7 +173,7 @@ class Simulation:
         self.seed = int(seed)
         #: wall-clock seconds spent in :meth:`run`, summed over every resumed segment
         self.wall_seconds = 0.0
-        self.compile_seconds = warm_up_compiler()
+        self.compile_seconds = warm_up_compiler() + _warm_up_series()
         rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(self.seed)))
         self.engine = Engine.create(params, rng)
         self.driver = Driver(kinetic_energy_initial=self.engine.kinetic_energy())
@@ -334,7 +359,7 @@ class Simulation:
         s = d.series
         s["time"].append(e.time)
         s["collisions"].append(e.counter(L.C_COLLISIONS))
-        s["kinetic_energy"].append(e.kinetic_energy())
+        s["kinetic_energy"].append(_series_kinetic_energy(e))
         s["cluster_fraction"].append(_cluster_fraction(e, pos))
         if "potential_energy" in s:
             s["potential_energy"].append(e.potential_energy())
