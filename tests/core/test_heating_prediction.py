@@ -117,3 +117,42 @@ def test_small_steps_conserve_and_never_overlap(species):
     assert ke1 - ke0 == pytest.approx(injected - lost, abs=1e-9 * (injected + lost))
     # the kicks sum to zero momentum and collisions conserve it: round-off only
     assert np.max(np.abs(e.masses() @ e.velocities() - p0)) < 1e-9
+
+
+def test_contact_time_within_a_limit_drops_only_pairs_that_would_lose():
+    """``pair_contact_time_within`` against ``pair_contact_time`` on random approaching pairs,
+    with the limit of a scan whose best so far lies at, just above or just below the pair's
+    own time or the lower bound c / (-2 b) the test uses (the near ties where a careless
+    bound would drop a winner), also for pairs almost in contact, where the bound and the time
+    nearly coincide: a pair is dropped only if its computed time loses the scan's comparison,
+    and a kept pair's time is bit for bit that of the plain form."""
+    from granulargas._core.collision import (
+        pair_contact_time,
+        pair_contact_time_within,
+        search_limit,
+    )
+
+    rng = np.random.default_rng(12)
+    kept = dropped = 0
+    for t in (0.0, 3.7, 1.0e4):
+        for k in range(6000):
+            d = rng.uniform(-6.0, 6.0, 2)
+            if k % 3 == 0:  # almost touching: |d| = 2 (1 + 1e-9 .. 1e-3)
+                d *= 2.0 * (1.0 + 10.0 ** rng.uniform(-9, -3)) / np.hypot(*d)
+            dv = rng.normal(size=2)
+            tau = pair_contact_time(d[0], d[1], dv[0], dv[1], 4.0)
+            if not np.isfinite(tau):
+                continue
+            b = d @ dv
+            bound = (d @ d - 4.0) / (-2.0 * b)
+            around = tau if k % 2 else bound
+            best = t + around * (1.0 + rng.choice([-1e-12, -1e-15, 0.0, 1e-15, 1e-12, -0.1]))
+            best += rng.integers(-3, 4) * np.spacing(best)
+            got = pair_contact_time_within(d[0], d[1], dv[0], dv[1], 4.0, search_limit(best, t))
+            if got == np.inf:
+                dropped += 1
+                assert not t + tau < best
+            else:
+                kept += 1
+                assert got == tau
+    assert kept > 1000 and dropped > 300  # both sides of the bound were exercised

@@ -30,6 +30,40 @@ def pair_contact_time(dx, dy, dvx, dvy, diam2):
 
 
 @nb.njit(cache=True, inline="always")
+def search_limit(best_t, t):
+    """The time from t within which a contact must fall to beat the earliest one found so far
+    (``best_t``), widened far beyond round-off: see :func:`pair_contact_time_within`."""
+    return (best_t - t) * (1.0 + 1e-12) + 1e-13 * abs(best_t)
+
+
+@nb.njit(cache=True, inline="always")
+def pair_contact_time_within(dx, dy, dvx, dvy, diam2, limit):
+    """:func:`pair_contact_time`, or inf for a pair that cannot touch within ``limit``.
+
+    The root is at least c / (-2 b), because the square root is at most -b: a pair with
+    c > -2 b ``limit`` touches later than ``limit`` and is dropped before its discriminant,
+    square root and division. A scan keeps only contacts earlier than its best so far; with
+    ``limit`` from :func:`search_limit` (relative margin 1e-12, absolute 1e-13 |best|, both
+    far above the few ulps of round-off in either form), every dropped pair is one whose
+    computed time would have lost the comparison anyway, so the scan's result is the same,
+    bit for bit.
+    """
+    b = dx * dvx + dy * dvy
+    if b >= 0.0:
+        return INF
+    c = dx * dx + dy * dy - diam2
+    if c > -2.0 * b * limit:
+        return INF
+    a = dvx * dvx + dvy * dvy
+    disc = b * b - a * c
+    if disc < 0.0:
+        return INF
+    if c <= 0.0:
+        return 0.0
+    return c / (-b + math.sqrt(disc))
+
+
+@nb.njit(cache=True, inline="always")
 def wall_contact_time(x, y, vx, vy, rwall2):
     """Time until a disk centre at (x, y) moving with (vx, vy) reaches radius sqrt(rwall2)."""
     a = vx * vx + vy * vy

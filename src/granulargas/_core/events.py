@@ -22,8 +22,8 @@ import numba as nb
 
 from granulargas._core import layout as L
 from granulargas._core.cells import cell_xy
-from granulargas._core.collision import INF, reach_time
-from granulargas._core.interactions import pair_predict
+from granulargas._core.collision import INF, reach_time, search_limit
+from granulargas._core.interactions import pair_predict, pair_predict_within
 from granulargas._core.walls import box_wall_time, wall_predict
 
 
@@ -498,6 +498,8 @@ def _all_before(horizon, pf, pi, head, ev_t, fpar, ipar, mix):
                 vxi = pf[i, L.PF_VX]
                 vyi = pf[i, L.PF_VY]
                 ri = fpar[L.F_SPECIES_R + pi[i, L.PI_SPECIES]] if mix else r
+                # only contacts before the horizon are kept (see pair_contact_time_within)
+                lim = search_limit(horizon, t)
                 # the rest of the own cell, then the cells E, NE, N, NW: each pair exactly once
                 for s in range(5):
                     if s == 0:
@@ -518,7 +520,7 @@ def _all_before(horizon, pf, pi, head, ev_t, fpar, ipar, mix):
                         if mix:
                             sig = ri + fpar[L.F_SPECIES_R + pi[k, L.PI_SPECIES]]
                             d2 = sig * sig
-                        tc = t + pair_predict(ddx, ddy, vxi - vxk, vyi - vyk, d2)
+                        tc = t + pair_predict_within(ddx, ddy, vxi - vxk, vyi - vyk, d2, lim)
                         if tc < horizon:
                             if tc < pf[i, L.PF_CAND_T]:
                                 pf[i, L.PF_CAND_T] = tc

@@ -19,7 +19,11 @@ import numba as nb
 
 from granulargas._core import layout as L
 from granulargas._core import restitution as R
-from granulargas._core.collision import contact_normal, pair_contact_time
+from granulargas._core.collision import (
+    contact_normal,
+    pair_contact_time,
+    pair_contact_time_within,
+)
 from granulargas._core.state import integrate_energy, integrate_rotation
 
 
@@ -31,6 +35,18 @@ def pair_predict(dx, dy, dvx, dvy, diam2):
     distance (a mixture would take it from the two radii).
     """
     return pair_contact_time(dx, dy, dvx, dvy, diam2)
+
+
+@nb.njit(cache=True, inline="always")
+def pair_predict_within(dx, dy, dvx, dvy, diam2, limit):
+    """:func:`pair_predict`, or inf for a pair that provably touches later than ``limit`` from
+    now.
+
+    For the heating step's scan, whose horizon (the next step) is short against the time most
+    pairs need to meet: it drops them before the square root. The event scans keep the plain
+    form: there the extra test cost more instructions than it saved (callgrind, issue 12).
+    """
+    return pair_contact_time_within(dx, dy, dvx, dvy, diam2, limit)
 
 
 @nb.njit(cache=True, inline="always")
