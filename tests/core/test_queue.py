@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from granulargas._core.queue import new_queue, queue_build, queue_update
+from granulargas._core.queue import new_queue, queue_build, queue_update, queue_update_root
 
 
 def _argmin_first(key):
@@ -46,3 +46,27 @@ def test_tree_is_a_function_of_the_keys(n):
     queue_build(t2, w2, key)
     assert np.array_equal(qtime, t2)
     assert np.array_equal(qwho, w2)
+
+
+@pytest.mark.parametrize("n", [1, 2, 9, 100, 777])
+def test_root_update_leaves_the_tree_a_rebuild_gives(n):
+    """The event loop's update of the disk just processed (``queue_update_root``: no early
+    stop), mixed with the ordinary update of other disks, with ties and infinite times: after
+    every step the tree equals a rebuild from the keys, node for node."""
+    rng = np.random.default_rng(n + 1)
+    key = rng.integers(0, 20, n).astype(float)
+    qtime, qwho = new_queue(n)
+    queue_build(qtime, qwho, key)
+    t2, w2 = new_queue(n)
+    for step in range(1500):
+        if step % 2 == 0:
+            i = int(qwho[1])  # the root moves later, as a processed event does
+            key[i] = np.inf if rng.random() < 0.05 else key[i] + float(rng.integers(0, 6))
+            queue_update_root(qtime, qwho, key, i)
+        else:
+            i = int(rng.integers(n))
+            key[i] = float(rng.integers(0, 20))
+            queue_update(qtime, qwho, key, i)
+        queue_build(t2, w2, key)
+        assert np.array_equal(qtime, t2)
+        assert np.array_equal(qwho, w2)

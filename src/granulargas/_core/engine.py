@@ -34,7 +34,7 @@ from granulargas._core.events import (
     rescan_after_crossing_box,
 )
 from granulargas._core.interactions import pair_collide
-from granulargas._core.queue import queue_build, queue_update
+from granulargas._core.queue import queue_build, queue_update, queue_update_root
 from granulargas._core.state import advance, advance_field, flight
 from granulargas._core.system import (
     heating_step,
@@ -156,7 +156,7 @@ def interaction_event(
     if j < 0 or pi[j, L.PI_COUNT] != pi[i, L.PI_CAND_C]:
         cnt[L.C_STALE] += 1
         predict(i, pf, pi, head, ev_t, fpar, ipar)
-        queue_update(qtime, qwho, ev_t, i)
+        queue_update_root(qtime, qwho, ev_t, i)
         return L.S_NONE
     advance(j, t, pf)
     pair_collide(i, j, t, pf, tlast, pi, omega, spec, pcount, fpar, ipar, acc, cnt)
@@ -164,7 +164,7 @@ def interaction_event(
     pi[j, L.PI_COUNT] += 1
     cnt[L.C_COLLISIONS] += 1
     predict(i, pf, pi, head, ev_t, fpar, ipar)
-    queue_update(qtime, qwho, ev_t, i)
+    queue_update_root(qtime, qwho, ev_t, i)
     predict(j, pf, pi, head, ev_t, fpar, ipar)
     queue_update(qtime, qwho, ev_t, j)
     if ipar[L.I_TRACE] == 1 and trace_full(trace, cnt, t, L.KIND_PAIR, min(i, j), max(i, j)):
@@ -198,7 +198,7 @@ def local_event(
     advance(i, t, pf)
     wall_hit(i, t, pf, pi, omega, spec, pcount, fpar, ipar, acc, cnt, rng)
     predict(i, pf, pi, head, ev_t, fpar, ipar)
-    queue_update(qtime, qwho, ev_t, i)
+    queue_update_root(qtime, qwho, ev_t, i)
     if ipar[L.I_TRACE] == 1 and trace_full(trace, cnt, t, L.KIND_WALL, i, -1):
         return L.S_TRACE_FULL
     return L.S_NONE
@@ -212,7 +212,7 @@ def global_event(i, t, pf, pi, head, ev_t, qtime, qwho, fpar, ipar, cnt):
     move_cell(i, code, pf, pi, head, fpar, ipar)
     cnt[L.C_CROSSINGS] += 1
     rescan_after_crossing(i, code, pf, pi, head, ev_t, fpar, ipar)
-    queue_update(qtime, qwho, ev_t, i)
+    queue_update_root(qtime, qwho, ev_t, i)
 
 
 @nb.njit(cache=True, inline="always")
@@ -347,12 +347,14 @@ def run_events(
         Status: S_TIME, S_COLLISIONS, S_BUDGET, S_TRACE_FULL or S_STALL.
     """
     done = 0
+    # only a system event moves the next system event (the loop's stores to the other arrays
+    # could alias acc, so the compiler would reload it after every event)
+    t_heat = next_heating(ipar, acc)
+    t_samp = next_sampling(ipar, acc)
+    t_sys = min(t_heat, t_samp)
     while True:
         i = qwho[1]
         t_part = qtime[1]
-        t_heat = next_heating(ipar, acc)
-        t_samp = next_sampling(ipar, acc)
-        t_sys = min(t_heat, t_samp)
         if min(t_part, t_sys) > t_stop:
             acc[L.A_TIME] = t_stop
             return L.S_TIME
@@ -383,6 +385,9 @@ def run_events(
                 cnt,
                 rng,
             )
+            t_heat = next_heating(ipar, acc)
+            t_samp = next_sampling(ipar, acc)
+            t_sys = min(t_heat, t_samp)
             # system events count against the budget too, so that the kernel returns (progress,
             # Ctrl-C, checkpoints) even when heating or sampling is far more frequent than events
             done += 1
@@ -474,7 +479,7 @@ def interaction_event_box(
     if j < 0 or pi[j, L.PI_COUNT] != pi[i, L.PI_CAND_C]:
         cnt[L.C_STALE] += 1
         predict_box(i, pf, pi, head, ev_t, fpar, ipar)
-        queue_update(qtime, qwho, ev_t, i)
+        queue_update_root(qtime, qwho, ev_t, i)
         return L.S_NONE
     advance_field(j, t, pf, fpar, ipar)
     pair_collide(i, j, t, pf, tlast, pi, omega, spec, pcount, fpar, ipar, acc, cnt)
@@ -482,7 +487,7 @@ def interaction_event_box(
     pi[j, L.PI_COUNT] += 1
     cnt[L.C_COLLISIONS] += 1
     predict_box(i, pf, pi, head, ev_t, fpar, ipar)
-    queue_update(qtime, qwho, ev_t, i)
+    queue_update_root(qtime, qwho, ev_t, i)
     predict_box(j, pf, pi, head, ev_t, fpar, ipar)
     queue_update(qtime, qwho, ev_t, j)
     if ipar[L.I_TRACE] == 1 and trace_full(trace, cnt, t, L.KIND_PAIR, min(i, j), max(i, j)):
@@ -516,7 +521,7 @@ def local_event_box(
     advance_field(i, t, pf, fpar, ipar)
     box_wall_hit(i, t, pf, pi, omega, spec, pcount, fpar, ipar, acc, cnt, rng)
     predict_box(i, pf, pi, head, ev_t, fpar, ipar)
-    queue_update(qtime, qwho, ev_t, i)
+    queue_update_root(qtime, qwho, ev_t, i)
     if ipar[L.I_TRACE] == 1 and trace_full(trace, cnt, t, L.KIND_WALL, i, -1):
         return L.S_TRACE_FULL
     return L.S_NONE
@@ -530,7 +535,7 @@ def global_event_box(i, t, pf, pi, head, ev_t, qtime, qwho, fpar, ipar, cnt):
     move_cell_box(i, code, pf, pi, head, fpar, ipar)
     cnt[L.C_CROSSINGS] += 1
     rescan_after_crossing_box(i, code, pf, pi, head, ev_t, fpar, ipar)
-    queue_update(qtime, qwho, ev_t, i)
+    queue_update_root(qtime, qwho, ev_t, i)
 
 
 # As run_events: no reference counting.
@@ -571,12 +576,14 @@ def run_events_box(
     A change to the loop or to a handler above is to be made in both variants.
     """
     done = 0
+    # only a system event moves the next system event (the loop's stores to the other arrays
+    # could alias acc, so the compiler would reload it after every event)
+    t_heat = next_heating(ipar, acc)
+    t_samp = next_sampling(ipar, acc)
+    t_sys = min(t_heat, t_samp)
     while True:
         i = qwho[1]
         t_part = qtime[1]
-        t_heat = next_heating(ipar, acc)
-        t_samp = next_sampling(ipar, acc)
-        t_sys = min(t_heat, t_samp)
         if min(t_part, t_sys) > t_stop:
             acc[L.A_TIME] = t_stop
             return L.S_TIME
@@ -607,6 +614,9 @@ def run_events_box(
                 cnt,
                 rng,
             )
+            t_heat = next_heating(ipar, acc)
+            t_samp = next_sampling(ipar, acc)
+            t_sys = min(t_heat, t_samp)
             # system events count against the budget too, so that the kernel returns (progress,
             # Ctrl-C, checkpoints) even when heating or sampling is far more frequent than events
             done += 1

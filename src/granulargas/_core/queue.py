@@ -53,6 +53,31 @@ def queue_update(qtime, qwho, key, i):
 
 
 @nb.njit(cache=True, _nrt=False)
+def queue_update_root(qtime, qwho, key, i):
+    """:func:`queue_update` for the disk at the root (the event just processed).
+
+    Every node on its path held it, and its new time is later, so every node changes and the
+    early stop of :func:`queue_update` would never fire: this walk leaves out its test. It is
+    exact for any disk (it recomputes every node of the path from its children); it only
+    does needless writes for one that was not at the root.
+    """
+    p = qtime.shape[0] >> 1
+    c = p + i
+    t = key[i]
+    w = i
+    qtime[c] = t
+    while c > 1:
+        s = c ^ 1
+        ts = qtime[s]
+        if ts < t or (ts == t and s < c):
+            t = ts
+            w = qwho[s]
+        c >>= 1
+        qtime[c] = t
+        qwho[c] = w
+
+
+@nb.njit(cache=True, _nrt=False)
 def queue_build(qtime, qwho, key):
     """Fill the tree from every disk's event time in O(N)."""
     p = qtime.shape[0] >> 1
