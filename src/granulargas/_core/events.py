@@ -122,35 +122,33 @@ def _store_candidate(i, best_t, best_p, pf, pi):
 
 
 @nb.njit(cache=True, inline="always")
-def predict_crossing(i, t, pf, pi, fpar, ipar):
-    """Next time disk i (at its local time t) leaves its cell, and through which face."""
+def predict_crossing(i, t, cx, cy, x, y, vx, vy, pf, pi, fpar, ipar):
+    """Next time disk i (at its local time t, in cell (cx, cy), at (x, y) with velocity
+    (vx, vy)) leaves its cell, and through which face. The caller has all of these at hand;
+    reloading them after its stores to ``pf`` and ``pi`` would cost instructions."""
     m = ipar[L.I_M]
     periodic = ipar[L.I_GEOM] == L.GEOM_PERIODIC
     w = fpar[L.F_CELL_W]
     o = fpar[L.F_ORIGIN]
-    c = pi[i, L.PI_CELL]
-    cx, cy = cell_xy(c, m, fpar)
-    vx = pf[i, L.PF_VX]
-    vy = pf[i, L.PF_VY]
     tx = INF
     cdx = -1
     if vx > 0.0:
         if periodic or cx + 1 < m:
-            tx = (o + (cx + 1) * w - pf[i, L.PF_X]) / vx
+            tx = (o + (cx + 1) * w - x) / vx
             cdx = 0
     elif vx < 0.0:
         if periodic or cx > 0:
-            tx = (o + cx * w - pf[i, L.PF_X]) / vx
+            tx = (o + cx * w - x) / vx
             cdx = 1
     ty = INF
     cdy = -1
     if vy > 0.0:
         if periodic or cy + 1 < m:
-            ty = (o + (cy + 1) * w - pf[i, L.PF_Y]) / vy
+            ty = (o + (cy + 1) * w - y) / vy
             cdy = 2
     elif vy < 0.0:
         if periodic or cy > 0:
-            ty = (o + cy * w - pf[i, L.PF_Y]) / vy
+            ty = (o + cy * w - y) / vy
             cdy = 3
     if ty < tx:
         tx = ty
@@ -231,7 +229,7 @@ def predict_one(i, pf, pi, head, ev_t, fpar, ipar):
                         i, nc, shx, shy, t, xi, yi, vxi, vyi, pf, pi, head, diam2, best_t, best_p
                     )
     _store_candidate(i, best_t, best_p, pf, pi)
-    predict_crossing(i, t, pf, pi, fpar, ipar)
+    predict_crossing(i, t, cx, cy, xi, yi, vxi, vyi, pf, pi, fpar, ipar)
     pf[i, L.PF_WALL_T] = wall_predict(t, xi, yi, vxi, vyi, r, fpar, ipar)
     ev_t[i] = event_time(i, pf)
 
@@ -281,7 +279,7 @@ def predict_mix(i, pf, pi, head, ev_t, fpar, ipar):
                     i, nc, shx, shy, t, xi, yi, vxi, vyi, ri, pf, pi, head, fpar, best_t, best_p
                 )
     _store_candidate(i, best_t, best_p, pf, pi)
-    predict_crossing(i, t, pf, pi, fpar, ipar)
+    predict_crossing(i, t, cx, cy, xi, yi, vxi, vyi, pf, pi, fpar, ipar)
     pf[i, L.PF_WALL_T] = wall_predict(t, xi, yi, vxi, vyi, ri, fpar, ipar)
     ev_t[i] = event_time(i, pf)
 
@@ -344,7 +342,7 @@ def rescan_after_crossing(i, code, pf, pi, head, ev_t, fpar, ipar):
                 i, nc, shx, shy, t, xi, yi, vxi, vyi, pf, pi, head, diam2, best_t, best_p
             )
     _store_candidate(i, best_t, best_p, pf, pi)
-    predict_crossing(i, t, pf, pi, fpar, ipar)
+    predict_crossing(i, t, cx, cy, xi, yi, vxi, vyi, pf, pi, fpar, ipar)
     ev_t[i] = event_time(i, pf)
 
 
@@ -397,7 +395,7 @@ def rescan_mix(i, code, pf, pi, head, ev_t, fpar, ipar):
                 i, nc, shx, shy, t, xi, yi, vxi, vyi, ri, pf, pi, head, fpar, best_t, best_p
             )
     _store_candidate(i, best_t, best_p, pf, pi)
-    predict_crossing(i, t, pf, pi, fpar, ipar)
+    predict_crossing(i, t, cx, cy, xi, yi, vxi, vyi, pf, pi, fpar, ipar)
     ev_t[i] = event_time(i, pf)
 
 
@@ -456,10 +454,12 @@ def _crossing_before(i, horizon, lim, pf, pi, fpar, ipar):
     vy = pf[i, L.PF_VY]
     # distance to the face ahead on each axis (a grid edge without a face ahead: the
     # division below is done anyway, and predict_crossing leaves that axis out)
-    ddx = o + (cx + 1) * w - pf[i, L.PF_X] if vx > 0.0 else pf[i, L.PF_X] - (o + cx * w)
-    ddy = o + (cy + 1) * w - pf[i, L.PF_Y] if vy > 0.0 else pf[i, L.PF_Y] - (o + cy * w)
+    x = pf[i, L.PF_X]
+    y = pf[i, L.PF_Y]
+    ddx = o + (cx + 1) * w - x if vx > 0.0 else x - (o + cx * w)
+    ddy = o + (cy + 1) * w - y if vy > 0.0 else y - (o + cy * w)
     if ddx < abs(vx) * lim or ddy < abs(vy) * lim:
-        predict_crossing(i, pf[i, L.PF_TLOC], pf, pi, fpar, ipar)
+        predict_crossing(i, pf[i, L.PF_TLOC], cx, cy, x, y, vx, vy, pf, pi, fpar, ipar)
         if pf[i, L.PF_CROSS_T] < horizon:
             return
     pf[i, L.PF_CROSS_T] = INF
