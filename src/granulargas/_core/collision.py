@@ -8,6 +8,17 @@ INF = math.inf
 
 
 @nb.njit(cache=True, inline="always")
+def _approach_root(b, c, a):
+    """Contact time of an approaching pair (b = r.v < 0, c = |r|^2 - sigma^2, a = |v|^2)."""
+    disc = b * b - a * c
+    if disc < 0.0:
+        return INF
+    if c <= 0.0:
+        return 0.0
+    return c / (-b + math.sqrt(disc))
+
+
+@nb.njit(cache=True, inline="always")
 def pair_contact_time(dx, dy, dvx, dvy, diam2):
     """Time until two disks touch, or inf.
 
@@ -20,13 +31,7 @@ def pair_contact_time(dx, dy, dvx, dvy, diam2):
     if b >= 0.0:
         return INF
     c = dx * dx + dy * dy - diam2
-    a = dvx * dvx + dvy * dvy
-    disc = b * b - a * c
-    if disc < 0.0:
-        return INF
-    if c <= 0.0:
-        return 0.0
-    return c / (-b + math.sqrt(disc))
+    return _approach_root(b, c, dvx * dvx + dvy * dvy)
 
 
 @nb.njit(cache=True, inline="always")
@@ -54,13 +59,7 @@ def pair_contact_time_within(dx, dy, dvx, dvy, diam2, limit):
     c = dx * dx + dy * dy - diam2
     if c > -2.0 * b * limit:
         return INF
-    a = dvx * dvx + dvy * dvy
-    disc = b * b - a * c
-    if disc < 0.0:
-        return INF
-    if c <= 0.0:
-        return 0.0
-    return c / (-b + math.sqrt(disc))
+    return _approach_root(b, c, dvx * dvx + dvy * dvy)
 
 
 @nb.njit(cache=True, inline="always")

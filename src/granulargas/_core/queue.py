@@ -30,9 +30,10 @@ def new_queue(n):
     return qtime, qwho
 
 
-@nb.njit(cache=True, _nrt=False)
-def queue_update(qtime, qwho, key, i):
-    """Restore the tree after disk ``i``'s event time changed to ``key[i]``."""
+@nb.njit(cache=True, inline="always")
+def _walk(qtime, qwho, key, i, stop_early):
+    """Recompute the nodes on disk i's leaf-to-root path; ``stop_early`` (a constant in each
+    caller, so each compiled copy has or lacks the test) stops at the first unchanged node."""
     p = qtime.shape[0] >> 1
     c = p + i
     t = key[i]
@@ -46,10 +47,16 @@ def queue_update(qtime, qwho, key, i):
             t = ts
             w = qwho[s]
         c >>= 1
-        if qtime[c] == t and qwho[c] == w:
+        if stop_early and qtime[c] == t and qwho[c] == w:
             break  # this node is unchanged, and so is everything above it
         qtime[c] = t
         qwho[c] = w
+
+
+@nb.njit(cache=True, _nrt=False)
+def queue_update(qtime, qwho, key, i):
+    """Restore the tree after disk ``i``'s event time changed to ``key[i]``."""
+    _walk(qtime, qwho, key, i, True)
 
 
 @nb.njit(cache=True, _nrt=False)
@@ -61,20 +68,7 @@ def queue_update_root(qtime, qwho, key, i):
     exact for any disk (it recomputes every node of the path from its children); it only
     does needless writes for one that was not at the root.
     """
-    p = qtime.shape[0] >> 1
-    c = p + i
-    t = key[i]
-    w = i
-    qtime[c] = t
-    while c > 1:
-        s = c ^ 1
-        ts = qtime[s]
-        if ts < t or (ts == t and s < c):
-            t = ts
-            w = qwho[s]
-        c >>= 1
-        qtime[c] = t
-        qwho[c] = w
+    _walk(qtime, qwho, key, i, False)
 
 
 @nb.njit(cache=True, _nrt=False)
