@@ -241,6 +241,11 @@ class DaskBackend:
         unfinished files are temporaries, removed by the caller), rather than asked to close,
         which waits for the running tasks' kernels to return.
         """
+        # The workers are killed on purpose below: this process's comms to them then close,
+        # which distributed logs (at INFO, with a traceback) from its background threads while
+        # the command is printing its interruption message. That is shutdown noise, not news.
+        for name in ("distributed", "distributed.batched", "distributed.comm"):
+            logging.getLogger(name).setLevel(logging.CRITICAL)
         if self._futures:
             try:
                 self.client.cancel(list(self._futures), force=True)
