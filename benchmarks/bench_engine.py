@@ -33,6 +33,22 @@ def compile_times() -> tuple[float, float]:
     return cold, warm
 
 
+def best_segment(e: Engine, piece: int, segments: int) -> tuple[float, int, int]:
+    """(kernel seconds, collisions, events) of the fastest of ``segments`` runs of ``piece``
+    collisions each: other load only ever makes a piece slower."""
+    best = None
+    for _ in range(segments):
+        c0, ev0, k0 = e.counter(L.C_COLLISIONS), e.counter(L.C_EVENTS), e.kernel_seconds
+        e.run_until(collision_target=c0 + piece)
+        secs = e.kernel_seconds - k0
+        coll = e.counter(L.C_COLLISIONS) - c0
+        events = e.counter(L.C_EVENTS) - ev0
+        if best is None or secs < best[0]:
+            best = (secs, coll, events)
+    assert best is not None  # segments >= 1
+    return best
+
+
 def bench_one(
     n: int, phi: float, eta: float, per_disk: float, seed: int = 1, segments: int = 5
 ) -> dict:
@@ -45,16 +61,7 @@ def bench_one(
     e = Engine.create(p, np.random.default_rng(seed))
     e.run_until(collision_target=int(40 * n / 2))
     piece = max(1, int(per_disk * n / 2 / segments))
-    best = None
-    for _ in range(segments):
-        c0, ev0, k0 = e.counter(L.C_COLLISIONS), e.counter(L.C_EVENTS), e.kernel_seconds
-        e.run_until(collision_target=c0 + piece)
-        secs = e.kernel_seconds - k0
-        coll = e.counter(L.C_COLLISIONS) - c0
-        events = e.counter(L.C_EVENTS) - ev0
-        if best is None or secs < best[0]:
-            best = (secs, coll, events)
-    secs, coll, events = best
+    secs, coll, events = best_segment(e, piece, segments)
     return dict(
         n=n,
         phi=phi,

@@ -12,13 +12,18 @@ choice costs per collision. Rough disks change only the collision rule.
 from __future__ import annotations
 
 import argparse
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
 from granulargas._core import layout as L
 from granulargas.api.engine import Engine, warm_up_compiler
 from granulargas.api.params import SimulationParams
+
+sys.path.insert(0, str(Path(__file__).parent))
+from bench_engine import best_segment
 
 #: (label, extra parameters); masses grow with the area of the disk
 MODELS = (
@@ -36,16 +41,7 @@ def bench_one(n: int, phi: float, per_disk: float, kw: dict, seed: int = 1, segm
     e = Engine.create(p, np.random.default_rng(seed))
     e.run_until(collision_target=int(40 * n / 2))
     piece = max(1, int(per_disk * n / 2 / segments))
-    best = None
-    for _ in range(segments):
-        c0, ev0, k0 = e.counter(L.C_COLLISIONS), e.counter(L.C_EVENTS), e.kernel_seconds
-        e.run_until(collision_target=c0 + piece)
-        secs = e.kernel_seconds - k0
-        coll = e.counter(L.C_COLLISIONS) - c0
-        events = e.counter(L.C_EVENTS) - ev0
-        if best is None or secs < best[0]:
-            best = (secs, coll, events)
-    secs, coll, events = best
+    secs, coll, events = best_segment(e, piece, segments)
     return {
         "ns_per_collision": 1e9 * secs / coll,
         "events_per_collision": events / coll,

@@ -47,9 +47,9 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parent))
 
 import bench_meanfield
+from bench_engine import best_segment
 
 import granulargas as gg
-from granulargas._core import layout as L
 from granulargas.api.engine import Engine, enskog_collision_rate, warm_up_compiler
 from granulargas.api.params import SimulationParams
 
@@ -100,16 +100,7 @@ def engine_rate(fields: dict, seed: int = 1, segments: int = 3, per_segment: flo
     e = Engine.create(p, np.random.default_rng(seed))
     e.run_until(collision_target=int(EQUIL_PER_DISK * p.n / 2))
     piece = max(200_000, int(per_segment * p.n / 2))
-    best = None
-    for _ in range(segments):
-        c0, ev0, k0 = e.counter(L.C_COLLISIONS), e.counter(L.C_EVENTS), e.kernel_seconds
-        e.run_until(collision_target=c0 + piece)
-        secs = e.kernel_seconds - k0
-        coll = e.counter(L.C_COLLISIONS) - c0
-        events = e.counter(L.C_EVENTS) - ev0
-        if best is None or secs < best[0]:
-            best = (secs, coll, events)
-    secs, coll, events = best
+    secs, coll, events = best_segment(e, piece, segments)
     return {"engine_Mcoll_s": coll / secs / 1e6, "events_per_coll": events / coll}
 
 

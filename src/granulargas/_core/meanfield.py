@@ -181,25 +181,12 @@ def _index(u, scale, n):
 
 
 @nb.njit(cache=True, inline="always")
-def _partner(i, n, nm1, rs):
-    """A uniform partner j != i and the leftover fraction of the uniform that chose it."""
+def _partner_t(i, n, nm1, s):
+    """A uniform partner j != i, the leftover fraction of the uniform that chose it, and the
+    advanced tuple state ``s`` of :mod:`granulargas._core.rng`."""
     # Written out rather than as _index(u, nm1, n - 1): clamping against n - 2 computed from n
     # leaves LLVM one loop invariant (n) in the hard-disk candidate loop instead of three (n,
     # n - 1, n - 2), which spilled registers there (measured: +3 % instructions, hard-disk kernel).
-    y = _rng.uniform(rs) * nm1
-    j = int(y)
-    frac = y - j
-    if j > n - 2:  # cannot happen (module docstring); keeps j valid anyway
-        j = n - 2
-        frac = 0.0
-    if j >= i:
-        j += 1
-    return j, frac
-
-
-@nb.njit(cache=True, inline="always")
-def _partner_t(i, n, nm1, s):
-    """:func:`_partner` on the tuple state ``s`` of :mod:`granulargas._core.rng`; returns it too."""
     u, s = _rng.uniform_t(s)
     y = u * nm1
     j = int(y)
@@ -210,6 +197,14 @@ def _partner_t(i, n, nm1, s):
     if j >= i:
         j += 1
     return j, frac, s
+
+
+@nb.njit(cache=True, inline="always")
+def _partner(i, n, nm1, rs):
+    """:func:`_partner_t` on the state array ``rs``."""
+    j, frac, s = _partner_t(i, n, nm1, _rng.load(rs))
+    _rng.store(rs, s)
+    return j, frac
 
 
 @nb.njit(cache=True, inline="always")

@@ -225,13 +225,7 @@ def kinetic_energy_numpy_order(vel, scratch):
     series point, where NumPy's copies and temporaries cost more than the arithmetic.
     """
     n = vel.shape[0]
-    sx = 0.0
-    sy = 0.0
-    for i in range(n):
-        sx += vel[i, 0]
-        sy += vel[i, 1]
-    cx = sx / n
-    cy = sy / n
+    cx, cy = centre_of_mass_velocity(vel)
     for i in range(n):
         dx = vel[i, 0] - cx
         dy = vel[i, 1] - cy

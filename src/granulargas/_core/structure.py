@@ -40,23 +40,11 @@ def _sort_into_cells(cell, ncells, pos, order, xs, ys):
 
 
 @nb.njit(cache=True, inline="always")
-def _pairs_within(a0, a1, xs, ys, wrap, box, cut2, cnt):
+def _pairs(a0, a1, b0, b1, same, xs, ys, wrap, box, cut2, cnt):
+    """Count the pairs within the cutoff between sorted slots [a0, a1) and [b0, b1), or, with
+    ``same`` (a constant in each call), among [a0, a1) itself, each pair once."""
     for a in range(a0, a1):
-        for b in range(a + 1, a1):
-            ddx = xs[a] - xs[b]
-            ddy = ys[a] - ys[b]
-            if wrap:
-                ddx -= box * round(ddx / box)
-                ddy -= box * round(ddy / box)
-            if ddx * ddx + ddy * ddy < cut2:
-                cnt[a] += 1
-                cnt[b] += 1
-
-
-@nb.njit(cache=True, inline="always")
-def _pairs_between(a0, a1, b0, b1, xs, ys, wrap, box, cut2, cnt):
-    for a in range(a0, a1):
-        for b in range(b0, b1):
+        for b in range(a + 1 if same else b0, a1 if same else b1):
             ddx = xs[a] - xs[b]
             ddy = ys[a] - ys[b]
             if wrap:
@@ -89,7 +77,7 @@ def _count_on_grid(pos, cell, gx, gy, periodic, box, cutoff, out):
         a1 = start[c + 1]
         if a0 == a1:
             continue
-        _pairs_within(a0, a1, xs, ys, near, box, cut2, cnt)
+        _pairs(a0, a1, a0, a1, True, xs, ys, near, box, cut2, cnt)
         if periodic and gx == 1:
             continue
         cy = c // gx
@@ -119,7 +107,7 @@ def _count_on_grid(pos, cell, gx, gy, periodic, box, cutoff, out):
             b0 = start[c2]
             b1 = start[c2 + 1]
             if b0 < b1:
-                _pairs_between(a0, a1, b0, b1, xs, ys, wrap, box, cut2, cnt)
+                _pairs(a0, a1, b0, b1, False, xs, ys, wrap, box, cut2, cnt)
     for a in range(n):
         out[order[a]] = cnt[a]
 
