@@ -209,8 +209,11 @@ def _partner(i, n, nm1, rs):
 
 @nb.njit(cache=True, inline="always")
 def _relative(vel, i, j):
-    gx = vel[i, 0] - vel[j, 0]
-    gy = vel[i, 1] - vel[j, 1]
+    # unsigned indices: i, j are never negative, and Numba then omits its wrap-around test
+    iu = np.uint64(i)
+    ju = np.uint64(j)
+    gx = vel[iu, 0] - vel[ju, 0]
+    gy = vel[iu, 1] - vel[ju, 1]
     return gx, gy, gx * gx + gy * gy
 
 
@@ -233,13 +236,14 @@ def heating_event(vel, kp, kick, px, py, inv_n, half_com, rs):
     zx, zy, rs = _rng.normal_pair_t(rs)
     dx = kick * zx
     dy = kick * zy
-    ux = vel[kp, 0] - px * inv_n
-    uy = vel[kp, 1] - py * inv_n
+    k = np.uint64(kp)  # see _relative
+    ux = vel[k, 0] - px * inv_n
+    uy = vel[k, 1] - py * inv_n
     de = ux * dx + uy * dy + half_com * (dx * dx + dy * dy)
-    wx = vel[kp, 0] + dx
-    wy = vel[kp, 1] + dy
-    vel[kp, 0] = wx
-    vel[kp, 1] = wy
+    wx = vel[k, 0] + dx
+    wy = vel[k, 1] + dy
+    vel[k, 0] = wx
+    vel[k, 1] = wy
     return de, dx, dy, wx, wy, rs
 
 
@@ -305,14 +309,16 @@ def pair_collision(vel, i, j, gx, gy, frac, k_coll):
     cs = s * np.sqrt(c2)
     ddx = k_coll * (c2 * gx + cs * gy)
     ddy = k_coll * (c2 * gy - cs * gx)
-    ax = vel[i, 0] - ddx
-    ay = vel[i, 1] - ddy
-    bx = vel[j, 0] + ddx
-    by = vel[j, 1] + ddy
-    vel[i, 0] = ax
-    vel[i, 1] = ay
-    vel[j, 0] = bx
-    vel[j, 1] = by
+    iu = np.uint64(i)  # see _relative
+    ju = np.uint64(j)
+    ax = vel[iu, 0] - ddx
+    ay = vel[iu, 1] - ddy
+    bx = vel[ju, 0] + ddx
+    by = vel[ju, 1] + ddy
+    vel[iu, 0] = ax
+    vel[iu, 1] = ay
+    vel[ju, 0] = bx
+    vel[ju, 1] = by
     return ax, ay, bx, by, c2
 
 
@@ -378,6 +384,51 @@ def run_events(
     IndexError
         If a frame is due and ``series`` has no free row.
     """
+    # The Maxwell kernel has a loop of its own, compiled with ``hard`` a constant, so that the
+    # hard-disk branches and state drop out of it (measured: 4 % fewer instructions per Maxwell
+    # collision, sampling included). The same specialisation of the hard-disk loop measured
+    # +3 % at q = 2, so it keeps the general one.
+    if kernel == KERNEL_MAXWELL:
+        _events_maxwell(
+            vel, rs, max_collisions, p_heat, kick, eta, bound_every, sample_every, istate,
+            fstate, hist, lo, inv_width, moments, series,
+        )  # fmt: skip
+    else:
+        _events_general(
+            vel, rs, max_collisions, p_heat, kick, eta, kernel == KERNEL_HARD_DISK, bound_every,
+            sample_every, istate, fstate, hist, lo, inv_width, moments, series,
+        )  # fmt: skip
+
+
+@nb.njit(cache=True, _nrt=False)
+def _events_maxwell(
+    vel, rs, max_collisions, p_heat, kick, eta, bound_every, sample_every, istate, fstate,
+    hist, lo, inv_width, moments, series,
+):  # fmt: skip
+    _events(
+        vel, rs, max_collisions, p_heat, kick, eta, False, bound_every, sample_every, istate,
+        fstate, hist, lo, inv_width, moments, series,
+    )  # fmt: skip
+
+
+@nb.njit(cache=True, _nrt=False)
+def _events_general(
+    vel, rs, max_collisions, p_heat, kick, eta, hard, bound_every, sample_every, istate,
+    fstate, hist, lo, inv_width, moments, series,
+):  # fmt: skip
+    _events(
+        vel, rs, max_collisions, p_heat, kick, eta, hard, bound_every, sample_every, istate,
+        fstate, hist, lo, inv_width, moments, series,
+    )  # fmt: skip
+
+
+@nb.njit(cache=True, inline="always")
+def _events(
+    vel, rs, max_collisions, p_heat, kick, eta, hard, bound_every, sample_every, istate, fstate,
+    hist, lo, inv_width, moments, series,
+):  # fmt: skip
+    """The event loop of :func:`run_events`; ``hard`` selects the hard-disk kernel (a constant
+    in the Maxwell kernel's loop)."""
     n = vel.shape[0]
     nf = float(n)
     inv_n = 1.0 / nf
@@ -391,7 +442,6 @@ def run_events(
     scale_h = nf / p_heat if reuse_h else nf
     scale_c = nf / (1.0 - p_heat) if reuse_c else nf
     nm1 = float(n - 1)
-    hard = kernel == KERNEL_HARD_DISK
 
     # The state lives in local scalars during the loop (registers), and goes back to the
     # state vectors once at the end.
