@@ -218,6 +218,33 @@ def _relative(vel, i, j):
 
 
 @nb.njit(cache=True, inline="always")
+def _velocity(v, i):
+    """Velocity of particle ``i`` from the flat (2N,) view ``v`` of the (N, 2) array."""
+    # The flat view's index is 2 i, a shift; the (N, 2) array's is i times its run-time row
+    # length, a multiplication on the way to every load (measured: 1.5 % fewer instructions).
+    k = np.uint64(2 * i)  # unsigned: see _relative
+    return v[k], v[k + np.uint64(1)]
+
+
+@nb.njit(cache=True, inline="always")
+def _set_velocity(v, i, x, y):
+    """Store (x, y) as particle ``i``'s velocity in the flat view ``v``."""
+    k = np.uint64(2 * i)
+    v[k] = x
+    v[k + np.uint64(1)] = y
+
+
+@nb.njit(cache=True, inline="always")
+def _relative_flat(v, i, j):
+    """:func:`_relative` on the flat (2N,) view ``v``."""
+    vix, viy = _velocity(v, i)
+    vjx, vjy = _velocity(v, j)
+    gx = vix - vjx
+    gy = viy - vjy
+    return gx, gy, gx * gx + gy * gy
+
+
+@nb.njit(cache=True, inline="always")
 def _distance2(x, y, cx, cy):
     """|(x, y) - (cx, cy)|^2: a velocity's squared distance from the bound's reference."""
     ex = x - cx
@@ -229,21 +256,20 @@ def _distance2(x, y, cx, cy):
 def heating_event(vel, kp, kick, px, py, inv_n, half_com, rs):
     """Heating: a Gaussian kick of std ``kick`` per component on particle kp.
 
-    Returns the energy it injects in the c.o.m. frame (u.d + |d|^2 (1 - 1/N) / 2, see
-    docs/meanfield.md; ``half_com`` = (1 - 1/N) / 2), the kick (dx, dy), the new velocity and
-    the generator's tuple state ``rs``.
+    ``vel`` is the flat (2N,) view of the velocities. Returns the energy the kick injects in
+    the c.o.m. frame (u.d + |d|^2 (1 - 1/N) / 2, see docs/meanfield.md; ``half_com`` =
+    (1 - 1/N) / 2), the kick (dx, dy), the new velocity and the generator's tuple state ``rs``.
     """
     zx, zy, rs = _rng.normal_pair_t(rs)
     dx = kick * zx
     dy = kick * zy
-    k = np.uint64(kp)  # see _relative
-    ux = vel[k, 0] - px * inv_n
-    uy = vel[k, 1] - py * inv_n
+    vx, vy = _velocity(vel, kp)
+    ux = vx - px * inv_n
+    uy = vy - py * inv_n
     de = ux * dx + uy * dy + half_com * (dx * dx + dy * dy)
-    wx = vel[k, 0] + dx
-    wy = vel[k, 1] + dy
-    vel[k, 0] = wx
-    vel[k, 1] = wy
+    wx = vx + dx
+    wy = vy + dy
+    _set_velocity(vel, kp, wx, wy)
     return de, dx, dy, wx, wy, rs
 
 
@@ -263,12 +289,13 @@ def sampling_frame(vel, collisions, heatings, istate, hist, lo, inv_width, momen
 
 @nb.njit(cache=True, inline="always")
 def maxwell_pair(i, n, nm1, vel, rs, candidates):
-    """Maxwell kernel: partner uniform among the others, every candidate accepted.
+    """Maxwell kernel: partner uniform among the others, every candidate accepted (``vel``: the
+    flat view).
 
     Returns (i, j, frac, gx, gy, g2), ``candidates`` raised by one and the tuple state.
     """
     j, frac, rs = _partner_t(i, n, nm1, rs)
-    gx, gy, g2 = _relative(vel, i, j)
+    gx, gy, g2 = _relative_flat(vel, i, j)
     return i, j, frac, gx, gy, g2, candidates + 1, rs
 
 
@@ -278,12 +305,13 @@ def hard_disk_pair(i, fi, n, nf, nm1, bsq, vel, rs, candidates):
 
     The first candidate's i (and its leftover fraction fi, the acceptance uniform) comes from
     the event uniform, later ones from fresh uniforms. All candidates of this selection see the
-    same B: nothing changes until one is accepted. Returns (i, j, frac, gx, gy, g2),
+    same B: nothing changes until one is accepted. ``vel`` is the flat (2N,) view of the
+    velocities. Returns (i, j, frac, gx, gy, g2),
     ``candidates`` raised by the candidates examined and the generator's tuple state ``rs``.
     """
     while True:
         j, frac, rs = _partner_t(i, n, nm1, rs)
-        gx, gy, g2 = _relative(vel, i, j)
+        gx, gy, g2 = _relative_flat(vel, i, j)
         candidates += 1
         # Accept if fi <= |g| / B, without a square root; fi is uniform and independent
         # of i, j and of the fraction that gives s. ``<=`` also ends the loop in the
@@ -299,8 +327,8 @@ def hard_disk_pair(i, fi, n, nf, nm1, bsq, vel, rs, candidates):
 def pair_collision(vel, i, j, gx, gy, frac, k_coll):
     """The pair rule (module docstring): s = sin(theta) = 2 frac - 1 and k = (1 + eta) / 2.
 
-    Updates both velocities; returns them and c2 = cos^2(theta), the energy lost being
-    (1 - eta^2) / 4 |g|^2 c2.
+    Updates both velocities (``vel``: the flat view); returns them and c2 = cos^2(theta), the
+    energy lost being (1 - eta^2) / 4 |g|^2 c2.
     """
     # sin(theta) = b / 2r, uniform in (-1, 1), from the fractional part of the uniform that
     # chose j: it is independent of j and has at least 53 - log2(N) bits (module docstring).
@@ -309,16 +337,14 @@ def pair_collision(vel, i, j, gx, gy, frac, k_coll):
     cs = s * np.sqrt(c2)
     ddx = k_coll * (c2 * gx + cs * gy)
     ddy = k_coll * (c2 * gy - cs * gx)
-    iu = np.uint64(i)  # see _relative
-    ju = np.uint64(j)
-    ax = vel[iu, 0] - ddx
-    ay = vel[iu, 1] - ddy
-    bx = vel[ju, 0] + ddx
-    by = vel[ju, 1] + ddy
-    vel[iu, 0] = ax
-    vel[iu, 1] = ay
-    vel[ju, 0] = bx
-    vel[ju, 1] = by
+    vix, viy = _velocity(vel, i)
+    vjx, vjy = _velocity(vel, j)
+    ax = vix - ddx
+    ay = viy - ddy
+    bx = vjx + ddx
+    by = vjy + ddy
+    _set_velocity(vel, i, ax, ay)
+    _set_velocity(vel, j, bx, by)
     return ax, ay, bx, by, c2
 
 
@@ -460,6 +486,7 @@ def _events(
     next_bound = istate[IST_NEXT_BOUND]
     end = collisions + max_collisions
     st = _rng.load(rs)  # the generator's state in registers (granulargas._core.rng)
+    flat = vel.reshape(2 * n)  # a view: see _velocity
 
     while collisions < end:
         x, st = _rng.uniform_t(st)
@@ -467,7 +494,7 @@ def _events(
             if not reuse_h:
                 x, st = _rng.uniform_t(st)
             kp, _ = _index(x, scale_h, n)
-            de, dx, dy, wx, wy, st = heating_event(vel, kp, kick, px, py, inv_n, half_com, st)
+            de, dx, dy, wx, wy, st = heating_event(flat, kp, kick, px, py, inv_n, half_com, st)
             injected += de
             px += dx
             py += dy
@@ -501,11 +528,11 @@ def _events(
             # returned count: one counter in the loop instead of two (measured: fewer
             # instructions for both kernels).
             i, j, frac, gx, gy, g2, candidates, st = hard_disk_pair(
-                i, fi, n, nf, nm1, bsq, vel, st, candidates
+                i, fi, n, nf, nm1, bsq, flat, st, candidates
             )
         else:
-            i, j, frac, gx, gy, g2, candidates, st = maxwell_pair(i, n, nm1, vel, st, candidates)
-        ax, ay, bx, by, c2 = pair_collision(vel, i, j, gx, gy, frac, k_coll)
+            i, j, frac, gx, gy, g2, candidates, st = maxwell_pair(i, n, nm1, flat, st, candidates)
+        ax, ay, bx, by, c2 = pair_collision(flat, i, j, gx, gy, frac, k_coll)
         dissipated += loss * g2 * c2
         collisions += 1
         if hard:
