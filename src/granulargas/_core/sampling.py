@@ -57,7 +57,7 @@ def accumulate_rows(v, count, cx, cy, hist, lo, inv_width, moments):
     # The bin test is one unsigned comparison (a negative bin wraps to a huge one), and the
     # sample and outside counts are integers added to their float sums once: adding 1.0 at a
     # time gives the same exact integers, and the loop keeps two more registers for the power
-    # sums (measured: 48 -> 35 instructions per particle).
+    # sums (measured: 48 -> 39 instructions per particle).
     nbins = np.uint64(hist.shape[0])
     m_vx = moments[M_VX]
     m_vy = moments[M_VY]
