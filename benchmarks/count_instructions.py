@@ -105,6 +105,7 @@ def _meanfield_models(kernel, n, collisions):
 CASES = {
     "dense": lambda: _engine(1000, 0.4, 0.8, 100_000),
     "dilute": lambda: _engine(1000, 0.1, 1.0, 100_000),
+    "dilute10k": lambda: _engine(10_000, 0.1, 1.0, 200_000),
     "boundary": lambda: _engine(350, 0.05, 0.8, 50_000, geometry="circle", heating="boundary"),
     "uniform": lambda: _engine(350, 0.05, 0.8, 50_000, heating="uniform", dt=0.05, kick=0.1),
     # issue 12's uniform heating: N = 10^4, phi = 0.05, eta = 0.8, a kick of 0.1 to every disk

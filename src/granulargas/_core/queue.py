@@ -42,10 +42,13 @@ def _walk(qtime, qwho, key, i, stop_early):
     while c > 1:
         s = c ^ 1
         ts = qtime[s]
-        # the sibling wins when earlier, or equal and on the left (the lower disk index)
-        if ts < t or (ts == t and s < c):
-            t = ts
-            w = qwho[s]
+        ws = qwho[s]
+        # the sibling wins when earlier, or equal and on the left (the lower disk index); the
+        # non-short-circuit | and & and the loads above make both outcomes branch-free selects
+        # (a branch here is mispredicted about every other level)
+        take = (ts < t) | ((ts == t) & (s < c))
+        w ^= (w ^ ws) & -np.int64(take)
+        t = ts if ts < t else t
         c >>= 1
         if stop_early and qtime[c] == t and qwho[c] == w:
             break  # this node is unchanged, and so is everything above it
@@ -82,9 +85,9 @@ def queue_build(qtime, qwho, key):
     for k in range(p - 1, 0, -1):
         left = 2 * k
         right = left + 1
-        if qtime[right] < qtime[left]:
-            qtime[k] = qtime[right]
-            qwho[k] = qwho[right]
-        else:
-            qtime[k] = qtime[left]
-            qwho[k] = qwho[left]
+        # ties to the left; branch-free, as in _walk (half of these tests go either way)
+        tl = qtime[left]
+        tr = qtime[right]
+        wl = qwho[left]
+        qwho[k] = wl ^ ((wl ^ qwho[right]) & -np.int64(tr < tl))
+        qtime[k] = tr if tr < tl else tl
