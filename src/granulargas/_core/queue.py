@@ -12,6 +12,13 @@ flight at once and the choice at each level is a select, not a branch to predict
 sift walks a data-dependent path, one cache miss after the other at large N (measured at
 N = 10^6: 815 ns per key change). The walk also stops as soon as a node comes out unchanged,
 which is the common case for a disk whose new event is not the earliest around.
+
+The selects must be written so that the compiler keeps them: with a short-circuit ``or`` and
+the sibling's disk loaded only when it wins, LLVM emitted a branch at every level, which the
+processor mispredicted at about every other level (callgrind: 6.6 mispredicted branches per
+walk at N = 10^4). Loading both and choosing with integer masks and a float ``min`` gives
+``cmov`` and ``vminsd``; the engine then ran 23-27 % faster at N = 10^4 and 53 % faster at
+N = 10^5, with the same tree and the same results bit for bit (issue 12).
 """
 
 import math
