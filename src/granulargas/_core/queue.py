@@ -38,6 +38,21 @@ def new_queue(n):
 
 
 @nb.njit(cache=True, inline="always")
+def _level(qtime, qwho, c, t, w):
+    """One level up from node c, whose subtree's winner is (t, w): the parent and its winner."""
+    s = c ^ 1
+    ts = qtime[s]
+    ws = qwho[s]
+    # the sibling wins when earlier, or equal and on the left (the lower disk index); the
+    # non-short-circuit | and & and the loads above make both outcomes branch-free selects
+    # (a branch here is mispredicted about every other level)
+    take = (ts < t) | ((ts == t) & (s < c))
+    w ^= (w ^ ws) & -np.int64(take)
+    t = ts if ts < t else t
+    return c >> 1, t, w
+
+
+@nb.njit(cache=True, inline="always")
 def _walk(qtime, qwho, key, i, stop_early):
     """Recompute the nodes on disk i's leaf-to-root path; ``stop_early`` (a constant in each
     caller, so each compiled copy has or lacks the test) stops at the first unchanged node."""
@@ -46,19 +61,25 @@ def _walk(qtime, qwho, key, i, stop_early):
     t = key[i]
     w = i
     qtime[c] = t
+    if stop_early:
+        while c > 1:
+            c, t, w = _level(qtime, qwho, c, t, w)
+            if qtime[c] == t and qwho[c] == w:
+                break  # this node is unchanged, and so is everything above it
+            qtime[c] = t
+            qwho[c] = w
+        return
+    # The full walk has log2(p) levels, taken two at a time: the loop's exit, the one branch
+    # left, then comes half as often and is mispredicted less (callgrind, issue 12).
+    if (p & 0x5555555555555555) == 0:  # an odd number of levels: one first
+        c, t, w = _level(qtime, qwho, c, t, w)
+        qtime[c] = t
+        qwho[c] = w
     while c > 1:
-        s = c ^ 1
-        ts = qtime[s]
-        ws = qwho[s]
-        # the sibling wins when earlier, or equal and on the left (the lower disk index); the
-        # non-short-circuit | and & and the loads above make both outcomes branch-free selects
-        # (a branch here is mispredicted about every other level)
-        take = (ts < t) | ((ts == t) & (s < c))
-        w ^= (w ^ ws) & -np.int64(take)
-        t = ts if ts < t else t
-        c >>= 1
-        if stop_early and qtime[c] == t and qwho[c] == w:
-            break  # this node is unchanged, and so is everything above it
+        c, t, w = _level(qtime, qwho, c, t, w)
+        qtime[c] = t
+        qwho[c] = w
+        c, t, w = _level(qtime, qwho, c, t, w)
         qtime[c] = t
         qwho[c] = w
 
