@@ -17,8 +17,9 @@ The selects must be written so that the compiler keeps them: with a short-circui
 the sibling's disk loaded only when it wins, LLVM emitted a branch at every level, which the
 processor mispredicted at about every other level (callgrind: 6.6 mispredicted branches per
 walk at N = 10^4). Loading both and choosing with integer masks and a float ``min`` gives
-``cmov`` and ``vminsd``; the engine then ran 23-27 % faster at N = 10^4 and 53 % faster at
-N = 10^5, with the same tree and the same results bit for bit (issue 12).
+``cmov`` and ``vminsd``; the engine then ran 23-27 % faster at N = 10^4 and 20-27 % faster at
+N = 10^5, phi = 0.1 (interleaved pairs), with the same tree and the same results bit for bit
+(issue 12).
 """
 
 import math
