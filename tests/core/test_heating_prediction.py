@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from granulargas._core import layout as L
-from granulargas._core.events import predict, predict_all_before
+from granulargas._core.events import new_sort_buffers, predict, predict_all_before
 from granulargas.api.engine import Engine
 from granulargas.api.params import SimulationParams
 from tests.reference.edmd_reference import minimum_image, pair_collision_time
@@ -55,7 +55,8 @@ def test_prediction_after_a_heating_step_finds_the_same_events(species, phi, dt)
     half, full = e.pf.copy(), e.pf.copy()
     pi_half, pi_full = e.pi.copy(), e.pi.copy()
     ev_half, ev_full = e.ev_t.copy(), e.ev_t.copy()
-    predict_all_before(horizon, half, pi_half, e.head, ev_half, e.fpar, e.ipar)
+    sort_f, sort_i = new_sort_buffers(n, e.head.shape[0])
+    predict_all_before(horizon, half, pi_half, ev_half, e.fpar, e.ipar, sort_f, sort_i)
     for i in range(n):
         predict(i, full, pi_full, e.head, ev_full, e.fpar, e.ipar)
 

@@ -63,6 +63,16 @@ def pair_contact_time_within(dx, dy, dvx, dvy, diam2, limit):
 
 
 @nb.njit(cache=True, inline="always")
+def may_touch_within(dx, dy, dvx, dvy, diam2, limit):
+    """False for a pair that :func:`pair_contact_time_within` drops before its square root
+    (receding, or touching later than ``limit``): the same two tests, combined with ``&``
+    so that they compile to one branch, taken rarely, instead of two unpredictable ones."""
+    b = dx * dvx + dy * dvy
+    c = dx * dx + dy * dy - diam2
+    return (b < 0.0) & (c <= -2.0 * b * limit)
+
+
+@nb.njit(cache=True, inline="always")
 def wall_contact_time(x, y, vx, vy, rwall2):
     """Time until a disk centre at (x, y) moving with (vx, vy) reaches radius sqrt(rwall2)."""
     a = vx * vx + vy * vy

@@ -228,6 +228,8 @@ def system_event(
     qwho,
     perm,
     kick_buf,
+    sort_f,
+    sort_i,
     hist,
     moments,
     prof,
@@ -258,6 +260,8 @@ def system_event(
             qwho,
             perm,
             kick_buf,
+            sort_f,
+            sort_i,
             spec,
             pcount,
             fpar,
@@ -283,6 +287,8 @@ def run_events(
     qwho,
     perm,
     kick_buf,
+    sort_f,
+    sort_i,
     hist,
     moments,
     prof,
@@ -317,6 +323,9 @@ def run_events(
         The event queue over ``ev_t`` (:mod:`granulargas._core.queue`, P >= N a power of 2).
     perm, kick_buf : (N,) int64 and (N, 2) float64 ndarray
         Scratch space for uniform heating and sampling.
+    sort_f, sort_i : float64 and int64 ndarray
+        Scratch space of the prediction after a step that kicks every disk
+        (:func:`granulargas._core.events.new_sort_buffers`; any size without such steps).
     hist, moments, prof : ndarray
         Velocity histogram and power sums, radial profile (0 rows when unused).
     trace : (K, 4) float64 ndarray
@@ -372,6 +381,8 @@ def run_events(
                 qwho,
                 perm,
                 kick_buf,
+                sort_f,
+                sort_i,
                 hist,
                 moments,
                 prof,
@@ -550,6 +561,8 @@ def run_events_box(
     qwho,
     perm,
     kick_buf,
+    sort_f,
+    sort_i,
     hist,
     moments,
     prof,
@@ -601,6 +614,8 @@ def run_events_box(
                 qwho,
                 perm,
                 kick_buf,
+                sort_f,
+                sort_i,
                 hist,
                 moments,
                 prof,

@@ -19,11 +19,12 @@ of cells that has just become adjacent needs scanning, the rest of the old predi
 """
 
 import numba as nb
+import numpy as np
 
 from granulargas._core import layout as L
 from granulargas._core.cells import cell_xy
 from granulargas._core.collision import INF, reach_time, search_limit
-from granulargas._core.interactions import pair_predict, pair_predict_within
+from granulargas._core.interactions import pair_may_touch_within, pair_predict, pair_predict_within
 from granulargas._core.walls import box_wall_time, wall_predict
 
 
@@ -399,8 +400,14 @@ def rescan_mix(i, code, pf, pi, head, ev_t, fpar, ipar):
     ev_t[i] = event_time(i, pf)
 
 
+def new_sort_buffers(n, ncells):
+    """Scratch space of :func:`predict_all_before` for n disks on ``ncells`` cells:
+    ``sort_f`` (n, SF_COLS) float64 and ``sort_i`` (2 (ncells + 1) + 3 n,) int64."""
+    return np.zeros((n, L.SF_COLS)), np.zeros(2 * (ncells + 1) + 3 * n, dtype=np.int64)
+
+
 @nb.njit(cache=True, _nrt=False)
-def predict_all_before(horizon, pf, pi, head, ev_t, fpar, ipar):
+def predict_all_before(horizon, pf, pi, ev_t, fpar, ipar, sort_f, sort_i):
     """Predict every disk's events afresh, ignoring anything later than ``horizon``.
 
     Used right after a heating step that kicked every disk: all old predictions are stale, and
@@ -408,135 +415,205 @@ def predict_all_before(horizon, pf, pi, head, ev_t, fpar, ipar):
     matter. That allows two savings over calling :func:`predict` N times: each pair is tested
     once (a half shell of neighbour cells), and cell crossings after the horizon are not
     scheduled at all. Every disk must be at the current local time.
+
+    The scan reads a copy of the disks sorted by cell (``sort_f``, ``sort_i`` from
+    :func:`new_sort_buffers`), not the cell lists: the sort's loads are independent of one
+    another, where walking a linked list waits for each load before the next, and in the
+    sorted copy a cell's half shell is two runs of consecutive slots. The cells are those the
+    crossings keep (``PI_CELL``), so the pairs tested and their times are those of the lists.
     """
     if ipar[L.I_MIXTURE] == 1:
-        predict_all_before_mix(horizon, pf, pi, head, ev_t, fpar, ipar)
+        predict_all_before_mix(horizon, pf, pi, ev_t, fpar, ipar, sort_f, sort_i)
     else:
-        _all_before(horizon, pf, pi, head, ev_t, fpar, ipar, False)
+        _all_before(horizon, pf, pi, ev_t, fpar, ipar, sort_f, sort_i, False)
 
 
 @nb.njit(cache=True, _nrt=False)
-def predict_all_before_mix(horizon, pf, pi, head, ev_t, fpar, ipar):
+def predict_all_before_mix(horizon, pf, pi, ev_t, fpar, ipar, sort_f, sort_i):
     """:func:`predict_all_before` for a mixture."""
-    _all_before(horizon, pf, pi, head, ev_t, fpar, ipar, True)
+    _all_before(horizon, pf, pi, ev_t, fpar, ipar, sort_f, sort_i, True)
 
 
 @nb.njit(cache=True, inline="always")
-def _half_shell_cell(s, c, cx, cy, m, interior, periodic, box):
-    """The s-th cell (1..4: E, NE, N, NW) of cell c's half shell and its image shift.
-
-    ``interior``: c is neither on the grid's last row nor on its first or last column, so the
-    four cells are c + 1, c + 1 + m, c + m, c - 1 + m, unshifted, without the wrap's branches.
-    """
-    if interior:
-        return c + (1 if s == 1 else (1 + m if s == 2 else (m if s == 3 else m - 1))), 0.0, 0.0
+def _half_shell_cell(s, cx, cy, m, periodic, box):
+    """The s-th cell (1..4: E, NE, N, NW) of cell (cx, cy)'s half shell and its image shift."""
     dx = 1 if s <= 2 else (0 if s == 3 else -1)
     dy = 0 if s == 1 else 1
     return neighbour_cell(cx, cy, dx, dy, m, periodic, box)
 
 
 @nb.njit(cache=True, inline="always")
-def _crossing_before(i, horizon, lim, pf, pi, fpar, ipar):
-    """:func:`predict_crossing` of disk i if it may leave its cell before ``horizon``, else
-    none (inf, code -1).
+def _crossing_before(i, t, horizon, pf, pi, fpar, ipar):
+    """:func:`predict_crossing` of disk i (at time t) if it leaves its cell before
+    ``horizon``, else none (inf, code -1).
 
-    A disk that is further from both faces ahead than its speed times ``lim`` (horizon - t
-    with a margin far above round-off) cannot cross before the horizon: the divisions of
-    :func:`predict_crossing` are skipped for it. Where they are not, its result and the
-    cut at the horizon are exactly those of before, so the prefilter changes no bit.
+    The same faces, divisions and comparisons as :func:`predict_crossing`, so the same
+    result bit for bit, but chosen with selects instead of branches: after a kick the signs of
+    the velocity are a coin toss for the branch predictor, and a mispredicted branch costs
+    more than the division it would save (a third of the disks cross before the next step).
     """
     m = ipar[L.I_M]
+    periodic = ipar[L.I_GEOM] == L.GEOM_PERIODIC
     w = fpar[L.F_CELL_W]
     o = fpar[L.F_ORIGIN]
-    c = pi[i, L.PI_CELL]
-    cx, cy = cell_xy(c, m, fpar)
-    vx = pf[i, L.PF_VX]
-    vy = pf[i, L.PF_VY]
-    # distance to the face ahead on each axis (a grid edge without a face ahead: the
-    # division below is done anyway, and predict_crossing leaves that axis out)
+    cx, cy = cell_xy(pi[i, L.PI_CELL], m, fpar)
     x = pf[i, L.PF_X]
     y = pf[i, L.PF_Y]
-    ddx = o + (cx + 1) * w - x if vx > 0.0 else x - (o + cx * w)
-    ddy = o + (cy + 1) * w - y if vy > 0.0 else y - (o + cy * w)
-    if ddx < abs(vx) * lim or ddy < abs(vy) * lim:
-        predict_crossing(i, pf[i, L.PF_TLOC], cx, cy, x, y, vx, vy, pf, pi, fpar, ipar)
-        if pf[i, L.PF_CROSS_T] < horizon:
-            return
-    pf[i, L.PF_CROSS_T] = INF
-    pi[i, L.PI_CROSS] = -1
+    vx = pf[i, L.PF_VX]
+    vy = pf[i, L.PF_VY]
+    # the face ahead on each axis; one the grid's edge has no cell beyond (the circle's
+    # bounding square) or a velocity of zero leaves that axis out
+    kx = cx + 1 if vx > 0.0 else cx
+    ky = cy + 1 if vy > 0.0 else cy
+    okx = (vx != 0.0) & (periodic | ((kx > 0) & (kx < m)))
+    oky = (vy != 0.0) & (periodic | ((ky > 0) & (ky < m)))
+    tx = (o + kx * w - x) / vx
+    ty = (o + ky * w - y) / vy
+    tx = tx if okx else INF
+    ty = ty if oky else INF
+    code = (0 if vx > 0.0 else 1) if okx else -1
+    code = (2 if vy > 0.0 else 3) if ty < tx else code
+    tx = ty if ty < tx else tx
+    tc = t + max(tx, 0.0)  # round-off put the centre a hair past the face: cross now
+    due = tc < horizon
+    pf[i, L.PF_CROSS_T] = tc if due else INF
+    pi[i, L.PI_CROSS] = code if due else -1
 
 
 @nb.njit(cache=True, inline="always")
-def _all_before(horizon, pf, pi, head, ev_t, fpar, ipar, mix):
+def _sort_by_cell(pf, pi, fpar, ncells, sort_f, sort_i, mix):
+    """Counting sort of the disks by ``PI_CELL`` into ``sort_f``/``sort_i`` (layout: SF_*);
+    within a cell the disks keep their index order. Every slot's candidate starts empty."""
+    n = pf.shape[0]
+    cur = ncells + 1
+    order = 2 * (ncells + 1)
+    cand = order + n
+    for c in range(ncells + 1):
+        sort_i[c] = 0
+    for i in range(n):
+        sort_i[pi[i, L.PI_CELL] + 1] += 1
+    for c in range(ncells):
+        sort_i[c + 1] += sort_i[c]
+    for c in range(ncells):
+        sort_i[cur + c] = sort_i[c]
+    for i in range(n):
+        c = pi[i, L.PI_CELL]
+        a = sort_i[cur + c]
+        sort_i[cur + c] = a + 1
+        sort_i[order + a] = i
+        sort_i[cand + a] = -1
+        sort_i[cand + n + a] = c
+        sort_f[a, L.SF_X] = pf[i, L.PF_X]
+        sort_f[a, L.SF_Y] = pf[i, L.PF_Y]
+        sort_f[a, L.SF_VX] = pf[i, L.PF_VX]
+        sort_f[a, L.SF_VY] = pf[i, L.PF_VY]
+        sort_f[a, L.SF_CAND_T] = INF
+        if mix:
+            sort_f[a, L.SF_R] = fpar[L.F_SPECIES_R + pi[i, L.PI_SPECIES]]
+
+
+@nb.njit(cache=True, inline="always")
+def _scan_slots(
+    a, j0, j1, b0, n0, b1, shx, shy, t, lim, horizon, diam2, sort_f, sort_i, cand, mix, best, bp
+):
+    """Contacts before ``horizon`` of slot a with the slots j + b0 (j < n0) and j + b1
+    (j >= n0) for j in j0..j1-1, seen through a shift: two runs of slots in one loop. a's best
+    so far is (best, bp), returned updated; each partner's own best is updated in place."""
+    xa = sort_f[a, L.SF_X]
+    ya = sort_f[a, L.SF_Y]
+    vxa = sort_f[a, L.SF_VX]
+    vya = sort_f[a, L.SF_VY]
+    for j in range(j0, j1):
+        b = j + (b0 if j < n0 else b1)
+        ddx = xa - (sort_f[b, L.SF_X] + shx)
+        ddy = ya - (sort_f[b, L.SF_Y] + shy)
+        d2 = diam2
+        if mix:
+            sig = sort_f[a, L.SF_R] + sort_f[b, L.SF_R]
+            d2 = sig * sig
+        dvx = vxa - sort_f[b, L.SF_VX]
+        dvy = vya - sort_f[b, L.SF_VY]
+        # most pairs fail the filter: one rarely taken branch, not the predictor's two
+        if not pair_may_touch_within(ddx, ddy, dvx, dvy, d2, lim):
+            continue
+        tc = t + pair_predict_within(ddx, ddy, dvx, dvy, d2, lim)
+        if tc < horizon:
+            if tc < best:
+                best = tc
+                bp = b
+            if tc < sort_f[b, L.SF_CAND_T]:
+                sort_f[b, L.SF_CAND_T] = tc
+                sort_i[cand + b] = a
+    return best, bp
+
+
+@nb.njit(cache=True, inline="always")
+def _all_before(horizon, pf, pi, ev_t, fpar, ipar, sort_f, sort_i, mix):
     """The body of :func:`predict_all_before`; ``mix`` is a constant in each caller, so the
     compiled one-species copy has no trace of the mixture branch.
 
     Every disk is at the same local time t (the heating step has just brought it there), so
-    a partner's position is its stored one, not advanced by (t - t_k) v_k: adding 0 * v_k
-    would change no bit, leaving it out saves a load and two multiply-adds per pair.
+    a partner's position is its stored one, not advanced by (t - t_k) v_k.
     """
     n = pf.shape[0]
     m = ipar[L.I_M]
+    ncells = m * m
     periodic = ipar[L.I_GEOM] == L.GEOM_PERIODIC
     box = fpar[L.F_BOX]
     r = fpar[L.F_RADIUS]
     diam2 = 4.0 * r * r
-    for i in range(n):
-        pf[i, L.PF_CAND_T] = INF
-        pi[i, L.PI_CAND_P] = -1
-    for cy in range(m):
-        for cx in range(m):
-            c = cx + m * cy
-            i = head[c]
-            if i < 0:
-                continue
-            interior = 0 < cx < m - 1 and cy < m - 1
-            while i >= 0:
-                t = pf[i, L.PF_TLOC]
-                xi = pf[i, L.PF_X]
-                yi = pf[i, L.PF_Y]
-                vxi = pf[i, L.PF_VX]
-                vyi = pf[i, L.PF_VY]
-                ri = fpar[L.F_SPECIES_R + pi[i, L.PI_SPECIES]] if mix else r
-                # only contacts before the horizon are kept (see pair_contact_time_within)
-                lim = search_limit(horizon, t)
-                # the rest of the own cell, then the cells E, NE, N, NW: each pair exactly once
-                for s in range(5):
-                    if s == 0:
-                        k = pi[i, L.PI_NEXT]
-                        shx = 0.0
-                        shy = 0.0
-                    else:
-                        nc, shx, shy = _half_shell_cell(s, c, cx, cy, m, interior, periodic, box)
-                        if nc < 0:
-                            continue
-                        k = head[nc]
-                    while k >= 0:
-                        vxk = pf[k, L.PF_VX]
-                        vyk = pf[k, L.PF_VY]
-                        ddx = xi - (pf[k, L.PF_X] + shx)
-                        ddy = yi - (pf[k, L.PF_Y] + shy)
-                        d2 = diam2
-                        if mix:
-                            sig = ri + fpar[L.F_SPECIES_R + pi[k, L.PI_SPECIES]]
-                            d2 = sig * sig
-                        tc = t + pair_predict_within(ddx, ddy, vxi - vxk, vyi - vyk, d2, lim)
-                        if tc < horizon:
-                            if tc < pf[i, L.PF_CAND_T]:
-                                pf[i, L.PF_CAND_T] = tc
-                                pi[i, L.PI_CAND_P] = k
-                            if tc < pf[k, L.PF_CAND_T]:
-                                pf[k, L.PF_CAND_T] = tc
-                                pi[k, L.PI_CAND_P] = i
-                        k = pi[k, L.PI_NEXT]
-                i = pi[i, L.PI_NEXT]
+    order = 2 * (ncells + 1)
+    cand = order + n
+    cell = cand + n
+    _sort_by_cell(pf, pi, fpar, ncells, sort_f, sort_i, mix)
+    t = pf[0, L.PF_TLOC]
+    # only contacts before the horizon are kept (see pair_contact_time_within)
+    lim = search_limit(horizon, t)
+    # slot by slot, not cell by cell: a loop over cells would end at an unpredictable count
+    # (0, 1, 2, ... disks) twice per disk
+    for a in range(n):
+        c = sort_i[cell + a]
+        cx, cy = cell_xy(c, m, fpar)
+        best = sort_f[a, L.SF_CAND_T]
+        bp = sort_i[cand + a]
+        if 0 < cx < m - 1 and cy < m - 1:
+            # off the grid's last row and first and last columns: the rest of the own cell
+            # and the cell E are one run of slots, the cells NW, N, NE another; one loop
+            # over both ends once per disk
+            b0 = a + 1
+            n0 = sort_i[c + 2] - b0
+            b1 = sort_i[c + m - 1] - n0
+            best, bp = _scan_slots(
+                a, 0, n0 + sort_i[c + m + 2] - sort_i[c + m - 1], b0, n0, b1, 0.0, 0.0, t, lim,
+                horizon, diam2, sort_f, sort_i, cand, mix, best, bp,
+            )  # fmt: skip
+        else:
+            a1 = sort_i[c + 1]
+            best, bp = _scan_slots(
+                a, 0, a1 - a - 1, a + 1, a1, 0, 0.0, 0.0, t, lim, horizon, diam2, sort_f,
+                sort_i, cand, mix, best, bp,
+            )  # fmt: skip
+            for s in range(1, 5):
+                nc, shx, shy = _half_shell_cell(s, cx, cy, m, periodic, box)
+                if nc >= 0:
+                    b0 = sort_i[nc]
+                    best, bp = _scan_slots(
+                        a, 0, sort_i[nc + 1] - b0, b0, n, 0, shx, shy, t, lim, horizon,
+                        diam2, sort_f, sort_i, cand, mix, best, bp,
+                    )  # fmt: skip
+        sort_f[a, L.SF_CAND_T] = best
+        sort_i[cand + a] = bp
+    for a in range(n):
+        i = sort_i[order + a]
+        b = sort_i[cand + a]
+        pf[i, L.PF_CAND_T] = sort_f[a, L.SF_CAND_T]
+        pi[i, L.PI_CAND_P] = sort_i[order + b] if b >= 0 else -1
     for i in range(n):
         p = pi[i, L.PI_CAND_P]
-        pi[i, L.PI_CAND_C] = pi[p, L.PI_COUNT] if p >= 0 else 0
-        t = pf[i, L.PF_TLOC]
-        _crossing_before(
-            i, horizon, (horizon - t) * (1.0 + 1e-6) + 1e-12 * abs(horizon), pf, pi, fpar, ipar
-        )
+        # without a branch on p: row 0 stands in for no partner, its count then dropped
+        count = pi[max(p, 0), L.PI_COUNT]
+        pi[i, L.PI_CAND_C] = count if p >= 0 else 0
+        _crossing_before(i, t, horizon, pf, pi, fpar, ipar)
         pf[i, L.PF_WALL_T] = wall_predict(
             t,
             pf[i, L.PF_X],

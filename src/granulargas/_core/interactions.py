@@ -21,6 +21,7 @@ from granulargas._core import layout as L
 from granulargas._core import restitution as R
 from granulargas._core.collision import (
     contact_normal,
+    may_touch_within,
     pair_contact_time,
     pair_contact_time_within,
 )
@@ -47,6 +48,13 @@ def pair_predict_within(dx, dy, dvx, dvy, diam2, limit):
     form: there the extra test cost more instructions than it saved (callgrind, issue 12).
     """
     return pair_contact_time_within(dx, dy, dvx, dvy, diam2, limit)
+
+
+@nb.njit(cache=True, inline="always")
+def pair_may_touch_within(dx, dy, dvx, dvy, diam2, limit):
+    """False for a pair for which :func:`pair_predict_within` is inf by its cheap tests: a
+    scan's filter, taken before the full prediction."""
+    return may_touch_within(dx, dy, dvx, dvy, diam2, limit)
 
 
 @nb.njit(cache=True, inline="always")

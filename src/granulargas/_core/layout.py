@@ -29,6 +29,18 @@ PI_CROSS = 6  # crossing code: 0 = +x, 1 = -x, 2 = +y, 3 = -y, -1 none
 PI_SPECIES = 7  # species index (row of the species table ``spec``); 0 for one species
 PI_COLS = 8  # two 32-byte rows per cache line
 
+# sf: the cell-sorted copy of the disks that the prediction after a uniform-heating step
+# scans (``sort_f``, (N, SF_COLS) float64, see events.predict_all_before). Its integer companion
+# ``sort_i`` holds, one after the other, the first slot of each cell (ncells + 1), a fill cursor
+# per cell (ncells + 1), the disk in each slot (N) and each slot's best partner slot (N).
+SF_X = 0
+SF_Y = 1
+SF_VX = 2
+SF_VY = 3
+SF_CAND_T = 4  # best pair-collision time found so far
+SF_R = 5  # radius (mixtures)
+SF_COLS = 6
+
 # fpar: float parameters
 F_BOX = 0  # periodic: side L; circle: container radius R
 F_RADIUS = 1

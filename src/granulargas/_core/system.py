@@ -45,6 +45,8 @@ def heating_step(
     qwho,
     perm,
     kick_buf,
+    sort_f,
+    sort_i,
     spec,
     pcount,
     fpar,
@@ -79,7 +81,7 @@ def heating_step(
             uniform_kicks(perm, n, t, pf, pi, kick_buf, fpar[L.F_KICK], acc, rng)
         cnt[L.C_KICKS] += n
         # every prediction is now stale: redo all up to the next step, rebuild the queue
-        predict_all_before(t + heat_dt, pf, pi, head, ev_t, fpar, ipar)
+        predict_all_before(t + heat_dt, pf, pi, ev_t, fpar, ipar, sort_f, sort_i)
         queue_build(qtime, qwho, ev_t)
     else:
         k_heat = ipar[L.I_HEAT_K]

@@ -14,6 +14,7 @@ import numpy as np
 
 from granulargas._core import engine as _eng
 from granulargas._core import layout as L
+from granulargas._core.events import new_sort_buffers
 from granulargas._core.placement import (
     min_gap,
     min_gap_box,
@@ -385,6 +386,11 @@ class Engine:
         # the queue is a function of ev_t alone (see _core.queue), so it is rebuilt, not stored
         self.qtime, self.qwho = new_queue(self.ev_t.shape[0])
         queue_build(self.qtime, self.qwho, self.ev_t)
+        # scratch of the prediction after a step that kicks every disk (rebuilt, not stored)
+        heats_all = self.ipar[L.I_HEAT] == 1
+        self.sort_f, self.sort_i = new_sort_buffers(
+            self.pf.shape[0] if heats_all else 0, self.head.shape[0] if heats_all else -1
+        )
         self.rng = rng
         self.trace = np.zeros((1, 4))
         self.kernel_seconds = 0.0
@@ -602,6 +608,8 @@ class Engine:
             self.qwho,
             self.perm,
             self.kick_buf,
+            self.sort_f,
+            self.sort_i,
             self.hist,
             self.moments,
             self.prof,
