@@ -186,7 +186,13 @@ def _assert_same(a, b, where="sim"):
     elif dataclasses.is_dataclass(a) and type(a).__dataclass_params__.frozen:
         assert a == b, where  # parameters: compared as values
     elif hasattr(a, "__dict__"):
-        _assert_same(vars(a), vars(b), f"{where}.__dict__")
+        da, db = dict(vars(a)), dict(vars(b))
+        # scratch space that no result depends on (Engine.SCRATCH): the same arrays, not the
+        # same leftovers
+        for name in getattr(type(a), "SCRATCH", ()):
+            x, y = da.pop(name), db.pop(name)
+            assert x.dtype == y.dtype and x.shape == y.shape, f"{where}.{name}"
+        _assert_same(da, db, f"{where}.__dict__")
     else:
         assert a == b, f"{where}: {a!r} != {b!r}"
 

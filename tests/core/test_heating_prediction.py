@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from granulargas._core import layout as L
+from granulargas._core.cells import rebin
 from granulargas._core.events import new_sort_buffers, predict, predict_all_before
 from granulargas.api.engine import Engine
 from granulargas.api.params import SimulationParams
@@ -23,9 +24,13 @@ def _state_after_kicks(phi, species, seed):
     )
     e = Engine.create(p, np.random.default_rng(seed))
     e.run_until(collision_target=3000)
-    # positions_at wraps exactly as the crossings do, and every disk stays in its cell
-    e.pf[:, L.PF_X : L.PF_Y + 1] = e.positions()
+    # every disk brought to now along its trajectory, then rebinned: what the step does after
+    # its kicks (the skin lets a disk stray past its cell's faces and the box's edge)
+    assert e.fpar[L.F_SKIN] > 0.0
+    dt = e.time - e.pf[:, L.PF_TLOC]
+    e.pf[:, L.PF_X : L.PF_Y + 1] += e.pf[:, L.PF_VX : L.PF_VY + 1] * dt[:, None]
     e.pf[:, L.PF_TLOC] = e.time
+    rebin(e.pf, e.pi, e.head, e.fpar, e.ipar)
     return e
 
 

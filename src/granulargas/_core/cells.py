@@ -7,6 +7,15 @@ cell is changed only by cell-crossing events, never by re-deriving it from its (
 position, so that cell membership is always consistent. Each axis is periodic or not on its own
 (``I_PER_X``, ``I_PER_Y``); a disk crossing a periodic edge is wrapped by that axis's extent
 (``F_BOX`` along x, ``F_BOX_Y`` along y).
+
+The skin (``F_SKIN``, periodic box under uniform heating of every disk): a disk leaves its cell
+only once it is ``F_SKIN`` past a face, and at each heating step every disk is put back into
+the cell its position lies in (:func:`rebin`). Disks in cells that are not adjacent are then
+at least w - 2 F_SKIN apart, which the skin keeps above the largest contact distance, so the
+neighbour scans still see every pair that can touch. The step rebuilds every prediction anyway;
+what the skin saves is the crossings of disks that would cross a face and touch nothing before
+the next step: most of the events between steps. Elsewhere the skin is 0 and the faces are the
+cells' own.
 """
 
 import numba as nb
@@ -139,3 +148,42 @@ def move_cell_box(i, code, pf, pi, head, fpar, ipar):
         return  # cannot happen: the wall is hit first; kept as a guard against round-off
     cell_remove(pi, head, i)
     cell_insert(pi, head, i, cx + mx * cy)
+
+
+#: The skin as a fraction of the room a cell leaves beside the largest contact, (w - 2 r) / 2:
+#: far from 1 against round-off, close to it for few crossings.
+SKIN_FRACTION = 0.9
+
+
+@nb.njit(cache=True, _nrt=False)
+def rebin(pf, pi, head, fpar, ipar):
+    """Put every disk of the periodic box (all at their local times) into the cell its position
+    lies in, wrapping a position that the skin let stray past the box's edge."""
+    m = ipar[L.I_M]
+    box = fpar[L.F_BOX]
+    o = fpar[L.F_ORIGIN]
+    inv_w = 1.0 / fpar[L.F_CELL_W]
+    for i in range(pf.shape[0]):
+        x = pf[i, L.PF_X]
+        y = pf[i, L.PF_Y]
+        if x < 0.0:
+            x += box
+            pf[i, L.PF_X] = x
+        elif x >= box:
+            x -= box
+            pf[i, L.PF_X] = x
+        if y < 0.0:
+            y += box
+            pf[i, L.PF_Y] = y
+        elif y >= box:
+            y -= box
+            pf[i, L.PF_Y] = y
+        c = cell_of(x, y, o, inv_w, m)
+        if c != pi[i, L.PI_CELL]:
+            cell_remove(pi, head, i)
+            cell_insert(pi, head, i, c)
+
+
+def skin_width(cell_width, radius_max):
+    """The skin of cells ``cell_width`` wide for disks of radius up to ``radius_max``."""
+    return SKIN_FRACTION * max(cell_width - 2.0 * radius_max, 0.0) / 2.0

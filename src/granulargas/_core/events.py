@@ -131,25 +131,26 @@ def predict_crossing(i, t, cx, cy, x, y, vx, vy, pf, pi, fpar, ipar):
     periodic = ipar[L.I_GEOM] == L.GEOM_PERIODIC
     w = fpar[L.F_CELL_W]
     o = fpar[L.F_ORIGIN]
+    skin = fpar[L.F_SKIN]  # 0 but under uniform heating (cells); adding 0.0 changes no bit
     tx = INF
     cdx = -1
     if vx > 0.0:
         if periodic or cx + 1 < m:
-            tx = (o + (cx + 1) * w - x) / vx
+            tx = (o + (cx + 1) * w + skin - x) / vx
             cdx = 0
     elif vx < 0.0:
         if periodic or cx > 0:
-            tx = (o + cx * w - x) / vx
+            tx = (o + cx * w - skin - x) / vx
             cdx = 1
     ty = INF
     cdy = -1
     if vy > 0.0:
         if periodic or cy + 1 < m:
-            ty = (o + (cy + 1) * w - y) / vy
+            ty = (o + (cy + 1) * w + skin - y) / vy
             cdy = 2
     elif vy < 0.0:
         if periodic or cy > 0:
-            ty = (o + cy * w - y) / vy
+            ty = (o + cy * w - skin - y) / vy
             cdy = 3
     if ty < tx:
         tx = ty
@@ -467,8 +468,9 @@ def _crossing_before(i, t, horizon, pf, pi, fpar, ipar):
     ky = cy + 1 if vy > 0.0 else cy
     okx = (vx != 0.0) & (periodic | ((kx > 0) & (kx < m)))
     oky = (vy != 0.0) & (periodic | ((ky > 0) & (ky < m)))
-    tx = (o + kx * w - x) / vx
-    ty = (o + ky * w - y) / vy
+    skin = fpar[L.F_SKIN]
+    tx = (o + kx * w + (skin if vx > 0.0 else -skin) - x) / vx
+    ty = (o + ky * w + (skin if vy > 0.0 else -skin) - y) / vy
     tx = tx if okx else INF
     ty = ty if oky else INF
     code = (0 if vx > 0.0 else 1) if okx else -1

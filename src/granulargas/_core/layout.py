@@ -76,6 +76,7 @@ F_PROF_INVW = 43  # 1 / profile bin width along the profile axis (box)
 F_VIB_RISE = 44  # vibrating sides, triangle wave: fraction of the period spent rising
 # -- speed (issue 12): 46-47 --
 F_INV_M = 46  # 1 / I_M, so that a cell's column and row come without an integer division
+F_SKIN = 47  # how far a disk may stray past its cell's faces before it changes cell (see cells)
 # particles (mixtures, rough disks): slots 17-23
 F_MTOT = 17  # total mass (n for one species of unit mass): the c.o.m. frame of the energy
 F_BETA = 18  # tangential restitution of pair collisions (rough disks; -1 smooth)

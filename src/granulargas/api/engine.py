@@ -14,6 +14,7 @@ import numpy as np
 
 from granulargas._core import engine as _eng
 from granulargas._core import layout as L
+from granulargas._core.cells import skin_width
 from granulargas._core.events import new_sort_buffers
 from granulargas._core.placement import (
     min_gap,
@@ -354,6 +355,10 @@ class Engine:
         Per-disk table holding positions, velocities, local times and predictions.
     """
 
+    #: Scratch arrays that every heating step writes in full before it reads them: rebuilt by
+    #: __init__, not stored in the state (their contents never change a result).
+    SCRATCH = ("sort_f", "sort_i")
+
     # The arrays of _STATE_ARRAYS, set by __init__ (declared for type checkers).
     pf: np.ndarray
     tlast: np.ndarray
@@ -547,6 +552,9 @@ class Engine:
         if p.heating == "uniform":
             ip[L.I_HEAT] = 1 if p.fraction >= 1.0 else 2
             ip[L.I_HEAT_K] = n if p.fraction >= 1.0 else p.heated_per_step
+            if p.fraction >= 1.0 and p.geometry == "periodic":
+                # every step rebins every disk, so its cells may take a skin (see _core.cells)
+                fp[L.F_SKIN] = skin_width(w, p.radius_max)
         ip[L.I_WALL_KICK] = 0 if p.heating != "boundary" else WALL_KICK_CODES[p.wall_kick]
         ip[L.I_RING] = 1 if p.heating == "boundary" else 0
         ip[L.I_STALL_BLOCK] = max(10_000, 20 * n)
