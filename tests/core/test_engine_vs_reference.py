@@ -12,6 +12,7 @@ import pytest
 
 from granulargas._core import engine as _eng
 from granulargas._core import layout as L
+from granulargas._core.rng import normal_pair, seed_state
 from granulargas.api.engine import Engine, species_of_disks
 from granulargas.api.params import SimulationParams
 from tests.reference.edmd_reference import random_state, random_state_radii, run_reference
@@ -117,6 +118,9 @@ def test_heating_step_shortcut_equals_rebuilding_every_prediction(fraction):
     plain.fpar[L.F_TC] = 0.0
     plain.enable_trace(n_events + 1)
     rng = np.random.default_rng(0)  # the stream the fast engine's kicks came from
+    # kicking every disk, the kernel draws from its own generator, seeded from that stream
+    # (positions and velocities are given, so it is the first thing drawn)
+    own = seed_state(np.random.default_rng(0)) if k_heat == n else None
     perm = np.arange(n)
     t_heat = dt
     while plain.counter(L.C_TRACE) < n_events:
@@ -129,8 +133,12 @@ def test_heating_step_shortcut_equals_rebuilding_every_prediction(fraction):
                 perm[a], perm[b] = perm[b], perm[a]
         kicks = np.empty((k_heat, 2))
         for a in range(k_heat):
-            kicks[a, 0] = kick * rng.standard_normal()
-            kicks[a, 1] = kick * rng.standard_normal()
+            if own is None:
+                kicks[a, 0] = kick * rng.standard_normal()
+                kicks[a, 1] = kick * rng.standard_normal()
+            else:
+                zx, zy = normal_pair(own)
+                kicks[a] = kick * zx, kick * zy
         mean = [0.0, 0.0]
         for a in range(k_heat):  # summed in the kernel's order, for bit-equal kicks
             mean[0] += kicks[a, 0]

@@ -162,3 +162,34 @@ def test_contact_time_within_a_limit_drops_only_pairs_that_would_lose():
                 kept += 1
                 assert got == tau
     assert kept > 1000 and dropped > 300  # both sides of the bound were exercised
+
+
+def test_kicks_of_every_disk_come_from_the_in_kernel_generator():
+    """Uniform heating of every disk draws its kicks from the engine's own generator (a seeded
+    xoshiro state, carried in the state); a fraction draws from the run's Generator. A state
+    written before that generator existed still loads, and goes on kicking from the
+    Generator."""
+    p = SimulationParams(n=200, phi=0.1, eta=0.8, heating="uniform", dt=0.1, kick=0.2)
+    e = Engine.create(p, np.random.default_rng(5))
+    assert e.kick_rng.dtype == np.uint64 and e.kick_rng.shape == (4,)
+    rng_before = e.rng.bit_generator.state
+    st_before = e.kick_rng.copy()
+    e.run_until(t_stop=10 * p.dt)
+    assert e.counter(L.C_HEAT_STEPS) == 10
+    assert not np.array_equal(e.kick_rng, st_before)
+    assert e.rng.bit_generator.state == rng_before  # nothing drawn from the Generator
+    frac = Engine.create(
+        SimulationParams(
+            n=200, phi=0.1, eta=0.8, heating="uniform", dt=0.1, kick=0.2, fraction=0.5
+        ),
+        np.random.default_rng(5),
+    )
+    assert frac.kick_rng.size == 0
+    old = e.to_state()
+    del old["kick_rng"]
+    back = Engine.from_state(p, old)
+    assert back.kick_rng.size == 0
+    rng_before = back.rng.bit_generator.state
+    back.run_until(t_stop=back.time + 3 * p.dt)
+    assert back.rng.bit_generator.state != rng_before
+    assert back.min_gap() > -1e-9

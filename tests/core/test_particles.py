@@ -10,6 +10,7 @@ from click.testing import CliRunner
 import granulargas as gg
 from granulargas._core import layout as L
 from granulargas._core.heating import uniform_kicks_mix
+from granulargas._core.rng import seed_state
 from granulargas.api.engine import Engine, species_of_disks
 from granulargas.api.params import SimulationParams
 from granulargas.api.simulate import Simulation, run
@@ -129,8 +130,10 @@ def test_same_seed_same_trajectory_and_checkpoint_continues_exactly():
 
 
 # -- kicks -----------------------------------------------------------------------------------
+@pytest.mark.parametrize("own_generator", [False, True])
 @pytest.mark.parametrize("momentum", [0, 1])
-def test_kicks_scale_with_the_mass_as_asked(momentum):
+def test_kicks_scale_with_the_mass_as_asked(momentum, own_generator):
+    """From numpy's Generator and from the in-kernel one (the kicks of every disk)."""
     n, kick = 20000, 0.7
     pf = np.zeros((n, L.PF_COLS))
     pi = np.zeros((n, L.PI_COLS), dtype=np.int32)
@@ -139,10 +142,14 @@ def test_kicks_scale_with_the_mass_as_asked(momentum):
     pcount = np.zeros((2, 3), dtype=np.int64)
     acc = np.zeros(L.A_COLS)
     idx = np.arange(n, dtype=np.int64)
+    rng = np.random.default_rng(2)
+    kick_rng = seed_state(rng) if own_generator else np.zeros(0, dtype=np.uint64)
+    before = kick_rng.copy()
     uniform_kicks_mix(
-        idx, n, 0.0, pf, pi, spec, pcount, np.zeros((n, 2)), kick, momentum, acc,
-        np.random.default_rng(2),
-    )  # fmt: skip
+        idx, n, 0.0, pf, pi, spec, pcount, np.zeros((n, 2)), kick, momentum, acc, rng, kick_rng
+    )
+    # the generator's state is carried on, so the next step draws new numbers
+    assert own_generator == (kick_rng.size > 0 and not np.array_equal(kick_rng, before))
     dv = pf[:, L.PF_VX : L.PF_VY + 1]
     m = spec[pi[:, L.PI_SPECIES], L.SP_MASS]
     # the total momentum is unchanged, to round-off

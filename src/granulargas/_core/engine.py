@@ -230,6 +230,7 @@ def system_event(
     kick_buf,
     sort_f,
     sort_i,
+    kick_rng,
     hist,
     moments,
     prof,
@@ -262,6 +263,7 @@ def system_event(
             kick_buf,
             sort_f,
             sort_i,
+            kick_rng,
             spec,
             pcount,
             fpar,
@@ -289,6 +291,7 @@ def run_events(
     kick_buf,
     sort_f,
     sort_i,
+    kick_rng,
     hist,
     moments,
     prof,
@@ -326,6 +329,9 @@ def run_events(
     sort_f, sort_i : float64 and int64 ndarray
         Scratch space of the prediction after a step that kicks every disk
         (:func:`granulargas._core.events.new_sort_buffers`; any size without such steps).
+    kick_rng : (4,) or (0,) uint64 ndarray
+        State of the in-kernel generator of the kicks of every disk (:mod:`_core.rng`), or
+        empty: those kicks, and any others, then come from ``rng``.
     hist, moments, prof : ndarray
         Velocity histogram and power sums, radial profile (0 rows when unused).
     trace : (K, 4) float64 ndarray
@@ -383,6 +389,7 @@ def run_events(
                 kick_buf,
                 sort_f,
                 sort_i,
+                kick_rng,
                 hist,
                 moments,
                 prof,
@@ -563,6 +570,7 @@ def run_events_box(
     kick_buf,
     sort_f,
     sort_i,
+    kick_rng,
     hist,
     moments,
     prof,
@@ -616,6 +624,7 @@ def run_events_box(
                 kick_buf,
                 sort_f,
                 sort_i,
+                kick_rng,
                 hist,
                 moments,
                 prof,

@@ -3,8 +3,10 @@
 import math
 
 import numba as nb
+import numpy as np
 
 from granulargas._core import layout as L
+from granulargas._core import rng as R
 
 
 @nb.njit(cache=True, _nrt=False)
@@ -19,24 +21,52 @@ def choose_subset(perm, k, rng):
         perm[b] = tmp
 
 
+@nb.njit(cache=True, inline="always")
+def _raw_kick(rng, s, own):
+    """Two standard normals for one kick and the in-kernel generator's state ``s``: from that
+    generator when ``own`` (a constant of each compiled loop), else from ``rng``."""
+    if own:
+        zx, zy, s = R.normal_pair_t(s)
+        return zx, zy, s
+    zx = rng.standard_normal()
+    zy = rng.standard_normal()
+    return zx, zy, s
+
+
 @nb.njit(cache=True, _nrt=False)
-def uniform_kicks(idx, k, t, pf, pi, kick_buf, kick_std, acc, rng):
+def uniform_kicks(idx, k, t, pf, pi, kick_buf, kick_std, acc, rng, kick_rng):
     """Give the disks ``idx[:k]`` Gaussian kicks that sum to zero momentum, at time t.
 
     Each disk is first brought to time t (its trajectory changes there). The mean of the k raw
     kicks is subtracted so that the heating never moves the centre of mass; this multiplies the
     per-component kick variance by (1 - 1/k), which the energy bookkeeping accounts for exactly
     because it sums the actual kinetic-energy changes.
+
+    The normals come from the in-kernel generator ``kick_rng`` (:mod:`granulargas._core.rng`,
+    a seeded (4,) uint64 state) where it has one, else from ``rng``: through the Generator's
+    function pointers two normals cost about 22 ns per disk, most of a kick.
     """
+    if kick_rng.shape[0] == R.N_STATE:
+        _uniform_kicks(idx, k, t, pf, pi, kick_buf, kick_std, acc, rng, kick_rng, True)
+    else:
+        _uniform_kicks(idx, k, t, pf, pi, kick_buf, kick_std, acc, rng, kick_rng, False)
+
+
+@nb.njit(cache=True, inline="always")
+def _uniform_kicks(idx, k, t, pf, pi, kick_buf, kick_std, acc, rng, kick_rng, own):
     mx = 0.0
     my = 0.0
+    s = R.load(kick_rng) if own else (np.uint64(0), np.uint64(0), np.uint64(0), np.uint64(0))
     for a in range(k):
-        kx = kick_std * rng.standard_normal()
-        ky = kick_std * rng.standard_normal()
+        zx, zy, s = _raw_kick(rng, s, own)
+        kx = kick_std * zx
+        ky = kick_std * zy
         kick_buf[a, 0] = kx
         kick_buf[a, 1] = ky
         mx += kx
         my += ky
+    if own:
+        R.store(kick_rng, s)
     mx /= k
     my /= k
     de = 0.0
@@ -74,7 +104,9 @@ def wall_kick_speed(mode, scale, rng):
 
 
 @nb.njit(cache=True, _nrt=False)
-def uniform_kicks_mix(idx, k, t, pf, pi, spec, pcount, kick_buf, kick_std, momentum, acc, rng):
+def uniform_kicks_mix(
+    idx, k, t, pf, pi, spec, pcount, kick_buf, kick_std, momentum, acc, rng, kick_rng
+):
     """:func:`uniform_kicks` for disks of several masses.
 
     The raw Gaussian kicks k_a (the same draws, in the same order, as for one species) are
@@ -82,19 +114,37 @@ def uniform_kicks_mix(idx, k, t, pf, pi, spec, pcount, kick_buf, kick_std, momen
     (``momentum`` 1: dv_a = (k_a - mean k) / m_a); both subtract what keeps the total momentum
     unchanged. Counts the kicks per species in the last column of ``pcount``.
     """
+    if kick_rng.shape[0] == R.N_STATE:
+        _uniform_kicks_mix(
+            idx, k, t, pf, pi, spec, pcount, kick_buf, kick_std, momentum, acc, rng, kick_rng, True
+        )
+    else:
+        _uniform_kicks_mix(
+            idx, k, t, pf, pi, spec, pcount, kick_buf, kick_std, momentum, acc, rng, kick_rng, False
+        )
+
+
+@nb.njit(cache=True, inline="always")
+def _uniform_kicks_mix(
+    idx, k, t, pf, pi, spec, pcount, kick_buf, kick_std, momentum, acc, rng, kick_rng, own
+):
     S = pcount.shape[0]
     mx = 0.0
     my = 0.0
     msum = 0.0
+    s = R.load(kick_rng) if own else (np.uint64(0), np.uint64(0), np.uint64(0), np.uint64(0))
     for a in range(k):
-        kx = kick_std * rng.standard_normal()
-        ky = kick_std * rng.standard_normal()
+        zx, zy, s = _raw_kick(rng, s, own)
+        kx = kick_std * zx
+        ky = kick_std * zy
         kick_buf[a, 0] = kx
         kick_buf[a, 1] = ky
         w = 1.0 if momentum == 1 else spec[pi[idx[a], L.PI_SPECIES], L.SP_MASS]
         mx += w * kx
         my += w * ky
         msum += w
+    if own:
+        R.store(kick_rng, s)
     mx /= msum
     my /= msum
     de = 0.0

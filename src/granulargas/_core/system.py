@@ -48,6 +48,7 @@ def heating_step(
     kick_buf,
     sort_f,
     sort_i,
+    kick_rng,
     spec,
     pcount,
     fpar,
@@ -77,9 +78,10 @@ def heating_step(
                 ipar[L.I_KICK_MOMENTUM],
                 acc,
                 rng,
+                kick_rng,
             )
         else:
-            uniform_kicks(perm, n, t, pf, pi, kick_buf, fpar[L.F_KICK], acc, rng)
+            uniform_kicks(perm, n, t, pf, pi, kick_buf, fpar[L.F_KICK], acc, rng, kick_rng)
         cnt[L.C_KICKS] += n
         if fpar[L.F_SKIN] > 0.0:
             rebin(pf, pi, head, fpar, ipar)
@@ -103,9 +105,10 @@ def heating_step(
                 ipar[L.I_KICK_MOMENTUM],
                 acc,
                 rng,
+                kick_rng,
             )
         else:
-            uniform_kicks(perm, k_heat, t, pf, pi, kick_buf, fpar[L.F_KICK], acc, rng)
+            uniform_kicks(perm, k_heat, t, pf, pi, kick_buf, fpar[L.F_KICK], acc, rng, kick_rng)
         cnt[L.C_KICKS] += k_heat
         for a in range(k_heat):
             k = perm[a]

@@ -27,6 +27,7 @@ from granulargas._core.placement import (
     random_sequential_radii,
 )
 from granulargas._core.queue import new_queue, queue_build
+from granulargas._core.rng import seed_state
 from granulargas.api.params import (
     SIDE_CODES,
     SIDES,
@@ -331,6 +332,7 @@ _STATE_ARRAYS = (
     "ev_t",
     "perm",
     "kick_buf",
+    "kick_rng",
     "hist",
     "moments",
     "prof",
@@ -369,6 +371,7 @@ class Engine:
     qwho: np.ndarray
     perm: np.ndarray
     kick_buf: np.ndarray
+    kick_rng: np.ndarray
     hist: np.ndarray
     moments: np.ndarray
     prof: np.ndarray
@@ -485,6 +488,13 @@ class Engine:
             ev_t=np.full(n, np.inf),
             perm=np.arange(n, dtype=np.int64),
             kick_buf=np.zeros((n, 2)),
+            # the in-kernel generator of the kicks of every disk, seeded last from rng (so
+            # every other run draws what it drew before); other runs kick from rng itself
+            kick_rng=(
+                seed_state(rng)
+                if params.heating == "uniform" and params.fraction >= 1.0
+                else np.zeros(0, dtype=np.uint64)
+            ),
             hist=np.zeros(1, dtype=np.int64),
             moments=np.zeros(10),
             prof=np.zeros((0, 2)),
@@ -589,6 +599,8 @@ class Engine:
 
     @classmethod
     def from_state(cls, params: SimulationParams, state: dict) -> Engine:
+        # a state written before the kicks' own generator existed goes on drawing from rng
+        state = {"kick_rng": np.zeros(0, dtype=np.uint64), **state}
         arrays = {name: np.array(state[name]) for name in _STATE_ARRAYS}
         rng = np.random.Generator(np.random.PCG64())
         rng.bit_generator.state = state["rng_state"]
@@ -618,6 +630,7 @@ class Engine:
             self.kick_buf,
             self.sort_f,
             self.sort_i,
+            self.kick_rng,
             self.hist,
             self.moments,
             self.prof,
