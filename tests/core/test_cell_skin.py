@@ -1,8 +1,7 @@
-"""The cells' skin under uniform heating of every disk (``F_SKIN``, see ``_core.cells``): a
-disk changes cell only once it is the skin past a face, and every heating step rebins all
-disks. It changes only the cell bookkeeping, so the trajectory must be the one without a
-skin up to round-off, with far fewer crossings, and every disk must stay within the skin of
-its cell."""
+"""The cells' skin (``F_SKIN``, see ``_core.cells``): a disk changes cell only once it is the
+skin past a face, and under uniform heating of every disk each step rebins all disks. It
+changes only the cell bookkeeping, so the trajectory must be the one without a skin up to
+round-off, with fewer crossings, and every disk must stay within the skin of its cell."""
 
 import numpy as np
 import pytest
@@ -18,6 +17,8 @@ BINARY = ((0.5, 1.0, 1.0), (0.5, 2.0, 4.0))
 def _params(species=None, **kw):
     fields = dict(n=300, phi=0.1, eta=0.8, heating="uniform", dt=0.2, kick=0.2, species=species)
     fields.update(kw)
+    if fields["heating"] != "uniform":
+        del fields["dt"], fields["kick"]
     return SimulationParams(**fields)
 
 
@@ -28,24 +29,35 @@ def _positions_now(e):
     return e.pf[:, L.PF_X : L.PF_Y + 1] + e.pf[:, L.PF_VX : L.PF_VY + 1] * dt[:, None]
 
 
-def test_skin_is_set_only_where_every_disk_is_kicked_in_the_periodic_box():
-    p = _params()
+@pytest.mark.parametrize(
+    "kw",
+    [
+        {},
+        dict(fraction=0.5),
+        dict(heating="none"),
+        dict(geometry="circle", heating="boundary", phi=0.05),
+    ],
+)
+def test_skin_keeps_cells_that_are_not_adjacent_beyond_contact(kw):
+    p = _params(**kw)
     e = Engine.create(p, np.random.default_rng(1))
     w = e.fpar[L.F_CELL_W]
     assert e.fpar[L.F_SKIN] == skin_width(w, p.radius_max) > 0.0
-    # non-adjacent cells stay farther apart than the largest contact distance
     assert w - 2.0 * e.fpar[L.F_SKIN] > 2.0 * p.radius_max
-    for other in (
-        _params(fraction=0.5),
-        SimulationParams(n=300, phi=0.1, eta=0.8),
-        SimulationParams(n=300, phi=0.1, eta=0.8, geometry="circle", heating="boundary"),
-    ):
-        assert Engine.create(other, np.random.default_rng(1)).fpar[L.F_SKIN] == 0.0
 
 
+def test_the_box_has_no_skin():
+    p = SimulationParams(
+        n=200, eta=0.8, geometry="box", box=(80.0, 60.0), walls="x=periodic,y=thermal"
+    )
+    assert Engine.create(p, np.random.default_rng(1)).fpar[L.F_SKIN] == 0.0
+
+
+@pytest.mark.parametrize("heating", ["uniform", "none"])
 @pytest.mark.parametrize("species", [None, BINARY])
-def test_every_disk_stays_within_the_skin_of_its_cell(species):
-    e = Engine.create(_params(species), np.random.default_rng(2))
+def test_every_disk_stays_within_the_skin_of_its_cell(species, heating):
+    eta = 0.8 if heating == "uniform" else 1.0
+    e = Engine.create(_params(species, heating=heating, eta=eta), np.random.default_rng(2))
     w, skin, m = e.fpar[L.F_CELL_W], e.fpar[L.F_SKIN], e.ipar[L.I_M]
     strayed = 0.0
     for _ in range(20):
@@ -64,24 +76,36 @@ def test_every_disk_stays_within_the_skin_of_its_cell(species):
     assert strayed > 0.3 * skin
 
 
-@pytest.mark.parametrize("species", [None, BINARY])
-def test_the_skin_changes_the_crossings_not_the_trajectory(species):
+@pytest.mark.parametrize(
+    "kw,fewer",
+    [
+        (dict(), 0.5),
+        (dict(species=BINARY), 0.5),
+        (dict(heating="none", eta=1.0), 0.95),
+        (dict(heating="none", eta=0.8, species=BINARY), 0.95),
+        (dict(geometry="circle", heating="boundary", phi=0.05), 0.95),
+    ],
+)
+def test_the_skin_changes_the_crossings_not_the_trajectory(kw, fewer):
     """Same seed with and without the skin: over a short run (before round-off grows) the
-    same collisions and kicks and the same positions to round-off; far fewer crossings."""
-    p = _params(species)
+    same collisions and kicks and the same positions to round-off; fewer crossings (far fewer
+    where every heating step rebins)."""
+    p = _params(**kw)
     runs = []
     for skin in (True, False):
         e = Engine.create(p, np.random.default_rng(3))
         if not skin:
             e.fpar[L.F_SKIN] = 0.0
-        e.run_until(t_stop=40 * p.dt)
+        e.run_until(collision_target=400)
         runs.append(e)
     a, b = runs
     for c in (L.C_COLLISIONS, L.C_KICKS, L.C_HEAT_STEPS):
         assert a.counter(c) == b.counter(c)
-    assert a.counter(L.C_COLLISIONS) > 100
+    assert a.counter(L.C_COLLISIONS) == 400
     d = a.positions() - b.positions()
-    d -= p.length * np.round(d / p.length)
+    if p.geometry == "periodic":
+        d -= p.length * np.round(d / p.length)
     assert np.max(np.abs(d)) < 1e-8
     np.testing.assert_allclose(a.velocities(), b.velocities(), rtol=0, atol=1e-8)
-    assert a.counter(L.C_CROSSINGS) < 0.5 * b.counter(L.C_CROSSINGS)
+    assert a.time == pytest.approx(b.time, rel=1e-12)
+    assert a.counter(L.C_CROSSINGS) < fewer * b.counter(L.C_CROSSINGS)

@@ -8,14 +8,16 @@ position, so that cell membership is always consistent. Each axis is periodic or
 (``I_PER_X``, ``I_PER_Y``); a disk crossing a periodic edge is wrapped by that axis's extent
 (``F_BOX`` along x, ``F_BOX_Y`` along y).
 
-The skin (``F_SKIN``, periodic box under uniform heating of every disk): a disk leaves its cell
-only once it is ``F_SKIN`` past a face, and at each heating step every disk is put back into
-the cell its position lies in (:func:`rebin`). Disks in cells that are not adjacent are then
-at least w - 2 F_SKIN apart, which the skin keeps above the largest contact distance, so the
-neighbour scans still see every pair that can touch. The step rebuilds every prediction anyway;
-what the skin saves is the crossings of disks that would cross a face and touch nothing before
-the next step: most of the events between steps. Elsewhere the skin is 0 and the faces are the
-cells' own.
+The skin (``F_SKIN``; the periodic box and the circle): a disk leaves its cell only once it is
+``F_SKIN`` past a face. Disks in cells that are not adjacent are then at least w - 2 F_SKIN
+apart, which the skin keeps above the largest contact distance, so the neighbour scans still
+see every pair that can touch. What it saves is crossings: a disk that has just crossed a face
+and is turned back by a collision no longer crosses twice more (measured at N = 10^4,
+phi = 0.1: 3.03 -> 2.48 crossings per collision). Under uniform heating of every disk each
+step also puts every disk back into the cell its position lies in (:func:`rebin`): the step
+rebuilds every prediction anyway, and most disks then never reach a face before the next step
+(0.22 -> 0.003 crossings per kick at phi = 0.05). Where cells are one diameter wide (dense
+gases) the skin is about 0. The box's predictors keep the cells' own faces.
 """
 
 import numba as nb

@@ -512,6 +512,8 @@ class Engine:
         fp[L.F_BOX] = p.length
         fp[L.F_RADIUS] = p.radius
         fp[L.F_CELL_W] = w
+        # the box's predictors take their own faces (no skin there, see _core.cells)
+        fp[L.F_SKIN] = skin_width(w, p.radius_max) if p.geometry != "box" else 0.0
         fp[L.F_ORIGIN] = origin
         fp[L.F_ETA] = p.eta
         fp[L.F_TC] = (
@@ -562,9 +564,6 @@ class Engine:
         if p.heating == "uniform":
             ip[L.I_HEAT] = 1 if p.fraction >= 1.0 else 2
             ip[L.I_HEAT_K] = n if p.fraction >= 1.0 else p.heated_per_step
-            if p.fraction >= 1.0 and p.geometry == "periodic":
-                # every step rebins every disk, so its cells may take a skin (see _core.cells)
-                fp[L.F_SKIN] = skin_width(w, p.radius_max)
         ip[L.I_WALL_KICK] = 0 if p.heating != "boundary" else WALL_KICK_CODES[p.wall_kick]
         ip[L.I_RING] = 1 if p.heating == "boundary" else 0
         ip[L.I_STALL_BLOCK] = max(10_000, 20 * n)
