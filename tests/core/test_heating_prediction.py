@@ -61,7 +61,7 @@ def test_prediction_after_a_heating_step_finds_the_same_events(species, phi, dt)
     pi_half, pi_full = e.pi.copy(), e.pi.copy()
     ev_half, ev_full = e.ev_t.copy(), e.ev_t.copy()
     sort_f, sort_i = new_sort_buffers(n, e.head.shape[0])
-    predict_all_before(horizon, half, pi_half, ev_half, e.fpar, e.ipar, sort_f, sort_i)
+    predict_all_before(horizon, half, pi_half, e.head, ev_half, e.fpar, e.ipar, sort_f, sort_i)
     for i in range(n):
         predict(i, full, pi_full, e.head, ev_full, e.fpar, e.ipar)
 

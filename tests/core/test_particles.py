@@ -260,20 +260,24 @@ def test_a_sweep_grid_over_species_and_beta():
 @pytest.mark.parametrize("species", [None, BINARY])
 def test_half_shell_prediction_after_a_heating_step_equals_full_prediction(species):
     """predict_all_before (each pair once, horizon-limited) against predict for every disk."""
+    from granulargas._core.cells import rebin
     from granulargas._core.events import new_sort_buffers, predict, predict_all_before
 
     p = SimulationParams(n=200, phi=0.3, species=species)
     e = Engine.create(p, np.random.default_rng(8))
     e.run_until(collision_target=2000)
-    e.pf[:, L.PF_X : L.PF_Y + 1] = e.positions()
+    # every disk brought to now along its trajectory, then rebinned (as a heating step does)
+    dt = e.time - e.pf[:, L.PF_TLOC]
+    e.pf[:, L.PF_X : L.PF_Y + 1] += e.pf[:, L.PF_VX : L.PF_VY + 1] * dt[:, None]
     e.pf[:, L.PF_TLOC] = e.time
-    # the cell lists still hold: positions_at wraps exactly as the crossings do, and every
-    # disk stays in its cell
+    rebin(e.pf, e.pi, e.head, e.fpar, e.ipar)
     horizon = e.time + 0.3
     half, full = e.pf.copy(), e.pf.copy()
     pi_half, pi_full = e.pi.copy(), e.pi.copy()
     sort_f, sort_i = new_sort_buffers(p.n, e.head.shape[0])
-    predict_all_before(horizon, half, pi_half, e.ev_t.copy(), e.fpar, e.ipar, sort_f, sort_i)
+    predict_all_before(
+        horizon, half, pi_half, e.head, e.ev_t.copy(), e.fpar, e.ipar, sort_f, sort_i
+    )
     for i in range(p.n):
         predict(i, full, pi_full, e.head, e.ev_t.copy(), e.fpar, e.ipar)
     due = full[:, L.PF_CAND_T] < horizon

@@ -166,24 +166,31 @@ def rebin(pf, pi, head, fpar, ipar):
     o = fpar[L.F_ORIGIN]
     inv_w = 1.0 / fpar[L.F_CELL_W]
     for i in range(pf.shape[0]):
-        x = pf[i, L.PF_X]
-        y = pf[i, L.PF_Y]
-        if x < 0.0:
-            x += box
-            pf[i, L.PF_X] = x
-        elif x >= box:
-            x -= box
-            pf[i, L.PF_X] = x
-        if y < 0.0:
-            y += box
-            pf[i, L.PF_Y] = y
-        elif y >= box:
-            y -= box
-            pf[i, L.PF_Y] = y
-        c = cell_of(x, y, o, inv_w, m)
-        if c != pi[i, L.PI_CELL]:
-            cell_remove(pi, head, i)
-            cell_insert(pi, head, i, c)
+        rebin_one(i, pf, pi, head, box, o, inv_w, m)
+
+
+@nb.njit(cache=True, inline="always")
+def rebin_one(i, pf, pi, head, box, o, inv_w, m):
+    """:func:`rebin` of disk i; returns its cell."""
+    x = pf[i, L.PF_X]
+    y = pf[i, L.PF_Y]
+    if x < 0.0:
+        x += box
+        pf[i, L.PF_X] = x
+    elif x >= box:
+        x -= box
+        pf[i, L.PF_X] = x
+    if y < 0.0:
+        y += box
+        pf[i, L.PF_Y] = y
+    elif y >= box:
+        y -= box
+        pf[i, L.PF_Y] = y
+    c = cell_of(x, y, o, inv_w, m)
+    if c != pi[i, L.PI_CELL]:
+        cell_remove(pi, head, i)
+        cell_insert(pi, head, i, c)
+    return c
 
 
 def skin_width(cell_width, radius_max):

@@ -22,7 +22,7 @@ import numba as nb
 import numpy as np
 
 from granulargas._core import layout as L
-from granulargas._core.cells import cell_xy
+from granulargas._core.cells import cell_xy, rebin_one
 from granulargas._core.collision import INF, reach_time, search_limit
 from granulargas._core.interactions import pair_may_touch_within, pair_predict, pair_predict_within
 from granulargas._core.walls import box_wall_time, wall_predict
@@ -408,7 +408,7 @@ def new_sort_buffers(n, ncells):
 
 
 @nb.njit(cache=True, _nrt=False)
-def predict_all_before(horizon, pf, pi, ev_t, fpar, ipar, sort_f, sort_i):
+def predict_all_before(horizon, pf, pi, head, ev_t, fpar, ipar, sort_f, sort_i):
     """Predict every disk's events afresh, ignoring anything later than ``horizon``.
 
     Used right after a heating step that kicked every disk: all old predictions are stale, and
@@ -420,19 +420,23 @@ def predict_all_before(horizon, pf, pi, ev_t, fpar, ipar, sort_f, sort_i):
     The scan reads a copy of the disks sorted by cell (``sort_f``, ``sort_i`` from
     :func:`new_sort_buffers`), not the cell lists: the sort's loads are independent of one
     another, where walking a linked list waits for each load before the next, and in the
-    sorted copy a cell's half shell is two runs of consecutive slots. The cells are those the
-    crossings keep (``PI_CELL``), so the pairs tested and their times are those of the lists.
+    sorted copy a cell's half shell is two runs of consecutive slots. In the periodic box the
+    sort first puts every disk into the cell its position lies in
+    (:func:`granulargas._core.cells.rebin`, see the skin there); the pairs tested and their
+    times are then those of the cell lists. Each pass over the disks does all it can with the
+    disk at hand (rebin and count; copy and predict the crossing; store the candidate and the
+    event), since at large N every pass streams the tables from memory.
     """
     if ipar[L.I_MIXTURE] == 1:
-        predict_all_before_mix(horizon, pf, pi, ev_t, fpar, ipar, sort_f, sort_i)
+        predict_all_before_mix(horizon, pf, pi, head, ev_t, fpar, ipar, sort_f, sort_i)
     else:
-        _all_before(horizon, pf, pi, ev_t, fpar, ipar, sort_f, sort_i, False)
+        _all_before(horizon, pf, pi, head, ev_t, fpar, ipar, sort_f, sort_i, False)
 
 
 @nb.njit(cache=True, _nrt=False)
-def predict_all_before_mix(horizon, pf, pi, ev_t, fpar, ipar, sort_f, sort_i):
+def predict_all_before_mix(horizon, pf, pi, head, ev_t, fpar, ipar, sort_f, sort_i):
     """:func:`predict_all_before` for a mixture."""
-    _all_before(horizon, pf, pi, ev_t, fpar, ipar, sort_f, sort_i, True)
+    _all_before(horizon, pf, pi, head, ev_t, fpar, ipar, sort_f, sort_i, True)
 
 
 @nb.njit(cache=True, inline="always")
@@ -483,17 +487,26 @@ def _crossing_before(i, t, horizon, pf, pi, fpar, ipar):
 
 
 @nb.njit(cache=True, inline="always")
-def _sort_by_cell(pf, pi, fpar, ncells, sort_f, sort_i, mix):
-    """Counting sort of the disks by ``PI_CELL`` into ``sort_f``/``sort_i`` (layout: SF_*);
-    within a cell the disks keep their index order. Every slot's candidate starts empty."""
+def _sort_by_cell(horizon, pf, pi, head, fpar, ipar, ncells, sort_f, sort_i, mix):
+    """Counting sort of the disks by cell into ``sort_f``/``sort_i`` (layout: SF_*); within a
+    cell the disks keep their index order. Every slot's candidate starts empty. In the periodic
+    box with a skin every disk is first rebinned; each disk's crossing (before ``horizon``)
+    and wall hit are predicted on the way."""
     n = pf.shape[0]
     cur = ncells + 1
     order = 2 * (ncells + 1)
     cand = order + n
+    m = ipar[L.I_M]
+    rebinned = ipar[L.I_GEOM] == L.GEOM_PERIODIC and fpar[L.F_SKIN] > 0.0
+    box = fpar[L.F_BOX]
+    o = fpar[L.F_ORIGIN]
+    inv_w = 1.0 / fpar[L.F_CELL_W]
+    r = fpar[L.F_RADIUS]
     for c in range(ncells + 1):
         sort_i[c] = 0
     for i in range(n):
-        sort_i[pi[i, L.PI_CELL] + 1] += 1
+        c = rebin_one(i, pf, pi, head, box, o, inv_w, m) if rebinned else pi[i, L.PI_CELL]
+        sort_i[c + 1] += 1
     for c in range(ncells):
         sort_i[c + 1] += sort_i[c]
     for c in range(ncells):
@@ -512,6 +525,18 @@ def _sort_by_cell(pf, pi, fpar, ncells, sort_f, sort_i, mix):
         sort_f[a, L.SF_CAND_T] = INF
         if mix:
             sort_f[a, L.SF_R] = fpar[L.F_SPECIES_R + pi[i, L.PI_SPECIES]]
+        t = pf[i, L.PF_TLOC]
+        _crossing_before(i, t, horizon, pf, pi, fpar, ipar)
+        pf[i, L.PF_WALL_T] = wall_predict(
+            t,
+            pf[i, L.PF_X],
+            pf[i, L.PF_Y],
+            pf[i, L.PF_VX],
+            pf[i, L.PF_VY],
+            fpar[L.F_SPECIES_R + pi[i, L.PI_SPECIES]] if mix else r,
+            fpar,
+            ipar,
+        )
 
 
 @nb.njit(cache=True, inline="always")
@@ -550,7 +575,7 @@ def _scan_slots(
 
 
 @nb.njit(cache=True, inline="always")
-def _all_before(horizon, pf, pi, ev_t, fpar, ipar, sort_f, sort_i, mix):
+def _all_before(horizon, pf, pi, head, ev_t, fpar, ipar, sort_f, sort_i, mix):
     """The body of :func:`predict_all_before`; ``mix`` is a constant in each caller, so the
     compiled one-species copy has no trace of the mixture branch.
 
@@ -567,7 +592,7 @@ def _all_before(horizon, pf, pi, ev_t, fpar, ipar, sort_f, sort_i, mix):
     order = 2 * (ncells + 1)
     cand = order + n
     cell = cand + n
-    _sort_by_cell(pf, pi, fpar, ncells, sort_f, sort_i, mix)
+    _sort_by_cell(horizon, pf, pi, head, fpar, ipar, ncells, sort_f, sort_i, mix)
     t = pf[0, L.PF_TLOC]
     # only contacts before the horizon are kept (see pair_contact_time_within)
     lim = search_limit(horizon, t)
@@ -609,23 +634,11 @@ def _all_before(horizon, pf, pi, ev_t, fpar, ipar, sort_f, sort_i, mix):
         i = sort_i[order + a]
         b = sort_i[cand + a]
         pf[i, L.PF_CAND_T] = sort_f[a, L.SF_CAND_T]
-        pi[i, L.PI_CAND_P] = sort_i[order + b] if b >= 0 else -1
-    for i in range(n):
-        p = pi[i, L.PI_CAND_P]
-        # without a branch on p: row 0 stands in for no partner, its count then dropped
-        count = pi[max(p, 0), L.PI_COUNT]
-        pi[i, L.PI_CAND_C] = count if p >= 0 else 0
-        _crossing_before(i, t, horizon, pf, pi, fpar, ipar)
-        pf[i, L.PF_WALL_T] = wall_predict(
-            t,
-            pf[i, L.PF_X],
-            pf[i, L.PF_Y],
-            pf[i, L.PF_VX],
-            pf[i, L.PF_VY],
-            fpar[L.F_SPECIES_R + pi[i, L.PI_SPECIES]] if mix else r,
-            fpar,
-            ipar,
-        )
+        # without a branch on b: slot 0 stands in for no partner, its disk then dropped
+        p = sort_i[order + max(b, 0)]
+        pi[i, L.PI_CAND_P] = p if b >= 0 else -1
+        count = pi[p, L.PI_COUNT]
+        pi[i, L.PI_CAND_C] = count if b >= 0 else 0
         ev_t[i] = event_time(i, pf)
 
 

@@ -14,7 +14,6 @@ import math
 import numba as nb
 
 from granulargas._core import layout as L
-from granulargas._core.cells import rebin
 from granulargas._core.collision import INF
 from granulargas._core.events import predict, predict_all_before
 from granulargas._core.heating import choose_subset, uniform_kicks, uniform_kicks_mix
@@ -83,10 +82,9 @@ def heating_step(
         else:
             uniform_kicks(perm, n, t, pf, pi, kick_buf, fpar[L.F_KICK], acc, rng, kick_rng)
         cnt[L.C_KICKS] += n
-        if fpar[L.F_SKIN] > 0.0:
-            rebin(pf, pi, head, fpar, ipar)
-        # every prediction is now stale: redo all up to the next step, rebuild the queue
-        predict_all_before(t + heat_dt, pf, pi, ev_t, fpar, ipar, sort_f, sort_i)
+        # every prediction is now stale: redo all up to the next step (rebinning every disk
+        # on the way), rebuild the queue
+        predict_all_before(t + heat_dt, pf, pi, head, ev_t, fpar, ipar, sort_f, sort_i)
         queue_build(qtime, qwho, ev_t)
     else:
         k_heat = ipar[L.I_HEAT_K]
