@@ -50,6 +50,7 @@ import bench_meanfield
 from bench_engine import best_segment
 
 import granulargas as gg
+from granulargas._core import layout as L
 from granulargas.api.engine import Engine, enskog_collision_rate, warm_up_compiler
 from granulargas.api.params import SimulationParams
 
@@ -249,16 +250,35 @@ def heating_row(n: int = 10_000, quick: bool = False) -> dict:
         run_Mkicks_s=kicks / (t2 - t1) / 1e6,
         kernel_Mkicks_s=s2["heatings"] / s2["kernel_time_s"] / 1e6,
         run_Mcoll_s=c / (t2 - t1) / 1e6,
+        steady_Mkicks_s=steady_kick_rate(fields, segments=2 if quick else 4),
     )
     print(f"\nuniform heating, N = {n}, phi = {phi}, eta = 0.8, dt = 0.1 tau_E, kick 0.1\n")
-    print("| q | run M kicks/s | kernel M kicks/s | run M coll/s | goal M kicks/s |")
-    print("|---|---|---|---|---|")
+    print(
+        "| q | run M kicks/s | kernel M kicks/s | kernel at steady state | run M coll/s "
+        "| goal M kicks/s |"
+    )
+    print("|---|---|---|---|---|---|")
     print(
         f"| {row['q']:.2f} | {row['run_Mkicks_s']:.2f} | {row['kernel_Mkicks_s']:.2f} "
-        f"| {row['run_Mcoll_s']:.2f} | 15 |",
+        f"| {row['steady_Mkicks_s']:.2f} | {row['run_Mcoll_s']:.2f} | 15 |",
         flush=True,
     )
     return row
+
+
+def steady_kick_rate(fields: dict, seed: int = 3, segments: int = 4) -> float:
+    """Kicks per kernel second at steady state: the engine alone, 30 collisions per disk of
+    warm-up, then the best of ``segments`` segments of 10 collisions per disk (no sampling,
+    no series: the cost of the heating and of the collisions between steps)."""
+    p = SimulationParams(**fields)
+    e = Engine.create(p, np.random.default_rng(seed))
+    e.run_until(collision_target=30 * p.n)
+    best = 0.0
+    for _ in range(segments):
+        k0, s0 = e.counter(L.C_KICKS), e.kernel_seconds
+        e.run_until(collision_target=e.counter(L.C_COLLISIONS) + 10 * p.n)
+        best = max(best, (e.counter(L.C_KICKS) - k0) / (e.kernel_seconds - s0) / 1e6)
+    return best
 
 
 def meanfield_rows(quick: bool) -> list[dict]:

@@ -35,7 +35,6 @@ def _positions_now(e):
         {},
         dict(fraction=0.5),
         dict(heating="none"),
-        dict(geometry="circle", heating="boundary", phi=0.05),
     ],
 )
 def test_skin_keeps_cells_that_are_not_adjacent_beyond_contact(kw):
@@ -46,11 +45,14 @@ def test_skin_keeps_cells_that_are_not_adjacent_beyond_contact(kw):
     assert w - 2.0 * e.fpar[L.F_SKIN] > 2.0 * p.radius_max
 
 
-def test_the_box_has_no_skin():
-    p = SimulationParams(
-        n=200, eta=0.8, geometry="box", box=(80.0, 60.0), walls="x=periodic,y=thermal"
-    )
-    assert Engine.create(p, np.random.default_rng(1)).fpar[L.F_SKIN] == 0.0
+def test_the_box_and_the_circle_have_no_skin():
+    for p in (
+        SimulationParams(
+            n=200, eta=0.8, geometry="box", box=(80.0, 60.0), walls="x=periodic,y=thermal"
+        ),
+        _params(geometry="circle", heating="boundary", phi=0.05),
+    ):
+        assert Engine.create(p, np.random.default_rng(1)).fpar[L.F_SKIN] == 0.0
 
 
 @pytest.mark.parametrize("heating", ["uniform", "none"])
@@ -83,7 +85,6 @@ def test_every_disk_stays_within_the_skin_of_its_cell(species, heating):
         (dict(species=BINARY), 0.5),
         (dict(heating="none", eta=1.0), 0.95),
         (dict(heating="none", eta=0.8, species=BINARY), 0.95),
-        (dict(geometry="circle", heating="boundary", phi=0.05), 0.95),
     ],
 )
 def test_the_skin_changes_the_crossings_not_the_trajectory(kw, fewer):
@@ -103,8 +104,7 @@ def test_the_skin_changes_the_crossings_not_the_trajectory(kw, fewer):
         assert a.counter(c) == b.counter(c)
     assert a.counter(L.C_COLLISIONS) == 400
     d = a.positions() - b.positions()
-    if p.geometry == "periodic":
-        d -= p.length * np.round(d / p.length)
+    d -= p.length * np.round(d / p.length)
     assert np.max(np.abs(d)) < 1e-8
     np.testing.assert_allclose(a.velocities(), b.velocities(), rtol=0, atol=1e-8)
     assert a.time == pytest.approx(b.time, rel=1e-12)

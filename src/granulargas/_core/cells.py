@@ -3,12 +3,13 @@
 The grid covers the periodic box ``[0, L)^2``, the circle's bounding square ``[-R, R)^2`` or the
 box ``[0, W] x [0, H]`` with ``mx x my`` cells (``I_M`` x ``I_MY``) of width and height at least
 one disk diameter, so that disks in contact always sit in the same or adjacent cells. A disk's
-cell is changed only by cell-crossing events, never by re-deriving it from its (rounded)
-position, so that cell membership is always consistent. Each axis is periodic or not on its own
+cell is changed by cell-crossing events, not by re-deriving it from its (rounded) position
+(but for :func:`rebin`, which the skin makes safe), so that cell membership is always
+consistent. Each axis is periodic or not on its own
 (``I_PER_X``, ``I_PER_Y``); a disk crossing a periodic edge is wrapped by that axis's extent
 (``F_BOX`` along x, ``F_BOX_Y`` along y).
 
-The skin (``F_SKIN``; the periodic box and the circle): a disk leaves its cell only once it is
+The skin (``F_SKIN``; the periodic box): a disk leaves its cell only once it is
 ``F_SKIN`` past a face. Disks in cells that are not adjacent are then at least w - 2 F_SKIN
 apart, which the skin keeps above the largest contact distance, so the neighbour scans still
 see every pair that can touch. What it saves is crossings: a disk that has just crossed a face
@@ -17,7 +18,9 @@ phi = 0.1: 3.03 -> 2.48 crossings per collision). Under uniform heating of every
 step also puts every disk back into the cell its position lies in (:func:`rebin`): the step
 rebuilds every prediction anyway, and most disks then never reach a face before the next step
 (0.22 -> 0.003 crossings per kick at phi = 0.05). Where cells are one diameter wide (dense
-gases) the skin is about 0. The box's predictors keep the cells' own faces.
+gases) the skin is about 0. The circle has none, so that its runs (boundary heating: the
+paper's figures and their committed reproduction) keep their results bit for bit; the box's
+predictors keep the cells' own faces.
 """
 
 import numba as nb

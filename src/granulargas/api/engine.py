@@ -512,8 +512,9 @@ class Engine:
         fp[L.F_BOX] = p.length
         fp[L.F_RADIUS] = p.radius
         fp[L.F_CELL_W] = w
-        # the box's predictors take their own faces (no skin there, see _core.cells)
-        fp[L.F_SKIN] = skin_width(w, p.radius_max) if p.geometry != "box" else 0.0
+        # the periodic box only (see _core.cells): the circle's runs (boundary heating, the
+        # paper's figures) keep their results bit for bit, the box has its own predictors
+        fp[L.F_SKIN] = skin_width(w, p.radius_max) if p.geometry == "periodic" else 0.0
         fp[L.F_ORIGIN] = origin
         fp[L.F_ETA] = p.eta
         fp[L.F_TC] = (
