@@ -173,22 +173,22 @@ def rebin(pf, pi, head, fpar, ipar):
 
 
 @nb.njit(cache=True, inline="always")
+def _into_box(z, box):
+    """A coordinate within one box of [0, box) wrapped into it."""
+    if z < 0.0:
+        return z + box
+    if z >= box:
+        return z - box
+    return z
+
+
+@nb.njit(cache=True, inline="always")
 def rebin_one(i, pf, pi, head, box, o, inv_w, m):
     """:func:`rebin` of disk i; returns its cell."""
-    x = pf[i, L.PF_X]
-    y = pf[i, L.PF_Y]
-    if x < 0.0:
-        x += box
-        pf[i, L.PF_X] = x
-    elif x >= box:
-        x -= box
-        pf[i, L.PF_X] = x
-    if y < 0.0:
-        y += box
-        pf[i, L.PF_Y] = y
-    elif y >= box:
-        y -= box
-        pf[i, L.PF_Y] = y
+    x = _into_box(pf[i, L.PF_X], box)
+    y = _into_box(pf[i, L.PF_Y], box)
+    pf[i, L.PF_X] = x
+    pf[i, L.PF_Y] = y
     c = cell_of(x, y, o, inv_w, m)
     if c != pi[i, L.PI_CELL]:
         cell_remove(pi, head, i)
