@@ -131,7 +131,7 @@ def predict_crossing(i, t, cx, cy, x, y, vx, vy, pf, pi, fpar, ipar):
     periodic = ipar[L.I_GEOM] == L.GEOM_PERIODIC
     w = fpar[L.F_CELL_W]
     o = fpar[L.F_ORIGIN]
-    skin = fpar[L.F_SKIN]  # 0 but under uniform heating (cells); adding 0.0 changes no bit
+    skin = fpar[L.F_SKIN]  # 0 outside the periodic box (see cells): adding 0.0 changes no bit
     tx = INF
     cdx = -1
     if vx > 0.0:
@@ -455,7 +455,7 @@ def _crossing_before(i, t, horizon, pf, pi, fpar, ipar):
     The same faces, divisions and comparisons as :func:`predict_crossing`, so the same
     result bit for bit, but chosen with selects instead of branches: after a kick the signs of
     the velocity are a coin toss for the branch predictor, and a mispredicted branch costs
-    more than the division it would save (a third of the disks cross before the next step).
+    more than the division it would save.
     """
     m = ipar[L.I_M]
     periodic = ipar[L.I_GEOM] == L.GEOM_PERIODIC
