@@ -395,10 +395,10 @@ class Engine:
         self.qtime, self.qwho = new_queue(self.ev_t.shape[0])
         queue_build(self.qtime, self.qwho, self.ev_t)
         # scratch of the prediction after a step that kicks every disk (rebuilt, not stored)
-        heats_all = self.ipar[L.I_HEAT] == 1
-        self.sort_f, self.sort_i = new_sort_buffers(
-            self.pf.shape[0] if heats_all else 0, self.head.shape[0] if heats_all else -1
-        )
+        if self.ipar[L.I_HEAT] == 1:
+            self.sort_f, self.sort_i = new_sort_buffers(self.pf.shape[0], self.head.shape[0])
+        else:
+            self.sort_f, self.sort_i = np.zeros((0, L.SF_COLS)), np.zeros(0, dtype=np.int64)
         self.rng = rng
         self.trace = np.zeros((1, 4))
         self.kernel_seconds = 0.0
