@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import math
 
+import numba as nb
 import numpy as np
 import pytest
 from click.testing import CliRunner
@@ -55,7 +56,8 @@ def _buffers(frames, nbins=40, vmax=8.0):
         (k.KERNEL_MAXWELL, 4.0, 1500),
         (k.KERNEL_HARD_DISK, 1.0, 1500),
         (k.KERNEL_HARD_DISK, 2e-4, 1500),  # heatings rare: their index from a fresh uniform
-        (k.KERNEL_HARD_DISK, 3000.0, 30),  # collisions rare: i from a fresh uniform
+        (k.KERNEL_MAXWELL, 3000.0, 30),  # collisions rare: i from a fresh uniform
+        (k.KERNEL_HARD_DISK, 3000.0, 30),  # collisions rare (the pairs have their own draws)
     ],
 )
 def test_kernel_matches_reference_bit_for_bit(kernel, q_pair, collisions):
@@ -284,6 +286,41 @@ def test_hard_disk_pairs_of_a_heavy_tailed_set_follow_the_g_weighted_distributio
     p_acc = g.mean() / (2 * math.sqrt(fstate[k.FST_S2] * ref.BOUND_PAD))
     mean_cand = istate[k.IST_CANDIDATES] / draws
     assert abs(mean_cand - 1 / p_acc) < 5 * math.sqrt((1 - p_acc) / p_acc**2 / draws)
+
+
+@nb.njit(cache=True)
+def _candidates(n, rs, count, out_i, out_j, out_a):
+    st = R.load(rs)
+    for c in range(count):
+        out_i[c], out_j[c], out_a[c], st = k._candidate_t(np.uint64(n), np.uint64(n - 1), st)
+    R.store(rs, st)
+
+
+def test_hard_disk_candidate_draw_is_uniform_over_ordered_pairs_and_acceptance_numbers():
+    """One 64-bit draw per candidate (kernel docstring): (i, j) uniform over the n (n - 1)
+    ordered pairs, the acceptance number uniform on [0, 1) and independent of the pair."""
+    n, draws = 7, 84_000
+    rs = R.seed_state(np.random.default_rng(41))
+    i = np.zeros(draws, dtype=np.int64)
+    j = np.zeros(draws, dtype=np.int64)
+    a = np.zeros(draws)
+    _candidates(n, rs, draws, i, j, a)
+    assert np.all((i >= 0) & (i < n) & (j >= 0) & (j < n) & (i != j))
+    counts = np.bincount(i * n + j, minlength=n * n).reshape(n, n)[~np.eye(n, dtype=bool)]
+    expected = draws / (n * (n - 1))
+    chi2 = np.sum((counts - expected) ** 2 / expected)
+    assert chi2 < 87  # 41 degrees of freedom: p ~ 3e-5
+    assert np.all((a >= 0.0) & (a < 1.0))
+    sa = np.sort(a)
+    ks = np.max(np.abs(np.arange(1, draws + 1) / draws - sa))
+    assert ks < 2.0 / math.sqrt(draws)
+    # the mean of a given the pair: each within 5 standard errors (Var a = 1/12)
+    pair = i * n + j
+    sums = np.bincount(pair, weights=a, minlength=n * n)
+    hits = np.bincount(pair, minlength=n * n)
+    ok = hits > 0
+    z = (sums[ok] / hits[ok] - 0.5) / np.sqrt(1 / 12 / hits[ok])
+    assert np.max(np.abs(z)) < 5
 
 
 def test_fast_kernel_selection_and_bound_bookkeeping():

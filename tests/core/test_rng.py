@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 
+import numba as nb
 import numpy as np
 
 from granulargas._core import rng as R
@@ -102,3 +103,25 @@ def test_normals_match_the_python_ziggurat_draw_for_draw():
     assert z.tolist() == [ref.normal(b) for _ in range(z.size)]
     assert np.array_equal(a, b)
     assert np.sum(np.abs(z) > R.ZIG_R) >= 1
+
+
+@nb.njit(cache=True)
+def _products(a, b, hi, lo):
+    for k in range(a.shape[0]):
+        hi[k], lo[k] = R.mul_hi_lo(a[k], b[k])
+
+
+def test_mul_hi_lo_is_the_exact_128_bit_product():
+    edges = [0, 1, 2, 3, 2**32 - 1, 2**32, 2**63 - 1, 2**63, 2**64 - 2, 2**64 - 1]
+    a = [x for x in edges for _ in edges]
+    b = [y for _ in edges for y in edges]
+    g = np.random.default_rng(5)
+    a += [int(x) for x in g.integers(0, 2**64, 500, dtype=np.uint64)]
+    b += [int(x) for x in g.integers(0, 2**64, 500, dtype=np.uint64)]
+    au = np.array(a, dtype=np.uint64)
+    bu = np.array(b, dtype=np.uint64)
+    hi = np.zeros_like(au)
+    lo = np.zeros_like(au)
+    _products(au, bu, hi, lo)
+    for x, y, h, w in zip(a, b, hi.tolist(), lo.tolist(), strict=True):
+        assert (h, w) == divmod(x * y, 2**64)

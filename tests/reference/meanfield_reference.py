@@ -149,14 +149,6 @@ def _index(u, scale, n):
     return n - 1 if i >= n else i
 
 
-def _index_and_fraction(u, scale, n):
-    y = u * scale
-    i = int(y)
-    if i >= n:
-        return n - 1, 0.0
-    return i, y - i
-
-
 def _partner(rs, i, n):
     """Second particle uniform over j != i, and the leftover fraction of its uniform."""
     y = uniform(rs) * float(n - 1)
@@ -167,6 +159,16 @@ def _partner(rs, i, n):
     if j >= i:
         j += 1
     return j, frac
+
+
+def _candidate(rs, n):
+    """A hard-disk candidate (i, j, a) from one 64-bit draw, by exact integer products."""
+    x = next_u64(rs)
+    i, low = divmod(x * n, 1 << 64)
+    j, low = divmod(low * (n - 1), 1 << 64)
+    if j >= i:
+        j += 1
+    return i, j, (low >> 11) * 2.0**-53
 
 
 def run_reference(
@@ -236,10 +238,6 @@ def run_reference(
             istate[k.IST_FRAMES] += 1
             istate[k.IST_NEXT_SAMPLE] += sample_every
 
-        if 1.0 - p_heat >= k.REUSE_MIN:
-            i, fi = _index_and_fraction(x - p_heat, n / (1.0 - p_heat), n)
-        else:
-            i, fi = _index_and_fraction(uniform(rs), float(n), n)
         examined = 0
         if hard:
             if istate[k.IST_COLLISIONS] >= istate[k.IST_NEXT_BOUND]:
@@ -247,15 +245,19 @@ def run_reference(
                 istate[k.IST_NEXT_BOUND] += bound_every
             bound_sq = 4.0 * fstate[k.FST_S2] * BOUND_PAD  # B^2, B = 2 max |v - c|
             while True:
-                j, frac = _partner(rs, i, n)
+                i, j, a = _candidate(rs, n)
                 gx = float(vel[i, 0]) - float(vel[j, 0])
                 gy = float(vel[i, 1]) - float(vel[j, 1])
                 g2 = gx * gx + gy * gy
                 examined += 1
-                if fi * fi * bound_sq <= g2:  # accept with probability |g| / B
+                if a * a * bound_sq <= g2:  # accept with probability |g| / B
                     break
-                i, fi = _index_and_fraction(uniform(rs), float(n), n)
+            frac = uniform(rs)
         else:
+            if 1.0 - p_heat >= k.REUSE_MIN:
+                i = _index(x - p_heat, n / (1.0 - p_heat), n)
+            else:
+                i = _index(uniform(rs), float(n), n)
             j, frac = _partner(rs, i, n)
             gx = float(vel[i, 0]) - float(vel[j, 0])
             gy = float(vel[i, 1]) - float(vel[j, 1])

@@ -56,11 +56,19 @@ uniforms are still drawn only where needed and reused where exact enough:
   probability is at least ``REUSE_MIN = 1e-3``, so the index bias stays below ``n 2**-53 / 1e-3``
   (1e-6 for n = 10^7). The bias concerns only *which label* is chosen, independently of the
   velocities, and the particles are exchangeable.
-* ``s = b / 2r`` is ``2 f - 1`` with ``f`` the leftover fraction ``y - int(y)`` of ``y = u (n - 1)``
-  that chose the second partner. ``f`` is uniform on [0, 1) on a grid of ``(n - 1) 2**-53``
-  (1e-9 for n = 10^7) and independent of the partner chosen.
-* The hard-disk acceptance uniform is likewise the leftover fraction of the uniform that chose
-  the first partner of the candidate pair (independent of both partners and of ``s``).
+* Maxwell kernel: ``s = b / 2r`` is ``2 f - 1`` with ``f`` the leftover fraction ``y - int(y)``
+  of ``y = u (n - 1)`` that chose the second partner. ``f`` is uniform on [0, 1) on a grid of
+  ``(n - 1) 2**-53`` (1e-9 for n = 10^7) and independent of the partner chosen.
+* A hard-disk candidate takes one 64-bit draw ``x`` and no float until its test. With
+  ``x n = i 2**64 + l`` (:func:`granulargas._core.rng.mul_hi_lo`), ``i`` is the first partner;
+  ``l (n - 1) = j' 2**64 + l'`` gives the second, ``j = j' + (j' >= i)``; the 53 high bits of
+  ``l'`` are the acceptance uniform ``a``. Each of ``i`` and ``(i, j)`` receives ``floor`` or
+  ``ceil`` of ``2**64 / n`` and ``2**64 / (n (n - 1))`` values of ``x``, a relative bias of at
+  most ``n (n - 1) / 2**64`` (5e-12 for n = 10^4, 5e-8 for n = 10^6), again only in which labels
+  are chosen; ``a`` is uniform on a grid of ``n (n - 1) 2**-64`` given the pair. Candidates are
+  almost all rejected, so this halves the draws per candidate against one uniform per partner
+  (measured at N = 10^4, q = 0.1: 8.8 -> 5.6 ns per candidate). The accepted pair's ``s`` comes
+  from one fresh uniform.
 
 Every guard against an index reaching ``n`` through rounding is kept although ``u < 1`` makes
 ``int(u * n) <= n - 1`` hold in exact arithmetic.
@@ -114,6 +122,9 @@ N_SERIES = 4
 # The event uniform is reused for an index only if the probability of that event kind is at
 # least this, so that the rescaled uniform's grid is at most 2**-53 / REUSE_MIN (module docstring).
 REUSE_MIN = 1e-3
+
+_U11 = np.uint64(11)
+_INV53 = 2.0**-53
 
 # The hard-disk bound is padded by this relative amount so that rounding in |g|^2 can never
 # push a candidate above it.
@@ -300,26 +311,36 @@ def maxwell_pair(i, n, nm1, vel, rs, candidates):
 
 
 @nb.njit(cache=True, inline="always")
-def hard_disk_pair(i, fi, n, nf, nm1, bsq, vel, rs, candidates):
+def _candidate_t(n_u, nm1_u, s):
+    """A hard-disk candidate from one 64-bit draw: ``i`` uniform, ``j != i`` uniform, and the
+    acceptance uniform ``a``, with the advanced tuple state ``s`` (module docstring)."""
+    x, s = _rng.next_u64_t(s)
+    hi, lo = _rng.mul_hi_lo(x, n_u)
+    i = np.int64(hi)
+    hj, lo = _rng.mul_hi_lo(lo, nm1_u)
+    j = np.int64(hj)
+    j += j >= i
+    return i, j, np.int64(lo >> _U11) * _INV53, s
+
+
+@nb.njit(cache=True, inline="always")
+def hard_disk_pair(n_u, nm1_u, bsq, vel, rs, candidates):
     """Hard-disk kernel: candidate pairs accepted with probability |g| / B (B^2 = bsq).
 
-    The first candidate's i (and its leftover fraction fi, the acceptance uniform) comes from
-    the event uniform, later ones from fresh uniforms. All candidates of this selection see the
-    same B: nothing changes until one is accepted. ``vel`` is the flat (2N,) view of the
-    velocities. Returns (i, j, frac, gx, gy, g2),
-    ``candidates`` raised by the candidates examined and the generator's tuple state ``rs``.
+    All candidates of this selection see the same B: nothing changes until one is accepted.
+    ``vel`` is the flat (2N,) view of the velocities. Returns (i, j, frac, gx, gy, g2) with
+    ``frac`` a fresh uniform for the collision's ``s``, ``candidates`` raised by the candidates
+    examined and the generator's tuple state ``rs``.
     """
     while True:
-        j, frac, rs = _partner_t(i, n, nm1, rs)
+        i, j, a, rs = _candidate_t(n_u, nm1_u, rs)
         gx, gy, g2 = _relative_flat(vel, i, j)
         candidates += 1
-        # Accept if fi <= |g| / B, without a square root; fi is uniform and independent
-        # of i, j and of the fraction that gives s. ``<=`` also ends the loop in the
+        # Accept if a <= |g| / B, without a square root. ``<=`` also ends the loop in the
         # degenerate state where every velocity is equal (B = 0).
-        if fi * fi * bsq <= g2:
+        if a * a * bsq <= g2:
             break
-        u, rs = _rng.uniform_t(rs)
-        i, fi = _index(u, nf, n)
+    frac, rs = _rng.uniform_t(rs)
     return i, j, frac, gx, gy, g2, candidates, rs
 
 
@@ -468,6 +489,8 @@ def _events(
     scale_h = nf / p_heat if reuse_h else nf
     scale_c = nf / (1.0 - p_heat) if reuse_c else nf
     nm1 = float(n - 1)
+    n_u = np.uint64(n)
+    nm1_u = np.uint64(n - 1)
 
     # The state lives in local scalars during the loop (registers), and goes back to the
     # state vectors once at the end.
@@ -510,12 +533,6 @@ def _events(
         if collisions == next_sample:
             sampling_frame(vel, collisions, heatings, istate, hist, lo, inv_width, moments, series)
             next_sample += sample_every
-        # i and, for the hard-disk acceptance test, the leftover fraction fi of its uniform
-        if reuse_c:
-            x -= p_heat
-        else:
-            x, st = _rng.uniform_t(st)
-        i, fi = _index(x, scale_c, n)
         if hard:
             if collisions >= next_bound:
                 _reset_bound(vel, fstate)
@@ -528,9 +545,15 @@ def _events(
             # returned count: one counter in the loop instead of two (measured: fewer
             # instructions for both kernels).
             i, j, frac, gx, gy, g2, candidates, st = hard_disk_pair(
-                i, fi, n, nf, nm1, bsq, flat, st, candidates
+                n_u, nm1_u, bsq, flat, st, candidates
             )
         else:
+            # i from the event uniform (module docstring)
+            if reuse_c:
+                x -= p_heat
+            else:
+                x, st = _rng.uniform_t(st)
+            i, _ = _index(x, scale_c, n)
             i, j, frac, gx, gy, g2, candidates, st = maxwell_pair(i, n, nm1, flat, st, candidates)
         ax, ay, bx, by, c2 = pair_collision(flat, i, j, gx, gy, frac, k_coll)
         dissipated += loss * g2 * c2

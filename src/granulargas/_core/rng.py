@@ -22,10 +22,16 @@ still a function of its seed alone.
   rounding of the tables, like NumPy's own. Measured here: about 3 ns, against about 9 ns for
   one logarithm (which the polar method needs per pair, plus 27 % rejections).
 * :func:`normal_pair`: two such normals.
+* :func:`mul_hi_lo`: the 128-bit product of two 64-bit words, for indices drawn by
+  multiplication (``floor(x n / 2**64)``, Lemire's method without its rejection step) rather
+  than through a float.
 """
 
 import numba as nb
 import numpy as np
+from llvmlite import ir
+from numba import types
+from numba.extending import intrinsic
 
 N_STATE = 4
 
@@ -92,6 +98,28 @@ def uniform_t(s):
     r, s = next_u64_t(s)
     # through int64: the uint64 -> float conversion has no single instruction before AVX-512
     return np.int64(r >> _U11) * _INV53, s
+
+
+@intrinsic
+def mul_hi_lo(typingctx, a, b):
+    """``(a * b) >> 64`` and ``(a * b) mod 2**64`` of two uint64 values, as two uint64.
+
+    One widening multiplication (x86-64 ``mul``/``mulx``): Numba has no 128-bit integer type,
+    so the product is written in LLVM's IR.
+    """
+    u64 = types.uint64
+    if a != u64 or b != u64:
+        return None
+    sig = types.UniTuple(u64, 2)(u64, u64)
+
+    def codegen(context, builder, signature, args):
+        wide = ir.IntType(128)
+        p = builder.mul(builder.zext(args[0], wide), builder.zext(args[1], wide))
+        hi = builder.trunc(builder.lshr(p, ir.Constant(wide, 64)), ir.IntType(64))
+        lo = builder.trunc(p, ir.IntType(64))
+        return context.make_tuple(builder, signature.return_type, (hi, lo))
+
+    return sig, codegen
 
 
 @nb.njit(cache=True, inline="always")
