@@ -3,9 +3,12 @@
 The counts come from a cell grid of side >= the cutoff: the disks are sorted into cells by a
 counting sort (so that a cell's disks lie next to each other in memory) and every unordered pair
 of neighbouring cells is visited once (a cell, then four of its eight neighbours), each pair of
-disks tested once and counted for both. A run records the cluster fraction once per collision
-per disk; scanning all nine cells around every disk, in the disks' own (random) order, cost
-more than the collisions themselves at phi = 0.4.
+disks tested once and counted for both. The scan goes slot by slot: off the grid's edges a
+cell's half shell is two runs of consecutive slots, two loops per disk instead of five of about
+one disk each, which end at unpredictable counts (measured at N = 10^4, cutoff 2.5: 50 -> 30 ns
+per disk at phi = 0.1, 59 -> 27 at phi = 0.4). A run records the cluster fraction once per
+collision per disk; scanning all nine cells around every disk, in the disks' own (random)
+order, cost more than the collisions themselves at phi = 0.4.
 
 The distance of a pair is computed exactly as a scan from either disk would compute it
 (``d = x_i - x_j``, minus the nearest periodic image ``box * round(d / box)``: both are odd in
@@ -40,19 +43,23 @@ def _sort_into_cells(cell, ncells, pos, order, xs, ys):
 
 
 @nb.njit(cache=True, inline="always")
-def _pairs(a0, a1, b0, b1, same, xs, ys, wrap, box, cut2, cnt):
-    """Count the pairs within the cutoff between sorted slots [a0, a1) and [b0, b1), or, with
-    ``same`` (a constant in each call), among [a0, a1) itself, each pair once."""
-    for a in range(a0, a1):
-        for b in range(a + 1 if same else b0, a1 if same else b1):
-            ddx = xs[a] - xs[b]
-            ddy = ys[a] - ys[b]
-            if wrap:
-                ddx -= box * round(ddx / box)
-                ddy -= box * round(ddy / box)
-            if ddx * ddx + ddy * ddy < cut2:
-                cnt[a] += 1
-                cnt[b] += 1
+def _run(a, b0, b1, xs, ys, wrap, box, cut2, cnt):
+    """Count the pairs within the cutoff of slot a with the slots [b0, b1), for both disks
+    (a's own count is returned, to be added once)."""
+    xa = xs[a]
+    ya = ys[a]
+    ca = 0
+    for b in range(b0, b1):
+        ddx = xa - xs[b]
+        ddy = ya - ys[b]
+        if wrap:
+            ddx -= box * round(ddx / box)
+            ddy -= box * round(ddy / box)
+        # counted without a branch: whether a pair is within the cutoff is a coin toss
+        hit = np.int64(ddx * ddx + ddy * ddy < cut2)
+        ca += hit
+        cnt[b] += hit
+    return ca
 
 
 @nb.njit(cache=True)
@@ -72,42 +79,46 @@ def _count_on_grid(pos, cell, gx, gy, periodic, box, cutoff, out):
     # image is the pair itself (round(d / box) = 0): the wrap is only computed where it can
     # matter, and gives the same bits where it is skipped.
     near = periodic and (gx == 1 or gx == 3)
-    for c in range(ncells):
-        a0 = start[c]
-        a1 = start[c + 1]
-        if a0 == a1:
-            continue
-        _pairs(a0, a1, a0, a1, True, xs, ys, near, box, cut2, cnt)
-        if periodic and gx == 1:
-            continue
+    # Slot by slot (the disks sorted by cell), each pair once: the rest of the slot's own cell
+    # and the cell E are one run of slots, the cells NW, N, NE another (off the grid's edges),
+    # so a disk costs two loops, not five of about one disk each.
+    c = 0
+    for a in range(n):
+        while start[c + 1] <= a:
+            c += 1
         cy = c // gx
         cx = c - gx * cy
-        # half of the eight neighbours: (+1, 0), (-1, +1), (0, +1), (+1, +1)
-        for k in range(4):
-            if k == 0:
-                nx = cx + 1
-                ny = cy
-            else:
-                nx = cx + k - 2
-                ny = cy + 1
-            wrap = near
-            if periodic:
-                if nx >= gx:
-                    nx -= gx
-                    wrap = True
-                elif nx < 0:
-                    nx += gx
-                    wrap = True
-                if ny >= gy:
-                    ny -= gy
-                    wrap = True
-            elif nx < 0 or nx >= gx or ny >= gy:
-                continue
-            c2 = nx + gx * ny
-            b0 = start[c2]
-            b1 = start[c2 + 1]
-            if b0 < b1:
-                _pairs(a0, a1, b0, b1, False, xs, ys, wrap, box, cut2, cnt)
+        if not near and 0 < cx < gx - 1 and cy < gy - 1:
+            ca = _run(a, a + 1, start[c + 2], xs, ys, False, box, cut2, cnt)
+            ca += _run(a, start[c + gx - 1], start[c + gx + 2], xs, ys, False, box, cut2, cnt)
+            cnt[a] += ca
+            continue
+        ca = _run(a, a + 1, start[c + 1], xs, ys, near, box, cut2, cnt)
+        if not (periodic and gx == 1):
+            # half of the eight neighbours: (+1, 0), (-1, +1), (0, +1), (+1, +1)
+            for k in range(4):
+                if k == 0:
+                    nx = cx + 1
+                    ny = cy
+                else:
+                    nx = cx + k - 2
+                    ny = cy + 1
+                wrap = near
+                if periodic:
+                    if nx >= gx:
+                        nx -= gx
+                        wrap = True
+                    elif nx < 0:
+                        nx += gx
+                        wrap = True
+                    if ny >= gy:
+                        ny -= gy
+                        wrap = True
+                elif nx < 0 or nx >= gx or ny >= gy:
+                    continue
+                c2 = nx + gx * ny
+                ca += _run(a, start[c2], start[c2 + 1], xs, ys, wrap, box, cut2, cnt)
+        cnt[a] += ca
     for a in range(n):
         out[order[a]] = cnt[a]
 
