@@ -296,10 +296,15 @@ def _candidates(n, rs, count, out_i, out_j, out_a):
     R.store(rs, st)
 
 
-def test_hard_disk_candidate_draw_is_uniform_over_ordered_pairs_and_acceptance_numbers():
+@pytest.mark.parametrize(
+    ("n", "draws", "chi2_max"),
+    [(2, 20_000, 19.5), (7, 84_000, 87.0)],  # chi^2 at p ~ 1e-5 for 1 and 41 degrees of freedom
+)
+def test_hard_disk_candidate_draw_is_uniform_over_ordered_pairs_and_acceptance_numbers(
+    n, draws, chi2_max
+):
     """One 64-bit draw per candidate (kernel docstring): (i, j) uniform over the n (n - 1)
     ordered pairs, the acceptance number uniform on [0, 1) and independent of the pair."""
-    n, draws = 7, 84_000
     rs = R.seed_state(np.random.default_rng(41))
     i = np.zeros(draws, dtype=np.int64)
     j = np.zeros(draws, dtype=np.int64)
@@ -309,7 +314,7 @@ def test_hard_disk_candidate_draw_is_uniform_over_ordered_pairs_and_acceptance_n
     counts = np.bincount(i * n + j, minlength=n * n).reshape(n, n)[~np.eye(n, dtype=bool)]
     expected = draws / (n * (n - 1))
     chi2 = np.sum((counts - expected) ** 2 / expected)
-    assert chi2 < 87  # 41 degrees of freedom: p ~ 3e-5
+    assert chi2 < chi2_max
     assert np.all((a >= 0.0) & (a < 1.0))
     sa = np.sort(a)
     ks = np.max(np.abs(np.arange(1, draws + 1) / draws - sa))
@@ -321,6 +326,19 @@ def test_hard_disk_candidate_draw_is_uniform_over_ordered_pairs_and_acceptance_n
     ok = hits > 0
     z = (sums[ok] / hits[ok] - 0.5) / np.sqrt(1 / 12 / hits[ok])
     assert np.max(np.abs(z)) < 5
+
+
+@pytest.mark.parametrize("kernel", [k.KERNEL_MAXWELL, k.KERNEL_HARD_DISK])
+def test_kernel_refuses_fewer_than_two_particles(kernel):
+    rs, vel = _fresh(1, 3)
+    istate, fstate = k.new_state()
+    hist, lo, inv_w, moments, series = _buffers(0)
+    k.init_state(vel, istate, fstate, -1, 10)
+    with pytest.raises(ValueError, match="at least 2 particles"):
+        k.run_events(
+            vel, rs, 5, 0.5, 1.0, 0.8, kernel, 10, 1, istate, fstate, hist, lo, inv_w, moments,
+            series,
+        )  # fmt: skip
 
 
 def test_fast_kernel_selection_and_bound_bookkeeping():

@@ -65,13 +65,17 @@ uniforms are still drawn only where needed and reused where exact enough:
   ``l'`` are the acceptance uniform ``a``. Each of ``i`` and ``(i, j)`` receives ``floor`` or
   ``ceil`` of ``2**64 / n`` and ``2**64 / (n (n - 1))`` values of ``x``, a relative bias of at
   most ``n (n - 1) / 2**64`` (5e-12 for n = 10^4, 5e-8 for n = 10^6), again only in which labels
-  are chosen; ``a`` is uniform on a grid of ``n (n - 1) 2**-64`` given the pair. Candidates are
+  are chosen; given the pair, ``a`` is uniform on a grid of ``max(n (n - 1) 2**-64, 2**-53)``,
+  so each pair's acceptance probability ``|g| / B`` is exact to within that spacing
+  (absolute), and the accepted pairs' distribution to within that over the mean acceptance
+  (about 5e-7 for n = 10^6, where B / <|g|> is about 10). Candidates are
   almost all rejected, so this halves the draws per candidate against one uniform per partner
   (measured at N = 10^4, q = 0.1: 8.8 -> 5.6 ns per candidate). The accepted pair's ``s`` comes
   from one fresh uniform.
 
 Every guard against an index reaching ``n`` through rounding is kept although ``u < 1`` makes
-``int(u * n) <= n - 1`` hold in exact arithmetic.
+``int(u * n) <= n - 1`` hold in exact arithmetic. A pair needs ``n >= 2`` (the API's bound on
+``n``); :func:`run_events` refuses fewer, which no index arithmetic could keep in bounds.
 
 Sampling
 --------
@@ -477,6 +481,8 @@ def _events(
     """The event loop of :func:`run_events`; ``hard`` selects the hard-disk kernel (a constant
     in the Maxwell kernel's loop)."""
     n = vel.shape[0]
+    if n < 2:
+        raise ValueError("meanfield: a pair collision needs at least 2 particles")
     nf = float(n)
     inv_n = 1.0 / nf
     k_coll = 0.5 * (1.0 + eta)
