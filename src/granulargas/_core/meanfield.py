@@ -127,9 +127,6 @@ N_SERIES = 4
 # least this, so that the rescaled uniform's grid is at most 2**-53 / REUSE_MIN (module docstring).
 REUSE_MIN = 1e-3
 
-_U11 = np.uint64(11)
-_INV53 = 2.0**-53
-
 # The hard-disk bound is padded by this relative amount so that rounding in |g|^2 can never
 # push a candidate above it.
 _BOUND_PAD = 1.0 + 1e-12
@@ -324,7 +321,7 @@ def _candidate_t(n_u, nm1_u, s):
     hj, lo = _rng.mul_hi_lo(lo, nm1_u)
     j = np.int64(hj)
     j += j >= i
-    return i, j, np.int64(lo >> _U11) * _INV53, s
+    return i, j, _rng.to_uniform(lo), s
 
 
 @nb.njit(cache=True, inline="always")

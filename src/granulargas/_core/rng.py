@@ -93,11 +93,17 @@ def next_u64_t(s):
 
 
 @nb.njit(cache=True, inline="always")
+def to_uniform(r):
+    """The uniform on [0, 1) of the 64-bit word ``r``: its 53 high bits times 2**-53."""
+    # through int64: the uint64 -> float conversion has no single instruction before AVX-512
+    return np.int64(r >> _U11) * _INV53
+
+
+@nb.njit(cache=True, inline="always")
 def uniform_t(s):
     """A uniform on [0, 1) (the 53 high bits of the next output times 2**-53), and the state."""
     r, s = next_u64_t(s)
-    # through int64: the uint64 -> float conversion has no single instruction before AVX-512
-    return np.int64(r >> _U11) * _INV53, s
+    return to_uniform(r), s
 
 
 @intrinsic
