@@ -52,10 +52,10 @@ uniforms are still drawn only where needed and reused where exact enough:
   ``n / 2**53`` (1e-10 for n = 10^6).
 * The event uniform ``x`` also picks a particle: given ``x < p`` the value ``x / p`` is uniform
   and picks the heated particle; given ``x >= p``, ``(x - p) / (1 - p)`` picks the first collision
-  partner. Their grid is ``2**-53 / p`` or ``2**-53 / (1 - p)``; this reuse is made only when that
-  probability is at least ``REUSE_MIN = 1e-3``, so the index bias stays below ``n 2**-53 / 1e-3``
-  (1e-6 for n = 10^7). The bias concerns only *which label* is chosen, independently of the
-  velocities, and the particles are exchangeable.
+  partner of the Maxwell kernel. Their grid is ``2**-53 / p`` or ``2**-53 / (1 - p)``; this
+  reuse is made only when that probability is at least ``REUSE_MIN = 1e-3``, so the index bias
+  stays below ``n 2**-53 / 1e-3`` (1e-6 for n = 10^7). The bias concerns only *which label* is
+  chosen, independently of the velocities, and the particles are exchangeable.
 * Maxwell kernel: ``s = b / 2r`` is ``2 f - 1`` with ``f`` the leftover fraction ``y - int(y)``
   of ``y = u (n - 1)`` that chose the second partner. ``f`` is uniform on [0, 1) on a grid of
   ``(n - 1) 2**-53`` (1e-9 for n = 10^7) and independent of the partner chosen.
@@ -68,10 +68,10 @@ uniforms are still drawn only where needed and reused where exact enough:
   are chosen; given the pair, ``a`` is uniform on a grid of ``max(n (n - 1) 2**-64, 2**-53)``,
   so each pair's acceptance probability ``|g| / B`` is exact to within that spacing
   (absolute), and the accepted pairs' distribution to within that over the mean acceptance
-  (about 5e-7 for n = 10^6, where B / <|g|> is about 10). Candidates are
-  almost all rejected, so this halves the draws per candidate against one uniform per partner
-  (measured at N = 10^4, q = 0.1: 8.8 -> 5.6 ns per candidate). The accepted pair's ``s`` comes
-  from one fresh uniform.
+  (about 5e-7 for n = 10^6, where B / <|g|> is about 10). Almost every candidate is rejected,
+  so halving its draws (one word instead of a uniform per partner) pays: 8.8 -> 5.6 ns per
+  candidate, measured at N = 10^4, q = 0.1. The accepted pair's ``s`` comes from one fresh
+  uniform.
 
 Every guard against an index reaching ``n`` through rounding is kept although ``u < 1`` makes
 ``int(u * n) <= n - 1`` hold in exact arithmetic. A pair needs ``n >= 2`` (the API's bound on
