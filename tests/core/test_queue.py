@@ -3,7 +3,14 @@
 import numpy as np
 import pytest
 
-from granulargas._core.queue import new_queue, queue_build, queue_update, queue_update_root
+from granulargas._core.queue import (
+    ROOT_T,
+    ROOT_W,
+    new_queue,
+    queue_build,
+    queue_update,
+    queue_update_root,
+)
 
 
 def _argmin_first(key):
@@ -21,13 +28,13 @@ def test_root_is_the_earliest_event_after_random_updates(n):
     qtime, qwho = new_queue(n)
     queue_build(qtime, qwho, key)
     for step in range(3000):
-        i = int(qwho[1]) if step % 3 == 0 else int(rng.integers(n))
+        i = int(qwho[ROOT_W]) if step % 3 == 0 else int(rng.integers(n))
         key[i] = np.inf if rng.random() < 0.05 else float(rng.integers(0, 20))
         queue_update(qtime, qwho, key, i)
         who, t = _argmin_first(key)
-        assert qtime[1] == t
+        assert qtime[ROOT_T] == t
         if np.isfinite(t):
-            assert qwho[1] == who
+            assert qwho[ROOT_W] == who
 
 
 @pytest.mark.parametrize("n", [5, 64, 777])
@@ -44,7 +51,7 @@ def test_tree_is_a_function_of_the_keys(n):
         queue_update(qtime, qwho, key, i)
     t2, w2 = new_queue(n)
     queue_build(t2, w2, key)
-    assert np.array_equal(qtime, t2)
+    # the int64 view holds every bit of every node, times included
     assert np.array_equal(qwho, w2)
 
 
@@ -60,7 +67,7 @@ def test_root_update_leaves_the_tree_a_rebuild_gives(n):
     t2, w2 = new_queue(n)
     for step in range(1500):
         if step % 2 == 0:
-            i = int(qwho[1])  # the root moves later, as a processed event does
+            i = int(qwho[ROOT_W])  # the root moves later, as a processed event does
             key[i] = np.inf if rng.random() < 0.05 else key[i] + float(rng.integers(0, 6))
             queue_update_root(qtime, qwho, key, i)
         else:
@@ -68,5 +75,4 @@ def test_root_update_leaves_the_tree_a_rebuild_gives(n):
             key[i] = float(rng.integers(0, 20))
             queue_update(qtime, qwho, key, i)
         queue_build(t2, w2, key)
-        assert np.array_equal(qtime, t2)
         assert np.array_equal(qwho, w2)

@@ -34,7 +34,7 @@ from granulargas._core.events import (
     rescan_after_crossing_box,
 )
 from granulargas._core.interactions import pair_collide
-from granulargas._core.queue import queue_build, queue_update, queue_update_root
+from granulargas._core.queue import queue_build, queue_root, queue_update, queue_update_root
 from granulargas._core.state import advance, advance_field, flight
 from granulargas._core.system import (
     heating_step,
@@ -368,8 +368,7 @@ def run_events(
     t_samp = next_sampling(ipar, acc)
     t_sys = min(t_heat, t_samp)
     while True:
-        i = qwho[1]
-        t_part = qtime[1]
+        i, t_part = queue_root(qtime, qwho)
         if min(t_part, t_sys) > t_stop:
             acc[L.A_TIME] = t_stop
             return L.S_TIME
@@ -603,8 +602,7 @@ def run_events_box(
     t_samp = next_sampling(ipar, acc)
     t_sys = min(t_heat, t_samp)
     while True:
-        i = qwho[1]
-        t_part = qtime[1]
+        i, t_part = queue_root(qtime, qwho)
         if min(t_part, t_sys) > t_stop:
             acc[L.A_TIME] = t_stop
             return L.S_TIME
