@@ -107,17 +107,21 @@ def init_state(vel, istate, fstate, next_sample, bound_every):
 
 
 def sample_frame(vel, hist, lo, inv_width, moments):
-    """All velocities in the c.o.m. frame into ``hist``/``moments``; returns this frame's sums."""
+    """All velocities in the c.o.m. frame into ``hist``/``moments``; returns this frame's sums.
+
+    The kernel sums even and odd rows in separate lanes (``sampling._power_lanes``), each in
+    row order, and adds the two lanes at the end; so does this loop, row by row. The frame's
+    sums then go into ``moments`` at once.
+    """
     n = vel.shape[0]
-    cx = 0.0
-    cy = 0.0
+    c = [[0.0, 0.0], [0.0, 0.0]]  # [lane][component]
     for i in range(n):
-        cx += float(vel[i, 0])
-        cy += float(vel[i, 1])
-    cx /= n
-    cy /= n
-    f_v2 = 0.0
-    f_v4 = 0.0
+        c[i % 2][0] += float(vel[i, 0])
+        c[i % 2][1] += float(vel[i, 1])
+    cx = (c[0][0] + c[1][0]) / n
+    cy = (c[0][1] + c[1][1]) / n
+    sums = [[0.0] * 8 for _ in range(2)]  # vx, vy, vx2, vy2, vx4, vy4, v2, v4 per lane
+    outside = 0
     for i in range(n):
         vx = float(vel[i, 0]) - cx
         vy = float(vel[i, 1]) - cy
@@ -126,22 +130,19 @@ def sample_frame(vel, hist, lo, inv_width, moments):
             if 0 <= b < hist.shape[0]:
                 hist[b] += 1
             else:
-                moments[s.M_OUTSIDE] += 1.0
+                outside += 1
         vx2 = vx * vx
         vy2 = vy * vy
         v2 = vx2 + vy2
-        moments[s.M_COUNT] += 1.0
-        moments[s.M_VX] += vx
-        moments[s.M_VY] += vy
-        moments[s.M_VX2] += vx2
-        moments[s.M_VY2] += vy2
-        moments[s.M_VX4] += vx2 * vx2
-        moments[s.M_VY4] += vy2 * vy2
-        moments[s.M_V2] += v2
-        moments[s.M_V4] += v2 * v2
-        f_v2 += v2
-        f_v4 += v2 * v2
-    return f_v2, f_v4
+        lane = sums[i % 2]
+        for j, x in enumerate((vx, vy, vx2, vy2, vx2 * vx2, vy2 * vy2, v2, v2 * v2)):
+            lane[j] += x
+    total = [a + b for a, b in zip(sums[0], sums[1], strict=True)]
+    moments[s.M_COUNT] += n
+    for j, m in enumerate((s.M_VX, s.M_VY, s.M_VX2, s.M_VY2, s.M_VX4, s.M_VY4, s.M_V2, s.M_V4)):
+        moments[m] += total[j]
+    moments[s.M_OUTSIDE] += outside
+    return total[6], total[7]
 
 
 def _index(u, scale, n):

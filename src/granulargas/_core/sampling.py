@@ -8,6 +8,9 @@ analysis layer rescales by the sigma measured from the very same power sums.
 
 import numba as nb
 import numpy as np
+from llvmlite import ir
+from numba import types
+from numba.extending import intrinsic
 
 # Layout of the float64 ``moments`` vector.
 M_COUNT = 0  # particle samples (each contributes one vx and one vy)
@@ -41,70 +44,203 @@ def new_moments():
     return np.zeros(N_MOMENTS, dtype=np.float64)
 
 
+# The power sums of a frame run in SIMD lanes, written in LLVM's IR with explicit 4-wide
+# vectors: the order of every addition is then fixed by this source, on every machine (the
+# compiler's own vectorisation would pick the lanes by the processor it compiles for, and only
+# when allowed to reassociate). Over the flat (x0, y0, x1, y1, ...) view, the lanes of one
+# vector are (x, y) of an even row and (x, y) of the next odd row; each lane is a sequential
+# sum. Measured at N = 10^4 (per row): 1.9 ns for the scalar sums, 0.6 ns in lanes.
+_V4 = ir.VectorType(ir.DoubleType(), 4)
+_V2 = ir.VectorType(ir.DoubleType(), 2)
+#: the lanes that :func:`_power_lanes` returns, in this order (4 + 4 + 4 + 2 + 2 values)
+N_LANES = 16
+
+
+def _splat(builder, vtype, x):
+    v = ir.Constant(vtype, ir.Undefined)
+    for k in range(vtype.count):
+        v = builder.insert_element(v, x, ir.Constant(ir.IntType(32), k))
+    return v
+
+
+def _lane(builder, v, k):
+    return builder.extract_element(v, ir.Constant(ir.IntType(32), k))
+
+
+def _lane_loop(builder, vf_data, npairs, accs, step):
+    """Emit ``for k in range(npairs): accs = step(builder, row_pair_k, accs)``, the row pair a
+    4-vector loaded from ``vf_data``; returns the accumulators after the loop."""
+    data = builder.bitcast(vf_data, _V4.as_pointer())
+    i64 = ir.IntType(64)
+    pre = builder.block
+    head = builder.append_basic_block("lanes.head")
+    body = builder.append_basic_block("lanes.body")
+    done = builder.append_basic_block("lanes.done")
+    builder.branch(head)
+    builder.position_at_end(head)
+    k = builder.phi(i64)
+    k.add_incoming(ir.Constant(i64, 0), pre)
+    phis = []
+    for a in accs:
+        phi = builder.phi(a.type)
+        phi.add_incoming(a, pre)
+        phis.append(phi)
+    builder.cbranch(builder.icmp_signed("<", k, npairs), body, done)
+    builder.position_at_end(body)
+    new = step(builder, builder.load(builder.gep(data, [k]), align=8), phis)
+    tail = builder.block
+    for phi, x in zip(phis, new, strict=True):
+        phi.add_incoming(x, tail)
+    k.add_incoming(builder.add(k, ir.Constant(i64, 1)), tail)
+    builder.branch(head)
+    builder.position_at_end(done)
+    return phis
+
+
+def _unpack(context, builder, signature, vectors):
+    out = []
+    for v in vectors:
+        out.extend(_lane(builder, v, j) for j in range(v.type.count))
+    return context.make_tuple(builder, signature.return_type, out)
+
+
+def _flat_view(vf):
+    return isinstance(vf, types.Array) and vf.dtype == types.float64 and vf.layout == "C"
+
+
+@intrinsic
+def _sum_lanes(typingctx, vf, npairs):
+    """Sums of x and y of the even and the odd rows ``0 .. 2 npairs - 1`` of the flat velocity
+    view ``vf`` (lanes x0, y0, x1, y1)."""
+    if not _flat_view(vf) or npairs != types.int64:
+        return None
+    sig = types.UniTuple(types.float64, 4)(vf, npairs)
+
+    def codegen(context, builder, signature, args):
+        arr = context.make_array(signature.args[0])(context, builder, args[0])
+        zero4 = ir.Constant(_V4, [0.0] * 4)
+        (acc,) = _lane_loop(builder, arr.data, args[1], [zero4], lambda b, v, a: [b.fadd(a[0], v)])
+        return _unpack(context, builder, signature, [acc])
+
+    return sig, codegen
+
+
+@intrinsic
+def _power_lanes(typingctx, vf, npairs, cx, cy):
+    """Lane sums over the rows ``0 .. 2 npairs - 1`` of the flat velocity view ``vf``, about
+    ``(cx, cy)``: sum dx, dy of even and odd rows (lanes x0, y0, x1, y1), the same of dx^2,
+    dy^2 and of dx^4, dy^4, then sum |d|^2 and sum |d|^4 of even and odd rows (``N_LANES``
+    values; ``|d|^2 = dx^2 + dy^2``, the scalar loop's order)."""
+    if not _flat_view(vf) or npairs != types.int64:
+        return None
+    if cx != types.float64 or cy != types.float64:
+        return None
+    sig = types.UniTuple(types.float64, N_LANES)(vf, npairs, cx, cy)
+    pick = ir.VectorType(ir.IntType(32), 2)
+
+    def codegen(context, builder, signature, args):
+        arr = context.make_array(signature.args[0])(context, builder, args[0])
+        c4 = _splat(builder, _V4, args[2])
+        c4 = builder.insert_element(c4, args[3], ir.Constant(ir.IntType(32), 1))
+        c4 = builder.insert_element(c4, args[3], ir.Constant(ir.IntType(32), 3))
+        zero4 = ir.Constant(_V4, [0.0] * 4)
+        zero2 = ir.Constant(_V2, [0.0] * 2)
+
+        def step(b, v, a):
+            d = b.fsub(v, c4)
+            d2 = b.fmul(d, d)
+            x2 = b.shuffle_vector(d2, d2, ir.Constant(pick, [0, 2]))
+            y2 = b.shuffle_vector(d2, d2, ir.Constant(pick, [1, 3]))
+            r = b.fadd(x2, y2)  # |d|^2 of the even and the odd row
+            return [
+                b.fadd(a[0], d),
+                b.fadd(a[1], d2),
+                b.fadd(a[2], b.fmul(d2, d2)),
+                b.fadd(a[3], r),
+                b.fadd(a[4], b.fmul(r, r)),
+            ]
+
+        accs = _lane_loop(builder, arr.data, args[1], [zero4] * 3 + [zero2] * 2, step)
+        return _unpack(context, builder, signature, accs)
+
+    return sig, codegen
+
+
+@nb.njit(cache=True, _nrt=False, inline="always")
+def frame_centre(vel):
+    """Mean velocity of all rows of ``vel`` (N, 2), summed in the lanes of :func:`_sum_lanes`
+    (even and odd rows apart): the centre of a frame. Four chains of additions instead of two
+    sequential ones (1.0 -> 0.4 ns per row at N = 10^4); :func:`centre_of_mass_velocity`
+    keeps NumPy's order for the energies that must match it."""
+    n = vel.shape[0]
+    vf = vel.reshape(2 * n)
+    x0, y0, x1, y1 = _sum_lanes(vf, np.int64(n // 2))
+    if n % 2 == 1:
+        x0 += vf[2 * n - 2]
+        y0 += vf[2 * n - 1]
+    return (x0 + x1) / n, (y0 + y1) / n
+
+
 @nb.njit(cache=True, _nrt=False)
 def accumulate_rows(v, count, cx, cy, hist, lo, inv_width, moments):
     """Add the velocities ``v[:count] - (cx, cy)`` to a histogram and the power sums.
 
-    The power sums are carried in local scalars and written back once: updating ``moments[k]``
-    inside the loop, next to ``hist[k] += 1`` stores that the compiler cannot prove to be
-    elsewhere in memory, costs 60-100 ns per particle instead of about 4 ns.
+    ``v`` is C-contiguous (N, 2). The frame's power sums are taken in SIMD lanes (even and
+    odd rows apart, each lane a sequential sum, lanes added at the end: :func:`_power_lanes`)
+    and then added to ``moments`` once.
 
     Returns
     -------
     sum_v2, sum_v4 : float
         sum |v - c|^2 and sum |v - c|^4 over these rows alone.
     """
+    vf = v.reshape(2 * v.shape[0])  # a view: (x0, y0, x1, y1, ...)
+    count = max(count, 0)
     # The bin test is one unsigned comparison (a negative bin wraps to a huge one), and the
-    # sample and outside counts are integers added to their float sums once: adding 1.0 at a
-    # time gives the same exact integers, and the loop keeps two more registers for the power
-    # sums (measured: 48 -> 39 instructions per particle).
+    # outside count is an integer added to its float sum once.
     nbins = np.uint64(hist.shape[0])
-    m_vx = moments[M_VX]
-    m_vy = moments[M_VY]
-    m_vx2 = moments[M_VX2]
-    m_vy2 = moments[M_VY2]
-    m_vx4 = moments[M_VX4]
-    m_vy4 = moments[M_VY4]
-    m_v2 = moments[M_V2]
-    m_v4 = moments[M_V4]
     outside = 0
-    f_v2 = 0.0
-    f_v4 = 0.0
     for i in range(count):
-        vx = v[i, 0] - cx
-        vy = v[i, 1] - cy
-        k = np.uint64(np.int64(np.floor((vx - lo) * inv_width)))
-        if k < nbins:
-            hist[k] += 1
+        kx = np.uint64(np.int64(np.floor(((vf[2 * i] - cx) - lo) * inv_width)))
+        ky = np.uint64(np.int64(np.floor(((vf[2 * i + 1] - cy) - lo) * inv_width)))
+        if kx < nbins:
+            hist[kx] += 1
         else:
             outside += 1
-        k = np.uint64(np.int64(np.floor((vy - lo) * inv_width)))
-        if k < nbins:
-            hist[k] += 1
+        if ky < nbins:
+            hist[ky] += 1
         else:
             outside += 1
-        vx2 = vx * vx
-        vy2 = vy * vy
-        v2 = vx2 + vy2
-        m_vx += vx
-        m_vy += vy
-        m_vx2 += vx2
-        m_vy2 += vy2
-        m_vx4 += vx2 * vx2
-        m_vy4 += vy2 * vy2
-        m_v2 += v2
-        m_v4 += v2 * v2
-        f_v2 += v2
-        f_v4 += v2 * v2
-    moments[M_COUNT] += max(count, 0)
-    moments[M_VX] = m_vx
-    moments[M_VY] = m_vy
-    moments[M_VX2] = m_vx2
-    moments[M_VY2] = m_vy2
-    moments[M_VX4] = m_vx4
-    moments[M_VY4] = m_vy4
-    moments[M_V2] = m_v2
-    moments[M_V4] = m_v4
+    ln = _power_lanes(vf, np.int64(count // 2), cx, cy)
+    sx0, sy0, sx1, sy1 = ln[0], ln[1], ln[2], ln[3]
+    qx0, qy0, qx1, qy1 = ln[4], ln[5], ln[6], ln[7]
+    fx0, fy0, fx1, fy1 = ln[8], ln[9], ln[10], ln[11]
+    w0, w1, z0, z1 = ln[12], ln[13], ln[14], ln[15]
+    if count % 2 == 1:  # the last row joins the even lanes
+        dx = vf[2 * count - 2] - cx
+        dy = vf[2 * count - 1] - cy
+        dx2 = dx * dx
+        dy2 = dy * dy
+        r = dx2 + dy2
+        sx0 += dx
+        sy0 += dy
+        qx0 += dx2
+        qy0 += dy2
+        fx0 += dx2 * dx2
+        fy0 += dy2 * dy2
+        w0 += r
+        z0 += r * r
+    f_v2 = w0 + w1
+    f_v4 = z0 + z1
+    moments[M_COUNT] += count
+    moments[M_VX] += sx0 + sx1
+    moments[M_VY] += sy0 + sy1
+    moments[M_VX2] += qx0 + qx1
+    moments[M_VY2] += qy0 + qy1
+    moments[M_VX4] += fx0 + fx1
+    moments[M_VY4] += fy0 + fy1
+    moments[M_V2] += f_v2
+    moments[M_V4] += f_v4
     moments[M_OUTSIDE] += outside
     return f_v2, f_v4
 
@@ -127,7 +263,7 @@ def accumulate_all(vel, hist, lo, inv_width, moments):
 
     Returns the frame's own sum |v - V|^2 and sum |v - V|^4 (see :func:`accumulate_rows`).
     """
-    cx, cy = centre_of_mass_velocity(vel)
+    cx, cy = frame_centre(vel)
     return accumulate_rows(vel, vel.shape[0], cx, cy, hist, lo, inv_width, moments)
 
 
