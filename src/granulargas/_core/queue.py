@@ -1,32 +1,35 @@
 """The event queue: a tournament (winner) tree over the N disks' event times.
 
-Leaf ``P + i`` (``P`` the smallest power of two >= N) holds disk i's event time; every inner
-node ``k`` holds the earlier of its two children, its time with the disk it belongs to, so the
-root ``k = 1`` is the next event. Ties go to the left child, i.e. to the
-lower disk index, which makes the whole tree a pure function of the leaves: rebuilding it from
-``ev_t`` (a checkpoint) gives the tree an uninterrupted run would hold.
+The tree is 4-ary: ``P = 4^L >= N`` leaves, leaf ``I + i`` (``I = (P - 1) / 3`` inner nodes)
+holding disk i's event time, and every inner node ``k`` the earliest of its four children
+``4 k + 1 .. 4 k + 4``, its time with the disk it belongs to, so that the root ``k = 0`` is the
+next event. Ties go to the leftmost child, i.e. to the lowest disk index, so the root is the
+first minimum over the leaves whatever the tree's arity (the binary tree it replaces picked the
+same event, and the engine's results are the same bit for bit), and the whole tree is a pure
+function of the leaves: rebuilding it from ``ev_t`` (a checkpoint) gives the tree an
+uninterrupted run would hold.
 
-Why not the binary heap it replaces: changing a key walks the fixed path from the leaf to the
-root, whose addresses do not depend on the comparisons, so the loads of all levels can be in
-flight at once and the choice at each level is a select, not a branch to predict. A heap's
-sift walks a data-dependent path, one cache miss after the other at large N (measured at
-N = 10^6: 815 ns per key change). The walk also stops as soon as a node comes out unchanged,
-which is the common case for a disk whose new event is not the earliest around.
+Why not a binary heap: changing a key walks the fixed path from the leaf to the root, whose
+addresses do not depend on the comparisons, so the loads of all levels can be in flight at
+once and the choice at each level is a select, not a branch to predict. A heap's sift walks a
+data-dependent path, one cache miss after the other at large N (measured at N = 10^6: 815 ns
+per key change). The walk also stops as soon as a node comes out unchanged, which is the common
+case for a disk whose new event is not the earliest around.
 
 The selects must be written so that the compiler keeps them: with a short-circuit ``or`` and
-the sibling's disk loaded only when it wins, LLVM emitted a branch at every level, which the
+the loser's disk loaded only when it wins, LLVM emitted a branch at every level, which the
 processor mispredicted at about every other level (callgrind: 6.6 mispredicted branches per
-walk at N = 10^4). Loading both and choosing with integer masks and a float ``min`` gives
-``cmov`` and ``vminsd``; the engine then ran 23-27 % faster at N = 10^4 and 20-27 % faster at
-N = 10^5, phi = 0.1 (interleaved pairs), with the same tree and the same results bit for bit
-(issue 12).
+walk of the binary tree at N = 10^4). Loading every child and choosing with integer masks and
+float selects gives ``cmov`` and ``vminsd``.
 
-A node is 16 bytes, its time and its disk side by side: ``qtime`` and ``qwho`` are a float64
-and an int64 view of one buffer, node k's time at ``qtime[2 k]`` and its disk at
-``qwho[2 k + 1]``. A level of the walk reads a node's sibling and writes its parent, and the
-two siblings share a 32-byte half of a cache line; with time and disk in arrays of their own,
-each level touched two lines, and below the last cache level both were misses (measured at
-N = 10^6, phi = 0.4: 5-7 % more collisions per second even through strided views).
+Why 4-ary, and the layout: a node is 16 bytes, its time and its disk side by side (``qtime``
+and ``qwho`` are a float64 and an int64 view of one buffer: node k at position ``k + 3``, its
+time at ``qtime[2 (k + 3)]`` and its disk at ``qwho[2 (k + 3) + 1]``), and the buffer is
+aligned so that the four children of a node fill one 64-byte cache line. A walk then touches
+one line per level and half as many levels as in the binary tree (10 instead of 20 at
+N = 10^6, where the lower levels are misses of every cache). Measured with a synthetic churn
+of one root walk and two updates per event (``/tmp``-style micro-benchmark in the issue's
+note): 434 -> 276 ns per event at N = 10^6, 139 -> 126 ns at N = 10^4.
 """
 
 import math
@@ -34,18 +37,27 @@ import math
 import numba as nb
 import numpy as np
 
-#: indices of the root's time in ``qtime`` and of its disk in ``qwho``
-ROOT_T = 2
-ROOT_W = 3
+#: indices of the root's time in ``qtime`` and of its disk in ``qwho`` (node 0 sits at
+#: position 3, so that each group of four children starts a cache line)
+ROOT_T = 6
+ROOT_W = 7
+_SHIFT = 3  # position of node k: k + _SHIFT
 
 
 def new_queue(n):
     """The tree for n disks: ``qtime`` (float64) and ``qwho`` (int64), two views of one buffer
-    of 2 P nodes (module docstring), every time infinite and every disk -1."""
+    of 16-byte positions (module docstring), every time infinite and every disk -1.
+
+    With ``P = 4^L >= n`` leaves and ``I = (P - 1) / 3`` inner nodes, the buffer holds
+    ``I + P + 3`` positions, aligned so that each group of four children is one 64-byte line.
+    """
     p = 1
     while p < n:
-        p *= 2
-    qwho = np.full(4 * p, -1, dtype=np.int64)
+        p *= 4
+    positions = (p - 1) // 3 + p + _SHIFT
+    raw = np.full(2 * positions + 8, -1, dtype=np.int64)
+    skip = (-raw.ctypes.data % 64) // 8  # NumPy aligns to 16 bytes; a line is 64
+    qwho = raw[skip : skip + 2 * positions]
     qtime = qwho.view(np.float64)
     qtime[0::2] = math.inf
     return qtime, qwho
@@ -58,50 +70,48 @@ def queue_root(qtime, qwho):
 
 
 @nb.njit(cache=True, inline="always")
-def _level(qtime, qwho, c, t, w):
-    """One level up from node c, whose subtree's winner is (t, w): the parent and its winner."""
-    s = c ^ 1
-    ts = qtime[2 * s]
-    ws = qwho[2 * s + 1]
-    # the sibling wins when earlier, or equal and on the left (the lower disk index); the
-    # non-short-circuit | and & and the loads above make both outcomes branch-free selects
-    # (a branch here is mispredicted about every other level)
-    take = (ts < t) | ((ts == t) & (s < c))
-    w ^= (w ^ ws) & -np.int64(take)
-    t = ts if ts < t else t
-    return c >> 1, t, w
+def _first_leaf(qtime):
+    # positions = I + P + 3 = 4 I + 4: the first leaf is node I
+    return (qtime.shape[0] >> 3) - 1
+
+
+@nb.njit(cache=True, inline="always")
+def _group_min(qtime, qwho, parent):
+    """The earliest of the four children of ``parent`` (ties to the leftmost, the lowest disk
+    index), chosen as two pairs and then their winners: selects, no branch (see above)."""
+    g = 2 * (4 * parent + 1 + _SHIFT)
+    t0 = qtime[g]
+    w0 = qwho[g + 1]
+    t1 = qtime[g + 2]
+    w1 = qwho[g + 3]
+    t2 = qtime[g + 4]
+    w2 = qwho[g + 5]
+    t3 = qtime[g + 6]
+    w3 = qwho[g + 7]
+    a = t1 < t0
+    wa = w0 ^ ((w0 ^ w1) & -np.int64(a))
+    ta = t1 if a else t0
+    b = t3 < t2
+    wb = w2 ^ ((w2 ^ w3) & -np.int64(b))
+    tb = t3 if b else t2
+    c = tb < ta
+    return tb if c else ta, wa ^ ((wa ^ wb) & -np.int64(c))
 
 
 @nb.njit(cache=True, inline="always")
 def _walk(qtime, qwho, key, i, stop_early):
     """Recompute the nodes on disk i's leaf-to-root path; ``stop_early`` (a constant in each
     caller, so each compiled copy has or lacks the test) stops at the first unchanged node."""
-    p = qtime.shape[0] >> 2
-    c = p + i
-    t = key[i]
-    w = i
-    qtime[2 * c] = t
-    if stop_early:
-        while c > 1:
-            c, t, w = _level(qtime, qwho, c, t, w)
-            if qtime[2 * c] == t and qwho[2 * c + 1] == w:
-                break  # this node is unchanged, and so is everything above it
-            qtime[2 * c] = t
-            qwho[2 * c + 1] = w
-        return
-    # The full walk has log2(p) levels, taken two at a time: the loop's exit, the one branch
-    # left, then comes half as often and is mispredicted less (callgrind, issue 12).
-    if (p & 0x5555555555555555) == 0:  # an odd number of levels: one first
-        c, t, w = _level(qtime, qwho, c, t, w)
-        qtime[2 * c] = t
-        qwho[2 * c + 1] = w
-    while c > 1:
-        c, t, w = _level(qtime, qwho, c, t, w)
-        qtime[2 * c] = t
-        qwho[2 * c + 1] = w
-        c, t, w = _level(qtime, qwho, c, t, w)
-        qtime[2 * c] = t
-        qwho[2 * c + 1] = w
+    c = _first_leaf(qtime) + i
+    qtime[2 * (c + _SHIFT)] = key[i]
+    while c > 0:
+        c = (c - 1) >> 2
+        t, w = _group_min(qtime, qwho, c)
+        k = 2 * (c + _SHIFT)
+        if stop_early and qtime[k] == t and qwho[k + 1] == w:
+            break  # this node is unchanged, and so is everything above it
+        qtime[k] = t
+        qwho[k + 1] = w
 
 
 @nb.njit(cache=True, _nrt=False)
@@ -125,16 +135,15 @@ def queue_update_root(qtime, qwho, key, i):
 @nb.njit(cache=True, _nrt=False)
 def queue_build(qtime, qwho, key):
     """Fill the tree from every disk's event time in O(N)."""
-    p = qtime.shape[0] >> 2
+    first = _first_leaf(qtime)
+    p = 3 * first + 1
     n = key.shape[0]
     for i in range(p):
-        qtime[2 * (p + i)] = key[i] if i < n else math.inf
-        qwho[2 * (p + i) + 1] = i if i < n else -1
-    for k in range(p - 1, 0, -1):
-        left = 4 * k  # the first child's time; its disk follows, then the second child
-        # ties to the left; branch-free, as in _walk (half of these tests go either way)
-        tl = qtime[left]
-        tr = qtime[left + 2]
-        wl = qwho[left + 1]
-        qwho[2 * k + 1] = wl ^ ((wl ^ qwho[left + 3]) & -np.int64(tr < tl))
-        qtime[2 * k] = tr if tr < tl else tl
+        k = 2 * (first + i + _SHIFT)
+        qtime[k] = key[i] if i < n else math.inf
+        qwho[k + 1] = i if i < n else -1
+    for c in range(first - 1, -1, -1):
+        t, w = _group_min(qtime, qwho, c)
+        k = 2 * (c + _SHIFT)
+        qtime[k] = t
+        qwho[k + 1] = w

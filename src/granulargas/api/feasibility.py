@@ -27,9 +27,10 @@ MAX_STEPS = 1e12
 #: Bytes per disk of the engine's tables: ``pf`` and ``pi`` rows, ``tlast``, the event times,
 #: the heating permutation, the angular velocities and the kick buffer (api/engine.py).
 ENGINE_BYTES_PER_DISK = 8 * L.PF_COLS + 4 * L.PI_COLS + 8 * 4 + 16
-#: Bytes per disk of the event queue at the most: 2 P < 4 N nodes of 16 bytes (_core/queue.py);
-#: it is rebuilt from the event times, not part of the engine's state.
-QUEUE_BYTES_PER_DISK = 64
+#: Bytes per disk of the event queue at the most: P + (P - 1) / 3 + 3 positions of 16 bytes with
+#: P = 4^L < 4 N leaves (_core/queue.py), under 85.4 N + 48; it is rebuilt from the event times,
+#: not part of the engine's state.
+QUEUE_BYTES_PER_DISK = 86
 #: Bytes per disk held besides the tables: positions and velocities at placement and in the
 #: result's final state.
 STATE_BYTES_PER_DISK = 4 * 16
