@@ -67,12 +67,12 @@ def ns_per_event(n: int, events: int, repeats: int) -> float:
     return best / events * 1e9
 
 
-def main() -> None:
+def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--sizes", default="1e3,1e4,1e5,1e6")
     ap.add_argument("--events", type=float, default=1e6)
     ap.add_argument("--repeats", type=int, default=3)
-    a = ap.parse_args()
+    a = ap.parse_args(argv)
     print(f"{'N':>9} {'ns/event':>9}")
     for n in (int(float(x)) for x in a.sizes.split(",")):
         print(f"{n:9d} {ns_per_event(n, int(a.events), a.repeats):9.1f}", flush=True)

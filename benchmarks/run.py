@@ -14,6 +14,7 @@ import bench_driven
 import bench_engine
 import bench_meanfield
 import bench_particles
+import bench_queue
 import bench_run
 import bench_speed
 
@@ -23,6 +24,8 @@ if __name__ == "__main__":
     anchor = argv[argv.index("--anchor") + 1 :][:1] if "--anchor" in argv else []
     print("## event-driven engine (periodic box, no heating)")
     bench_engine.main(["--quick"] if quick else [])
+    print("\n## event queue alone (root walk and two updates per event)")
+    bench_queue.main(["--sizes", "1e3,1e4"] if quick else [])
     print("\n## driven runs")
     bench_driven.main()
     print("\n## particle models (elastic, periodic, N = 10^4)")
