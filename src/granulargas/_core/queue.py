@@ -27,9 +27,10 @@ and ``qwho`` are a float64 and an int64 view of one buffer: node k at position `
 time at ``qtime[2 (k + 3)]`` and its disk at ``qwho[2 (k + 3) + 1]``), and the buffer is
 aligned so that the four children of a node fill one 64-byte cache line. A walk then touches
 one line per level and half as many levels as in the binary tree (10 instead of 20 at
-N = 10^6, where the lower levels are misses of every cache). Measured with a synthetic churn
-of one root walk and two updates per event (``/tmp``-style micro-benchmark in the issue's
-note): 434 -> 276 ns per event at N = 10^6, 139 -> 126 ns at N = 10^4.
+N = 10^6, where the lower levels are misses of every cache). ``benchmarks/bench_queue.py`` (a
+root walk and two updates per event, CPU time, best of 5, three interleaved pairs against the
+binary tree with time and disk in arrays of their own): 306-310 -> 201-248 ns per event at
+N = 10^6, 100-102 -> 97-98 ns at N = 10^4; a rebuild 3.2 -> 2.9 ns per disk at N = 10^4.
 """
 
 import math
@@ -77,25 +78,26 @@ def _first_leaf(qtime):
 
 @nb.njit(cache=True, inline="always")
 def _group_min(qtime, qwho, parent):
-    """The earliest of the four children of ``parent`` (ties to the leftmost, the lowest disk
-    index), chosen as two pairs and then their winners: selects, no branch (see above)."""
-    g = 2 * (4 * parent + 1 + _SHIFT)
+    """The earliest of the four children of ``parent``, ties to the leftmost (the lowest disk
+    index): its time and its disk.
+
+    The times go through ``min`` (``vminsd``; equal times are equal, whichever is taken); the
+    tie rule only decides *which* child, an integer computed from the comparisons, and the
+    winner's disk is then loaded from its slot. With the four disks loaded and selected, LLVM
+    turned the selects into branches on the loaded values, mispredicted about every other time
+    (the build ran at 7 ns per disk against 3 for the binary tree's)."""
+    g = np.uint64(2 * (4 * parent + 1 + _SHIFT))  # unsigned: no wrap-around test on the loads
     t0 = qtime[g]
-    w0 = qwho[g + 1]
-    t1 = qtime[g + 2]
-    w1 = qwho[g + 3]
-    t2 = qtime[g + 4]
-    w2 = qwho[g + 5]
-    t3 = qtime[g + 6]
-    w3 = qwho[g + 7]
-    a = t1 < t0
-    wa = w0 ^ ((w0 ^ w1) & -np.int64(a))
-    ta = t1 if a else t0
-    b = t3 < t2
-    wb = w2 ^ ((w2 ^ w3) & -np.int64(b))
-    tb = t3 if b else t2
-    c = tb < ta
-    return tb if c else ta, wa ^ ((wa ^ wb) & -np.int64(c))
+    t1 = qtime[g + np.uint64(2)]
+    t2 = qtime[g + np.uint64(4)]
+    t3 = qtime[g + np.uint64(6)]
+    a = np.uint64(t1 < t0)
+    b = np.uint64(t3 < t2)
+    ta = min(t0, t1)
+    tb = min(t2, t3)
+    c = np.uint64(tb < ta)
+    pos = a + c * (np.uint64(2) + b - a)
+    return min(ta, tb), qwho[g + np.uint64(1) + np.uint64(2) * pos]
 
 
 @nb.njit(cache=True, inline="always")
@@ -107,11 +109,11 @@ def _walk(qtime, qwho, key, i, stop_early):
     while c > 0:
         c = (c - 1) >> 2
         t, w = _group_min(qtime, qwho, c)
-        k = 2 * (c + _SHIFT)
-        if stop_early and qtime[k] == t and qwho[k + 1] == w:
+        k = np.uint64(2 * (c + _SHIFT))  # unsigned: see _group_min
+        if stop_early and qtime[k] == t and qwho[k + np.uint64(1)] == w:
             break  # this node is unchanged, and so is everything above it
         qtime[k] = t
-        qwho[k + 1] = w
+        qwho[k + np.uint64(1)] = w
 
 
 @nb.njit(cache=True, _nrt=False)
@@ -138,12 +140,15 @@ def queue_build(qtime, qwho, key):
     first = _first_leaf(qtime)
     p = 3 * first + 1
     n = key.shape[0]
-    for i in range(p):
-        k = 2 * (first + i + _SHIFT)
-        qtime[k] = key[i] if i < n else math.inf
-        qwho[k + 1] = i if i < n else -1
+    leaf = 2 * (first + _SHIFT)
+    for i in range(n):
+        qtime[leaf + 2 * i] = key[i]
+        qwho[leaf + 2 * i + 1] = i
+    for i in range(n, p):
+        qtime[leaf + 2 * i] = math.inf
+        qwho[leaf + 2 * i + 1] = -1
     for c in range(first - 1, -1, -1):
         t, w = _group_min(qtime, qwho, c)
-        k = 2 * (c + _SHIFT)
+        k = np.uint64(2 * (c + _SHIFT))
         qtime[k] = t
-        qwho[k + 1] = w
+        qwho[k + np.uint64(1)] = w
