@@ -76,3 +76,15 @@ def test_root_update_leaves_the_tree_a_rebuild_gives(n):
             queue_update(qtime, qwho, key, i)
         queue_build(t2, w2, key)
         assert np.array_equal(qwho, w2)
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 4, 5, 16, 17, 1000, 4097])
+def test_layout_is_aligned_and_within_the_memory_estimate(n):
+    """Each node's four children fill one 64-byte line (the point of the layout), and the
+    buffer stays within what the feasibility check budgets (api/feasibility.py)."""
+    from granulargas.api.feasibility import QUEUE_BYTES_PER_DISK
+
+    qtime, qwho = new_queue(n)
+    assert qwho.ctypes.data % 64 == 0
+    assert np.shares_memory(qtime, qwho)
+    assert qwho.nbytes <= QUEUE_BYTES_PER_DISK * n + 48
