@@ -15,9 +15,14 @@ Rows (wall-clock on this machine; one process, one thread):
   (Eur. Phys. J. E 45, 22 (2022)), kept outside this repository; it is given with
   ``--anchor`` and must print ``Mcoll_per_s``, ``Z`` and ``coll_rate_per_disk`` lines as
   /work/anchor/md2d.c does. Without it the anchor columns are blank.
-- The same at N = 10^4, phi = 0.4 for rough disks (beta = 0.5), a 1:2 mixture (equal numbers,
-  mass ~ area) and gravity (a W x H box, x periodic, thermal floor at T_w = 1, elastic top,
-  g = 0.2, mean area fraction 0.4), each with its ratio to the smooth model.
+- The same at N = 10^4, phi = 0.4 for rough disks (beta = 1, elastic, and beta = 0.5), a 1:2
+  mixture (equal numbers, mass ~ area) and gravity (a W x H box, x periodic, thermal floor at
+  T_w = 1, elastic top, g = 0.2, mean area fraction 0.4), each with its ratio to the smooth
+  model. With beta = 0.5 and no heating the gas cools (T falls about 180-fold over the run),
+  and a run samples every ``sample_dt`` of *time*, fixed when sampling starts: the frames per
+  collision grow as the collisions slow down (8853 frames against 401 for beta = 1 over the
+  same 10^6 collisions), so that row's run rate measures the sampling of a cooling gas, not the
+  model; beta = 1 (rough, energy conserving) is the like-for-like row.
 - Uniform heating: N = 10^4, phi = 0.05, eta = 0.8, a kick (std 0.1) to every disk every 0.1
   Enskog collision times (q ~ 11): M kicks/s of the run (difference of two run lengths) and of
   the kernel (the run's heatings / kernel seconds).
@@ -85,6 +90,7 @@ def models(n: int, phi: float) -> list[tuple[str, dict, dict]]:
     """(label, SimulationParams fields, extra fields only for the run) of the model rows."""
     return [
         ("smooth", dict(n=n, phi=phi), {}),
+        ("rough beta=1", dict(n=n, phi=phi, beta=1.0), {}),
         ("rough beta=0.5", dict(n=n, phi=phi, beta=0.5), {}),
         ("mixture 1:2", dict(n=n, phi=phi, species=((0.5, 1.0, 1.0), (0.5, 2.0, 4.0))), {}),
         ("gravity g=0.2", dict(n=n, **gravity_box(n, phi)), {}),
