@@ -16,11 +16,12 @@ data-dependent path, one cache miss after the other at large N (measured at N = 
 per key change). The walk also stops as soon as a node comes out unchanged, which is the common
 case for a disk whose new event is not the earliest around.
 
-The selects must be written so that the compiler keeps them: with a short-circuit ``or`` and
-the loser's disk loaded only when it wins, LLVM emitted a branch at every level, which the
-processor mispredicted at about every other level (callgrind: 6.6 mispredicted branches per
-walk of the binary tree at N = 10^4). Loading every child and choosing with integer masks and
-float selects gives ``cmov`` and ``vminsd``.
+The choice must be written so that the compiler emits no branch for it: with a short-circuit
+``or`` and the sibling's disk loaded only when it wins, LLVM emitted a branch at every level of
+the binary tree, which the processor mispredicted at about every other level (callgrind: 6.6
+mispredicted branches per walk at N = 10^4). Here the times go through ``min`` and the winner's
+position is integer arithmetic on the comparisons (:func:`_group_min`): ``vminsd``, ``seta``,
+``cmov``, and one load of the winner's disk.
 
 Why 4-ary, and the layout: a node is 16 bytes, its time and its disk side by side (``qtime``
 and ``qwho`` are a float64 and an int64 view of one buffer: node k at position ``k + 3``, its
