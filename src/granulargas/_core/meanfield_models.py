@@ -63,6 +63,11 @@ from granulargas._core import restitution as _r
 from granulargas._core import rng as _rng
 from granulargas._core import sampling as _s
 
+# Numba keys a cached kernel on its own file's timestamp, yet the kernels here carry the
+# compiled code of the sampling functions they call: a checkout that changes sampling.py
+# (issue 12's eighth pass: the frames' SIMD lanes) must also change this file, or an existing
+# cache would keep the old code (README, "clear the cache").
+
 LAW_CONSTANT = 0
 LAW_THRESHOLD = 1
 LAW_VISCOELASTIC = 2
