@@ -46,6 +46,11 @@ from granulargas._core.system import (
 )
 from granulargas._core.walls import box_wall_hit, wall_hit
 
+# Numba keys a cached kernel on its own file's timestamp, yet the kernels here carry the
+# compiled code of the functions they inline from events, queue and the other modules: a
+# checkout that changes those (issue 12's ninth pass: the crossing's rescan, inlined) must also
+# change this file, or an existing cache would keep the old code (README, "clear the cache").
+
 
 @nb.njit(cache=True)
 def build(pf, pi, head, ev_t, qtime, qwho, fpar, ipar, acc):

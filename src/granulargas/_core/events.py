@@ -54,15 +54,17 @@ def neighbour_cell(cx, cy, dx, dy, m, periodic, box):
 
 
 @nb.njit(cache=True, inline="always")
-def _face_cell(code, s):
-    """Offset of the s-th (-1, 0, 1) cell that became adjacent through face ``code``."""
-    if code == 0:
-        return 1, s
-    if code == 1:
-        return -1, s
-    if code == 2:
-        return s, 1
-    return s, -1
+def _face_offsets(code):
+    """The cells that became adjacent through face ``code`` (0 = +x, 1 = -x, 2 = +y, 3 = -y)
+    are at offsets (fx + s gx, fy + s gy), s = -1, 0, 1: returns (fx, fy, gx, gy).
+
+    Integer arithmetic, no branch: the compiler dispatched on the code with up to three tests
+    per crossing (the code is random, so they were mispredicted about once per crossing), and
+    in a larger loop body it repeats them in each of the three cells.
+    """
+    xf = 1 - (code >> 1)  # 1 for an x face, 0 for a y face
+    sign = 1 - 2 * (code & 1)
+    return xf * sign, (1 - xf) * sign, 1 - xf, xf
 
 
 @nb.njit(cache=True, inline="always")
@@ -286,7 +288,12 @@ def predict_mix(i, pf, pi, head, ev_t, fpar, ipar):
     ev_t[i] = event_time(i, pf)
 
 
-@nb.njit(cache=True, _nrt=False)
+# Inlined into the event loop (issue 12, ninth pass): as a call it took its eight arguments
+# as 55 words pushed on the stack (Numba passes an array as its data pointer, shape, strides
+# and bookkeeping), once per crossing, the most frequent event. Inlined, the loop's instructions
+# per collision fell by 7 % (N = 10^4, phi = 0.1) and its compile time did not grow; inlining
+# predict_one as well saved 4 % more but doubled the compile time (it has six call sites).
+@nb.njit(cache=True, inline="always")
 def rescan_after_crossing(i, code, pf, pi, head, ev_t, fpar, ipar):
     """Update disk i's prediction after it entered a new cell through face ``code``.
 
@@ -317,8 +324,10 @@ def rescan_after_crossing(i, code, pf, pi, head, ev_t, fpar, ipar):
     best_t = pf[i, L.PF_CAND_T]
     best_p = p
     inner = interior(cx, cy, m, m)
+    fx, fy, gx, gy = _face_offsets(code)
     for s in range(-1, 2):
-        dx, dy = _face_cell(code, s)
+        dx = fx + s * gx
+        dy = fy + s * gy
         if inner:
             best_t, best_p = scan_cell(
                 i,
@@ -348,7 +357,7 @@ def rescan_after_crossing(i, code, pf, pi, head, ev_t, fpar, ipar):
     ev_t[i] = event_time(i, pf)
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, inline="always")  # inlined as rescan_after_crossing is
 def rescan_mix(i, code, pf, pi, head, ev_t, fpar, ipar):
     """:func:`rescan_after_crossing` for a mixture."""
     p = pi[i, L.PI_CAND_P]
@@ -369,8 +378,10 @@ def rescan_mix(i, code, pf, pi, head, ev_t, fpar, ipar):
     best_p = p
     ri = fpar[L.F_SPECIES_R + pi[i, L.PI_SPECIES]]
     inner = interior(cx, cy, m, m)
+    fx, fy, gx, gy = _face_offsets(code)
     for s in range(-1, 2):
-        dx, dy = _face_cell(code, s)
+        dx = fx + s * gx
+        dy = fy + s * gy
         if inner:
             best_t, best_p = scan_cell_mix(
                 i,

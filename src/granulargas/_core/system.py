@@ -22,9 +22,10 @@ from granulargas._core.sampling import accumulate_rows
 from granulargas._core.state import integrate_energy
 
 # Numba keys a cached kernel on its own file's timestamp, yet the kernels here carry the
-# compiled code of the queue and sampling functions they call: a checkout that changes those
-# modules (issue 12's eighth pass: the 4-ary queue, the frames' SIMD lanes) must also change
-# this file, or an existing cache would keep the old code (README, "clear the cache").
+# compiled code of the queue, sampling and event-prediction functions they call: a checkout
+# that changes those modules (issue 12's eighth pass: the 4-ary queue, the frames' SIMD lanes;
+# the ninth: the crossing's rescan) must also change this file, or an existing cache would keep
+# the old code (README, "clear the cache").
 
 
 @nb.njit(cache=True, inline="always")
