@@ -109,3 +109,23 @@ def test_the_skin_changes_the_crossings_not_the_trajectory(kw, fewer):
     np.testing.assert_allclose(a.velocities(), b.velocities(), rtol=0, atol=1e-8)
     assert a.time == pytest.approx(b.time, rel=1e-12)
     assert a.counter(L.C_CROSSINGS) < fewer * b.counter(L.C_CROSSINGS)
+
+
+def test_face_offsets_are_the_cells_that_became_adjacent():
+    """A crossing's rescan visits exactly the cells next to the new cell that were not next to
+    the old one (set difference of the two 3 x 3 neighbourhoods), in the order s = -1, 0, 1
+    along the face."""
+    from granulargas._core.events import _face_offsets
+
+    step = {0: (1, 0), 1: (-1, 0), 2: (0, 1), 3: (0, -1)}  # the face's outward direction
+    around = {(dx, dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1)}
+    for code, (sx, sy) in step.items():
+        # offsets from the new cell; the old cell is at (-sx, -sy)
+        was_adjacent = {(dx - sx, dy - sy) for dx, dy in around}
+        new = around - was_adjacent
+        fx, fy, gx, gy = _face_offsets(code)
+        got = [(fx + s * gx, fy + s * gy) for s in (-1, 0, 1)]
+        assert set(got) == new and len(got) == 3
+        # ordered along the face by s, the coordinate that varies
+        varying = [p[0] if sx == 0 else p[1] for p in got]
+        assert varying == [-1, 0, 1]
