@@ -283,6 +283,26 @@ def test_interrupt_saves_a_checkpoint(tmp_path, monkeypatch):
     assert (tmp_path / "c").exists()
 
 
+def test_a_signal_during_the_last_step_is_not_lost(tmp_path, monkeypatch):
+    """SIGTERM while the step that ends the run executes: interrupted, with its checkpoint."""
+    import signal
+
+    params = gg.SimulationParams(n=60, phi=0.1, collisions=2_000)
+    original = Simulation.step
+
+    def step_signalled_at_the_end(self, *a, **k):
+        more = original(self, *a, **k)
+        if not more:
+            signal.raise_signal(signal.SIGTERM)  # simulate's handler notes it
+        return more
+
+    monkeypatch.setattr(Simulation, "step", step_signalled_at_the_end)
+    with pytest.raises(Interrupted) as caught:
+        gg.simulate(params, seed=1, checkpoint=tmp_path / "c")
+    assert caught.value.signum == signal.SIGTERM
+    assert (tmp_path / "c").exists()
+
+
 def test_result_file_roundtrip_and_corruption(tmp_path):
     r = gg.simulate(
         n=60,

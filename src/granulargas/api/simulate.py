@@ -765,6 +765,8 @@ def run(
                 if save is not None and time.perf_counter() - last_save > save_every:
                     save_now()
                     last_save = time.perf_counter()
+            if stop:  # it came during the last step
+                raise Interrupted(stop[0])
     except KeyboardInterrupt as exc:
         signum = exc.signum if isinstance(exc, Interrupted) else signal.SIGINT
         raise Interrupted(signum, checkpoint=save_now()) from None

@@ -5,10 +5,14 @@ stop on a signal.
 
 from __future__ import annotations
 
+import _weakrefset
+import functools
 import os
 import signal
 import sys
+import threading
 import time
+import weakref
 from collections.abc import Callable, Iterable, Sequence
 from contextlib import AbstractContextManager, contextmanager
 from dataclasses import dataclass, field
@@ -48,31 +52,120 @@ def _drain(fd) -> list[int]:
     return out
 
 
+#: Code that a raised ``Interrupted`` must not cut off half-way: Numba's compiler and
+#: dispatchers, llvmlite, h5py, an import in progress, and the weak-reference callbacks the
+#: garbage collector runs anywhere (an exception there is printed and dropped: the signal was
+#: lost and a sweep ran to its end, seen once in 150 interrupted sweeps). Cut off half-way,
+#: such code may leave C state broken; that is the likeliest cause of the SIGSEGV one
+#: interrupted serial sweep of the test suite died of (not reproduced here in 150 tries).
+_FRAGILE_PACKAGES = ("numba", "llvmlite", "h5py")
+_FRAGILE_FILES = ("<frozen importlib", weakref.__file__, _weakrefset.__file__)
+#: Where an interrupt may be raised: this package's own code (every file it writes is written
+#: atomically with the stopping signals held back), and the blocking waits of ``threading``
+#: (a Dask sweep's main thread waits there for its futures).
+_PACKAGE = os.path.dirname(os.path.dirname(__file__))
+_INTERRUPTIBLE = (
+    _PACKAGE + os.sep,
+    str(Path(_PACKAGE).resolve()) + os.sep,
+    threading.__file__,
+)
+#: First and longest wait before a deferred signal is tried again (SIGALRM).
+_RETRY_S = (0.01, 0.2)
+
+
+@functools.cache
+def _fragile_prefixes() -> tuple[str, ...]:
+    """Folders of the fragile packages (found without importing them) and fragile files."""
+    import importlib.util
+
+    out = list(_FRAGILE_FILES)
+    for name in _FRAGILE_PACKAGES:
+        try:
+            spec = importlib.util.find_spec(name)
+        except (ImportError, ValueError):
+            continue
+        for folder in (spec.submodule_search_locations or []) if spec else []:
+            out.append(str(Path(folder).resolve()) + os.sep)
+            out.append(str(folder) + os.sep)
+    return tuple(out)
+
+
+def interruptible(frame) -> bool:
+    """Whether a signal's ``Interrupted`` may be raised in ``frame`` (the one it arrived in).
+
+    Yes when that frame is this package's or a ``threading`` wait and no frame on the way out
+    is fragile code (:data:`_FRAGILE_PACKAGES`, an import, a weak-reference callback).
+    """
+    if frame is None or not frame.f_code.co_filename.startswith(_INTERRUPTIBLE):
+        return False
+    fragile = _fragile_prefixes()
+    f = frame
+    while f is not None:
+        if f.f_code.co_filename.startswith(fragile):
+            return False
+        f = f.f_back
+    return True
+
+
 @contextmanager
 def stop_on_signals():
     """SIGINT, SIGTERM and SIGHUP raise :class:`Interrupted` in the main thread.
 
     The code inside then cleans up on its way out (tasks cancelled, workers stopped, summary
-    written). A second signal while it does so takes the default action (the process dies at
-    once; its workers follow by themselves: :func:`granulargas.sweep.backends.die_with_parent`).
+    written). The exception is raised only where it cannot leave another library half-way
+    (:func:`interruptible`): a signal that arrives in Numba, h5py, an import or a garbage
+    collector's callback is tried again every 10-200 ms (SIGALRM) until the main thread is
+    back in this package's code, or handed to a handler that the code inside installed since
+    (``simulate``'s, which stops between two steps). A second signal while the first is
+    pending, or while the code inside cleans up, takes the default action (the process dies
+    at once; its workers follow by themselves:
+    :func:`granulargas.sweep.backends.die_with_parent`). If the block ends with a signal still
+    pending, :class:`Interrupted` is raised on its way out.
+
     A plain ``KeyboardInterrupt`` raised inside, e.g. by another handler that turned SIGTERM
     into one (``simulate`` does, to checkpoint), leaves as :class:`Interrupted` with the
     signal that really arrived: the signal numbers are read back from a wakeup fd, which the
     interpreter writes whichever Python handler is installed. Outside the main thread this
     does nothing.
     """
-    import threading
-
     if threading.current_thread() is not threading.main_thread():
         yield
         return
     received: list[int] = []
+    pending: list[int] = []  # a signal not raised yet (it arrived in fragile code)
+    retry = [_RETRY_S[0]]
+    old_alarm: list = []  # the SIGALRM handler replaced, once a retry was needed
 
-    def handler(signum, frame):
-        received.append(signum)
+    def stop_now(frame) -> None:
+        current = signal.getsignal(pending[0])
+        if current is not handler and callable(current):
+            # Code inside installed a handler of its own since (``simulate`` does, to stop
+            # between two steps and checkpoint): the held signal is its to act on.
+            current(pending.pop(), frame)
+            return
+        if not interruptible(frame):
+            if not old_alarm:
+                old_alarm.append(signal.signal(signal.SIGALRM, on_alarm))
+            signal.setitimer(signal.ITIMER_REAL, retry[0])
+            retry[0] = min(2 * retry[0], _RETRY_S[1])
+            return
+        signum = pending.pop()
         for s in STOP_SIGNALS:  # a second signal: no more clean-up, just stop
             signal.signal(s, signal.SIG_DFL)
         raise Interrupted(signum)
+
+    def handler(signum, frame):
+        received.append(signum)
+        if pending:  # the second signal: the first is still waiting for a safe point
+            signal.signal(signum, signal.SIG_DFL)
+            signal.raise_signal(signum)
+            return
+        pending.append(signum)
+        stop_now(frame)
+
+    def on_alarm(signum, frame):
+        if pending:
+            stop_now(frame)
 
     old = {s: signal.getsignal(s) for s in STOP_SIGNALS}
     rfd: int | None = None
@@ -92,6 +185,8 @@ def stop_on_signals():
         signal.signal(s, handler)
     try:
         yield
+        if pending:
+            raise Interrupted(pending.pop())
     except Interrupted:
         raise
     except KeyboardInterrupt:
@@ -100,6 +195,10 @@ def stop_on_signals():
     finally:
         for s, h in old.items():
             signal.signal(s, h if h is not None else signal.SIG_DFL)
+        if old_alarm:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+            alarm = old_alarm[0]
+            signal.signal(signal.SIGALRM, alarm if alarm is not None else signal.SIG_DFL)
         if rfd is not None and wfd is not None:  # both or neither
             signal.set_wakeup_fd(old_wakeup)
             os.close(rfd)

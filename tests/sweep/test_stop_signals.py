@@ -1,0 +1,116 @@
+"""Where ``stop_on_signals`` raises its ``Interrupted``: only in this package's own code.
+
+A signal that arrives while the main thread runs fragile code (Numba, h5py, an import, a
+garbage collector's weak-reference callback) is held and tried again by SIGALRM until the
+main thread is back in granulargas. The code that stands in for "this package's code" below
+is compiled under a file name inside the package: that file name is all the check looks at.
+"""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+import weakref
+from pathlib import Path
+
+import pytest
+
+import granulargas
+from granulargas.errors import Interrupted
+from granulargas.sweep.runner import interruptible, stop_on_signals
+from tests.sweep.helpers import subprocess_env
+
+PACKAGE = Path(granulargas.__file__).parent
+
+
+def _in_package(source: str, name: str = "_stand_in.py") -> dict:
+    """Run ``source`` as if it were a module of the package; return its namespace."""
+    space: dict = {"sys": sys, "time": time}
+    exec(compile(source, str(PACKAGE / name), "exec"), space)
+    return space
+
+
+def test_the_package_own_frames_are_interruptible_and_others_are_not():
+    ours = _in_package("def frame():\n    return sys._getframe()\n")["frame"]
+    assert interruptible(ours())
+    assert not interruptible(sys._getframe())  # a test file: not this package
+    assert not interruptible(None)
+
+
+def test_a_package_frame_below_fragile_code_is_not_interruptible():
+    """Our code called back from h5py (or Numba's compiler) must not raise into it."""
+    ours = _in_package("def frame():\n    return sys._getframe()\n")["frame"]
+    import h5py
+
+    fragile = os.path.join(os.path.dirname(h5py.__file__), "_hl", "_stand_in.py")
+    caller = {"ours": ours}
+    exec(compile("def call():\n    return ours()\n", fragile, "exec"), caller)
+    assert not interruptible(caller["call"]())
+
+
+def test_package_code_run_by_a_weakref_callback_is_not_interruptible():
+    """The garbage collector runs callbacks anywhere; an exception there would be dropped."""
+    ours = _in_package("def frame():\n    return sys._getframe()\n")["frame"]
+
+    class Thing:
+        pass
+
+    frames = []
+    thing = Thing()
+    weakref.finalize(thing, lambda: frames.append(ours()))
+    del thing
+    assert len(frames) == 1 and not interruptible(frames[0])
+
+
+def test_a_signal_in_foreign_code_waits_for_the_package_code():
+    """Raised neither in the test's frame nor later in it, but in the package's loop."""
+    loop = _in_package(
+        "def spin(log):\n"
+        "    log.append('spinning')\n"
+        "    end = time.monotonic() + 10.0\n"
+        "    while time.monotonic() < end:\n"
+        "        pass\n"
+        "    log.append('not interrupted')\n"
+    )["spin"]
+    log: list[str] = []
+    t0 = time.monotonic()
+    with pytest.raises(Interrupted) as caught:
+        with stop_on_signals():
+            signal.raise_signal(signal.SIGTERM)  # lands here, in the test: held
+            log.append("went on")
+            loop(log)
+    assert caught.value.signum == signal.SIGTERM
+    assert log == ["went on", "spinning"]
+    assert time.monotonic() - t0 < 5.0  # the first retries come after 10, 20, 40 ms
+    assert signal.getsignal(signal.SIGALRM) in (signal.SIG_DFL, None)  # handler restored
+
+
+def test_a_signal_still_held_when_the_block_ends_is_raised_on_its_way_out():
+    done = []
+    with pytest.raises(Interrupted) as caught:
+        with stop_on_signals():
+            signal.raise_signal(signal.SIGHUP)
+            done.append(True)
+    assert done == [True] and caught.value.signum == signal.SIGHUP
+    assert signal.getsignal(signal.SIGHUP) is signal.SIG_DFL
+
+
+def test_a_second_signal_while_the_first_is_held_stops_the_process_at_once():
+    script = (
+        "import signal, time\n"
+        "from granulargas.sweep.runner import stop_on_signals\n"
+        "with stop_on_signals():\n"
+        "    signal.raise_signal(signal.SIGINT)\n"  # held: this is not the package's code
+        "    print('held', flush=True)\n"
+        "    signal.raise_signal(signal.SIGINT)\n"
+        "    print('survived', flush=True)\n"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", script],
+        env=subprocess_env(),
+        capture_output=True,
+        timeout=60,
+    )
+    assert proc.stdout.decode().split() == ["held"]
+    assert proc.returncode == -signal.SIGINT
