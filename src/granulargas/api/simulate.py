@@ -765,8 +765,10 @@ def run(
                 if save is not None and time.perf_counter() - last_save > save_every:
                     save_now()
                     last_save = time.perf_counter()
-            if stop:  # it came during the last step
-                raise Interrupted(stop[0])
+        # after the handlers are restored: one that came during the last step, or was handed
+        # over by an enclosing sweep's handler just before, must not be lost
+        if stop:
+            raise Interrupted(stop[0])
     except KeyboardInterrupt as exc:
         signum = exc.signum if isinstance(exc, Interrupted) else signal.SIGINT
         raise Interrupted(signum, checkpoint=save_now()) from None

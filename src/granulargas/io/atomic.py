@@ -38,9 +38,9 @@ def signals_deferred() -> Iterator[None]:
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    # SIGALRM too: the alarm by which a sweep retries a deferred stop must not interrupt a
-    # system call inside HDF5 either.
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, DEFERRED_SIGNALS | {signal.SIGALRM})
+    # SIGURG too: the poke by which a sweep retries a held stop (sweep.runner.RETRY_SIGNAL)
+    # must not interrupt a system call inside HDF5 either.
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, DEFERRED_SIGNALS | {signal.SIGURG})
     try:
         yield
     finally:

@@ -69,7 +69,7 @@ _INTERRUPTIBLE = (
     str(Path(_PACKAGE).resolve()) + os.sep,
     threading.__file__,
 )
-#: First and longest wait before a deferred signal is tried again (SIGALRM).
+#: First and longest wait before a held signal is tried again.
 _RETRY_S = (0.01, 0.2)
 
 
@@ -90,21 +90,153 @@ def _fragile_prefixes() -> tuple[str, ...]:
     return tuple(out)
 
 
-def interruptible(frame) -> bool:
+def interruptible(frame, outer=None) -> bool:
     """Whether a signal's ``Interrupted`` may be raised in ``frame`` (the one it arrived in).
 
-    Yes when that frame is this package's or a ``threading`` wait and no frame on the way out
-    is fragile code (:data:`_FRAGILE_PACKAGES`, an import, a weak-reference callback).
+    Yes when that frame is this package's or a ``threading`` wait, no frame on the way out to
+    ``outer`` (the frame that entered :func:`stop_on_signals`; the whole stack if None) is
+    fragile code (:data:`_FRAGILE_PACKAGES`, an import, a weak-reference callback), and the
+    main thread does not hold the stopping signals back (a file being written:
+    :func:`granulargas.io.atomic.signals_deferred`). The last test is needed because a
+    process-directed signal goes to any thread that does not block it (NumPy's BLAS starts
+    some), and Python then runs the handler in the main thread all the same.
     """
     if frame is None or not frame.f_code.co_filename.startswith(_INTERRUPTIBLE):
         return False
+    if not signal.pthread_sigmask(signal.SIG_BLOCK, []).isdisjoint(STOP_SIGNALS):
+        return False
     fragile = _fragile_prefixes()
     f = frame
-    while f is not None:
+    while f is not None and f is not outer:
         if f.f_code.co_filename.startswith(fragile):
             return False
         f = f.f_back
     return True
+
+
+#: The signal by which a held stop is tried again: sent to the main thread alone, and ignored
+#: by default, so that one arriving after the block is harmless.
+RETRY_SIGNAL = signal.SIGURG
+
+
+def _poke(thread_id: int) -> None:
+    try:
+        signal.pthread_kill(thread_id, RETRY_SIGNAL)
+    except (OSError, ValueError):  # the main thread is gone: nothing left to stop
+        pass
+
+
+class _StopRequests:
+    """The state of one :func:`stop_on_signals` block: its handlers and the signal it holds."""
+
+    def __init__(self, outer):
+        self.outer = outer  # the frame that entered the block
+        self.received: list[int] = []
+        self.pending: list[int] = []  # the signal held until the main thread is interruptible
+        self.raised: int | None = None  # the signal last raised as Interrupted
+        self.closing = False
+        self.delay = _RETRY_S[0]
+        self.timer: threading.Timer | None = None
+        self.old = {s: signal.getsignal(s) for s in (*STOP_SIGNALS, RETRY_SIGNAL)}
+        self.old_hook = sys.unraisablehook
+        self.rfd: int | None = None
+        self.wfd: int | None = None
+        self.old_wakeup = -1
+
+    def install(self) -> None:
+        try:
+            self.rfd, self.wfd = os.pipe()
+            os.set_blocking(self.rfd, False)
+            os.set_blocking(self.wfd, False)
+            self.old_wakeup = signal.set_wakeup_fd(self.wfd, warn_on_full_buffer=False)
+        except (OSError, ValueError):
+            for fd in (self.rfd, self.wfd):  # a pipe opened before the failure is not leaked
+                if fd is not None:
+                    os.close(fd)
+            self.rfd = self.wfd = None
+        sys.unraisablehook = self.unraisable
+        signal.signal(RETRY_SIGNAL, self.poked)
+        for s in STOP_SIGNALS:
+            signal.signal(s, self.handler)
+
+    def uninstall(self) -> int | None:
+        """Restore what :meth:`install` replaced; return the signal still held, if any.
+
+        Never raises for a signal: one arriving now is only noted (and raised by the caller
+        after the clean-up)."""
+        self.closing = True
+        if self.timer is not None:
+            self.timer.cancel()
+            self.timer.join()
+        for s, h in self.old.items():
+            signal.signal(s, h if h is not None else signal.SIG_DFL)
+        sys.unraisablehook = self.old_hook
+        if self.rfd is not None and self.wfd is not None:  # both or neither
+            signal.set_wakeup_fd(self.old_wakeup)
+            os.close(self.rfd)
+            os.close(self.wfd)
+        return self.pending[0] if self.pending else None
+
+    def seen(self) -> int:
+        """The stopping signal that really arrived (read back from the wakeup fd)."""
+        got = [n for n in _drain(self.rfd) if n in STOP_SIGNALS] + self.received
+        return got[0] if got else signal.SIGINT
+
+    def handler(self, signum, frame):
+        self.received.append(signum)
+        if self.closing:
+            if not self.pending:
+                self.pending.append(signum)
+            return
+        if self.pending:  # a second signal while the first is held: stop at once
+            signal.signal(signum, signal.SIG_DFL)
+            signal.raise_signal(signum)
+            return
+        self.pending.append(signum)
+        self.attempt(frame)
+
+    def poked(self, signum, frame):
+        if self.pending and not self.closing:
+            self.attempt(frame)
+
+    def attempt(self, frame) -> None:
+        """Raise the held signal here if it is safe, hand it on, or try again later."""
+        current = signal.getsignal(self.pending[0])
+        if current != self.handler:  # (a bound method: a new object at each access)
+            if callable(current):
+                # Code inside installed a handler of its own since (``simulate``, which stops
+                # between two steps and checkpoints): the signal is its to act on.
+                current(self.pending.pop(), frame)
+            return  # (SIG_IGN or SIG_DFL set inside: held until the block ends)
+        if not interruptible(frame, self.outer):
+            self.retry()
+            return
+        self.raised = self.pending.pop()
+        for s in STOP_SIGNALS:  # a second signal: no more clean-up, just stop
+            signal.signal(s, signal.SIG_DFL)
+        raise Interrupted(self.raised)
+
+    def retry(self) -> None:
+        """Poke the main thread after a while (10 ms, doubling up to 200 ms). Sent to the
+        thread, the poke waits while it writes a file (``signals_deferred`` holds it too)."""
+        if self.timer is not None:
+            self.timer.cancel()
+        self.timer = threading.Timer(self.delay, _poke, (threading.main_thread().ident,))
+        self.timer.daemon = True
+        self.timer.start()
+        self.delay = min(2.0 * self.delay, _RETRY_S[1])
+
+    def unraisable(self, info) -> None:
+        """An Interrupted raised in a finalizer or callback was dropped: hold it again."""
+        if isinstance(info.exc_value, Interrupted) and self.raised is not None:
+            if not self.closing and not self.pending:
+                for s in STOP_SIGNALS:
+                    signal.signal(s, self.handler)
+                self.pending.append(self.raised)
+                self.raised = None
+                self.retry()
+            return
+        self.old_hook(info)
 
 
 @contextmanager
@@ -113,96 +245,43 @@ def stop_on_signals():
 
     The code inside then cleans up on its way out (tasks cancelled, workers stopped, summary
     written). The exception is raised only where it cannot leave another library half-way
-    (:func:`interruptible`): a signal that arrives in Numba, h5py, an import or a garbage
-    collector's callback is tried again every 10-200 ms (SIGALRM) until the main thread is
-    back in this package's code, or handed to a handler that the code inside installed since
-    (``simulate``'s, which stops between two steps). A second signal while the first is
-    pending, or while the code inside cleans up, takes the default action (the process dies
+    (:func:`interruptible`): a signal that arrives while the main thread runs Numba, h5py, an
+    import or a garbage collector's callback, or writes a file, is held and tried again when
+    the main thread is poked (:data:`RETRY_SIGNAL`, sent to it 10 ms later, then after 20,
+    40, ... up to every 200 ms) until it is back in this package's code; code inside that
+    installed a handler of its own since (``simulate``'s, which stops between two steps) gets
+    it there. (A Numba compilation holds it to its end.) An ``Interrupted`` that a finalizer
+    dropped is held again. A second signal while the first
+    is held, or while the code inside cleans up, takes the default action (the process dies
     at once; its workers follow by themselves:
-    :func:`granulargas.sweep.backends.die_with_parent`). If the block ends with a signal still
-    pending, :class:`Interrupted` is raised on its way out.
+    :func:`granulargas.sweep.backends.die_with_parent`). A signal still held when the block
+    ends, normally or by an exception, is raised as :class:`Interrupted` on its way out.
 
     A plain ``KeyboardInterrupt`` raised inside, e.g. by another handler that turned SIGTERM
-    into one (``simulate`` does, to checkpoint), leaves as :class:`Interrupted` with the
-    signal that really arrived: the signal numbers are read back from a wakeup fd, which the
-    interpreter writes whichever Python handler is installed. Outside the main thread this
-    does nothing.
+    into one, leaves as :class:`Interrupted` with the signal that really arrived: the signal
+    numbers are read back from a wakeup fd, which the interpreter writes whichever Python
+    handler is installed. Outside the main thread this does nothing.
     """
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    received: list[int] = []
-    pending: list[int] = []  # a signal not raised yet (it arrived in fragile code)
-    retry = [_RETRY_S[0]]
-    old_alarm: list = []  # the SIGALRM handler replaced, once a retry was needed
-
-    def stop_now(frame) -> None:
-        current = signal.getsignal(pending[0])
-        if current is not handler and callable(current):
-            # Code inside installed a handler of its own since (``simulate`` does, to stop
-            # between two steps and checkpoint): the held signal is its to act on.
-            current(pending.pop(), frame)
-            return
-        if not interruptible(frame):
-            if not old_alarm:
-                old_alarm.append(signal.signal(signal.SIGALRM, on_alarm))
-            signal.setitimer(signal.ITIMER_REAL, retry[0])
-            retry[0] = min(2 * retry[0], _RETRY_S[1])
-            return
-        signum = pending.pop()
-        for s in STOP_SIGNALS:  # a second signal: no more clean-up, just stop
-            signal.signal(s, signal.SIG_DFL)
-        raise Interrupted(signum)
-
-    def handler(signum, frame):
-        received.append(signum)
-        if pending:  # the second signal: the first is still waiting for a safe point
-            signal.signal(signum, signal.SIG_DFL)
-            signal.raise_signal(signum)
-            return
-        pending.append(signum)
-        stop_now(frame)
-
-    def on_alarm(signum, frame):
-        if pending:
-            stop_now(frame)
-
-    old = {s: signal.getsignal(s) for s in STOP_SIGNALS}
-    rfd: int | None = None
-    wfd: int | None = None
-    old_wakeup = -1
-    try:
-        rfd, wfd = os.pipe()
-        os.set_blocking(rfd, False)
-        os.set_blocking(wfd, False)
-        old_wakeup = signal.set_wakeup_fd(wfd, warn_on_full_buffer=False)
-    except (OSError, ValueError):
-        for fd in (rfd, wfd):  # a pipe opened before the failure is not leaked
-            if fd is not None:
-                os.close(fd)
-        rfd = wfd = None
-    for s in STOP_SIGNALS:
-        signal.signal(s, handler)
+    # frames: 0 this generator, 1 contextlib's __enter__, 2 the code that entered the block
+    stop = _StopRequests(sys._getframe(2))
+    stop.install()
     try:
         yield
-        if pending:
-            raise Interrupted(pending.pop())
     except Interrupted:
         raise
     except KeyboardInterrupt:
-        seen = [n for n in _drain(rfd) if n in STOP_SIGNALS] + received
-        raise Interrupted(seen[0] if seen else signal.SIGINT) from None
+        raise Interrupted(stop.seen()) from None
+    except Exception as exc:
+        if stop.pending:
+            raise Interrupted(stop.pending[0]) from exc
+        raise
     finally:
-        for s, h in old.items():
-            signal.signal(s, h if h is not None else signal.SIG_DFL)
-        if old_alarm:
-            signal.setitimer(signal.ITIMER_REAL, 0)
-            alarm = old_alarm[0]
-            signal.signal(signal.SIGALRM, alarm if alarm is not None else signal.SIG_DFL)
-        if rfd is not None and wfd is not None:  # both or neither
-            signal.set_wakeup_fd(old_wakeup)
-            os.close(rfd)
-            os.close(wfd)
+        held = stop.uninstall()
+    if held is not None:
+        raise Interrupted(held)
 
 
 def execute_tasks(d: SweepDir, backend, todo: Sequence[Task]):
