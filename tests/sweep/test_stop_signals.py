@@ -211,3 +211,48 @@ def test_a_signal_held_when_the_block_fails_is_raised_instead_of_the_error():
             raise RuntimeError("a task failed")
     assert caught.value.signum == signal.SIGINT
     assert isinstance(caught.value.__cause__, RuntimeError)
+
+
+def test_a_signal_held_when_the_block_exits_by_sys_exit_is_raised_instead():
+    with pytest.raises(Interrupted) as caught:
+        with stop_on_signals():
+            signal.raise_signal(signal.SIGTERM)
+            sys.exit(0)
+    assert caught.value.signum == signal.SIGTERM
+
+
+def test_a_nested_block_takes_the_stop_held_by_the_outer_one():
+    spin = _in_package(SPIN)["spin"]
+    log: list[str] = []
+    t0 = time.monotonic()
+    with pytest.raises(Interrupted) as caught:
+        with stop_on_signals():
+            signal.raise_signal(signal.SIGINT)  # held by the outer block
+            with stop_on_signals():
+                spin(log)
+            log.append("inner block ended")
+    assert caught.value.signum == signal.SIGINT
+    assert log == ["spinning"] and time.monotonic() - t0 < 5.0
+
+
+def test_a_backend_stopped_while_it_closes_is_stopped_as_after_an_interrupt(tmp_path):
+    """A LocalCluster's close cut off half-way left its workers running."""
+    from granulargas.sweep.runner import close_backend
+    from granulargas.sweep.store import SweepDir
+
+    calls = []
+
+    class Backend:
+        name = "local (2 workers)"
+        cluster = None
+
+        def close(self):
+            calls.append("close")
+            raise Interrupted(signal.SIGTERM)
+
+        def cancel(self):
+            calls.append("cancel")
+
+    with pytest.raises(Interrupted):
+        close_backend(SweepDir(tmp_path), Backend())
+    assert calls == ["close", "cancel"]

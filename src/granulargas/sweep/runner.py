@@ -132,6 +132,7 @@ class _StopRequests:
     def __init__(self, outer):
         self.outer = outer  # the frame that entered the block
         self.received: list[int] = []
+        self.fd_seen: list[int] = []  # stop signals read back from the wakeup fd
         self.pending: list[int] = []  # the signal held until the main thread is interruptible
         self.raised: int | None = None  # the signal last raised as Interrupted
         self.closing = False
@@ -168,27 +169,48 @@ class _StopRequests:
         if self.timer is not None:
             self.timer.cancel()
             self.timer.join()
-        for s, h in self.old.items():
-            signal.signal(s, h if h is not None else signal.SIG_DFL)
-        sys.unraisablehook = self.old_hook
-        if self.rfd is not None and self.wfd is not None:  # both or neither
-            signal.set_wakeup_fd(self.old_wakeup)
-            os.close(self.rfd)
-            os.close(self.wfd)
+        # Held back while the handlers are swapped, so that none arrives half-way (the old
+        # SIGINT handler raising in here, SIGTERM left on this one); one sent meanwhile to this
+        # thread is taken from the queue and noted.
+        mask = signal.pthread_sigmask(signal.SIG_BLOCK, (*STOP_SIGNALS, RETRY_SIGNAL))
+        try:
+            for s, h in self.old.items():
+                signal.signal(s, h if h is not None else signal.SIG_DFL)
+            sys.unraisablehook = self.old_hook
+            if self.rfd is not None and self.wfd is not None:  # both or neither
+                signal.set_wakeup_fd(self.old_wakeup)
+                os.close(self.rfd)
+                os.close(self.wfd)
+            waiting = signal.sigpending() & set(STOP_SIGNALS)
+            while waiting:
+                got = signal.sigtimedwait(waiting, 0)
+                if got is None:
+                    break
+                if not self.pending:
+                    self.pending.append(got.si_signo)
+                waiting.discard(got.si_signo)
+            if RETRY_SIGNAL in signal.sigpending():
+                signal.sigtimedwait({RETRY_SIGNAL}, 0)
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, mask)
         return self.pending[0] if self.pending else None
 
     def seen(self) -> int:
         """The stopping signal that really arrived (read back from the wakeup fd)."""
-        got = [n for n in _drain(self.rfd) if n in STOP_SIGNALS] + self.received
+        self.fd_seen += [n for n in _drain(self.rfd) if n in STOP_SIGNALS]
+        got = self.fd_seen + self.received
         return got[0] if got else signal.SIGINT
 
     def handler(self, signum, frame):
         self.received.append(signum)
+        # every signal is written to the wakeup fd, whichever handler took it (simulate's)
+        self.fd_seen += [n for n in _drain(self.rfd) if n in STOP_SIGNALS]
         if self.closing:
             if not self.pending:
                 self.pending.append(signum)
             return
-        if self.pending:  # a second signal while the first is held: stop at once
+        if self.pending or len(self.fd_seen) > 1:
+            # a second signal while the first is held or acted on: stop at once
             signal.signal(signum, signal.SIG_DFL)
             signal.raise_signal(signum)
             return
@@ -198,6 +220,8 @@ class _StopRequests:
     def poked(self, signum, frame):
         if self.pending and not self.closing:
             self.attempt(frame)
+        elif callable(outer := self.old[RETRY_SIGNAL]):  # an enclosing block's retry
+            outer(signum, frame)
 
     def attempt(self, frame) -> None:
         """Raise the held signal here if it is safe, hand it on, or try again later."""
@@ -274,7 +298,7 @@ def stop_on_signals():
         raise
     except KeyboardInterrupt:
         raise Interrupted(stop.seen()) from None
-    except Exception as exc:
+    except (Exception, SystemExit) as exc:
         if stop.pending:
             raise Interrupted(stop.pending[0]) from exc
         raise
@@ -321,6 +345,19 @@ def stop_backend(d: SweepDir, backend) -> None:
     if local or backend.name == "serial":
         _wait_dead(pids, 5.0)
         d.remove_temporaries()
+
+
+def close_backend(d: SweepDir, backend) -> None:
+    """Close ``backend``; stopped by a signal while it closes, stop it as after an interrupt.
+
+    A LocalCluster's close cut off half-way left its workers running, and distributed's exit
+    hook then waited 10 s for them.
+    """
+    try:
+        backend.close()
+    except KeyboardInterrupt:
+        stop_backend(d, backend)
+        raise
 
 
 def _wait_dead(pids, timeout: float) -> None:
@@ -509,7 +546,7 @@ class RunCache:
         """Stop the workers (if any were started)."""
         if self._backend is not None:
             backend, self._backend = self._backend, None
-            backend.close()
+            close_backend(self.store, backend)
 
     @overload
     def run(self, tasks: Task) -> Result: ...
@@ -708,9 +745,11 @@ def run_sweep(
             raise
         finally:
             bar.close()
-            if backend is not None:
-                backend.close()
-            # Also on Ctrl-C: the table then shows what is done and what is missing.
-            report.rows = collect_rows(d, tasks, known=rows)
-            write_summary(d, report.rows)
+            try:
+                if backend is not None:
+                    close_backend(d, backend)
+            finally:
+                # Also on Ctrl-C: the table then shows what is done and what is missing.
+                report.rows = collect_rows(d, tasks, known=rows)
+                write_summary(d, report.rows)
     return report
