@@ -22,10 +22,19 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-__all__ = ["atomic_path", "atomic_write_text", "signals_deferred", "temporary_name"]
+__all__ = [
+    "RETRY_SIGNAL",
+    "atomic_path",
+    "atomic_write_text",
+    "signals_deferred",
+    "temporary_name",
+]
 
 #: The signals that stop a command (and raise KeyboardInterrupt or Interrupted in Python).
 DEFERRED_SIGNALS = frozenset({signal.SIGINT, signal.SIGTERM, signal.SIGHUP})
+#: The signal by which a sweep tries a held stop again (:mod:`granulargas.sweep.runner`): sent
+#: to the main thread alone, and ignored by default, so that one arriving late is harmless.
+RETRY_SIGNAL = signal.SIGURG
 
 
 @contextmanager
@@ -38,9 +47,8 @@ def signals_deferred() -> Iterator[None]:
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    # SIGURG too: the poke by which a sweep retries a held stop (sweep.runner.RETRY_SIGNAL)
-    # must not interrupt a system call inside HDF5 either.
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, DEFERRED_SIGNALS | {signal.SIGURG})
+    # the retry poke too: it must not interrupt a system call inside HDF5 either
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, DEFERRED_SIGNALS | {RETRY_SIGNAL})
     try:
         yield
     finally:

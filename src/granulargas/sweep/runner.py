@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, overload
 
 from granulargas.errors import Interrupted, RunsFailedError
+from granulargas.io.atomic import RETRY_SIGNAL
 from granulargas.sweep.backends import check_backend_args, make_backend
 from granulargas.sweep.spec import load_spec
 from granulargas.sweep.store import SweepDir
@@ -30,7 +31,16 @@ if TYPE_CHECKING:
     from granulargas.api.result import Result
     from granulargas.sweep.backends import DaskBackend, SerialBackend
 
-__all__ = ["Interrupted", "RunCache", "SweepReport", "plan_sweep", "run_sweep", "stop_on_signals"]
+__all__ = [
+    "Interrupted",
+    "RunCache",
+    "SweepReport",
+    "close_backend",
+    "interruptible",
+    "plan_sweep",
+    "run_sweep",
+    "stop_on_signals",
+]
 
 #: Signals that stop a sweep or a reproduction cleanly (Ctrl-C, kill / scancel, a closed
 #: terminal or ssh session).
@@ -112,11 +122,6 @@ def interruptible(frame, outer=None) -> bool:
             return False
         f = f.f_back
     return True
-
-
-#: The signal by which a held stop is tried again: sent to the main thread alone, and ignored
-#: by default, so that one arriving after the block is harmless.
-RETRY_SIGNAL = signal.SIGURG
 
 
 def _poke(thread_id: int) -> None:
@@ -271,13 +276,13 @@ def stop_on_signals():
     written). The exception is raised only where it cannot leave another library half-way
     (:func:`interruptible`): a signal that arrives while the main thread runs Numba, h5py, an
     import or a garbage collector's callback, or writes a file, is held and tried again when
-    the main thread is poked (:data:`RETRY_SIGNAL`, sent to it 10 ms later, then after 20,
-    40, ... up to every 200 ms) until it is back in this package's code; code inside that
-    installed a handler of its own since (``simulate``'s, which stops between two steps) gets
-    it there. (A Numba compilation holds it to its end.) An ``Interrupted`` that a finalizer
-    dropped is held again. A second signal while the first
-    is held, or while the code inside cleans up, takes the default action (the process dies
-    at once; its workers follow by themselves:
+    the main thread is poked (:data:`granulargas.io.atomic.RETRY_SIGNAL`, sent to it 10 ms
+    later, then after 20, 40, ... up to every 200 ms) until it is back in this package's code;
+    code inside that installed a handler of its own since (``simulate``'s, which stops
+    between two steps) gets it there. (A Numba compilation holds it to its end.) An
+    ``Interrupted`` that a finalizer dropped is held again. A second signal while the first is
+    held, or while the code inside cleans up, takes the default action (the process dies at
+    once; its workers follow by themselves:
     :func:`granulargas.sweep.backends.die_with_parent`). A signal still held when the block
     ends, normally or by an exception, is raised as :class:`Interrupted` on its way out.
 
