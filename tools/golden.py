@@ -7,12 +7,14 @@ recording fixed-seed runs with the old tree and with the new one and comparing e
     python tools/golden.py record after.npz       # with the new tree installed
     python tools/golden.py compare before.npz after.npz
 
-``record`` runs six event-driven configurations (elastic, inelastic, uniform heating of every
-disk and of a fraction, boundary heating with both wall kicks) and both mean-field kernels, and
-stores their scalars, histograms, moments, final states, series, snapshots and profiles (about
-300 arrays, a few seconds). ``compare`` exits 1 and lists the arrays that differ. It is not a
-test: results legitimately change when a change alters the order of floating-point work (and
-its note says so), and NumPy's reductions may differ between CPUs.
+``record`` runs twelve event-driven configurations (elastic, inelastic, uniform heating of
+every disk and of a fraction, boundary heating with both wall kicks; the box straight, under
+gravity, with a mixture and on a vibrating floor; rough mixtures and polydisperse viscoelastic
+disks) and both mean-field kernels, and stores their scalars, histograms, moments, final
+states, series, snapshots and profiles (about 650 arrays, a few seconds). ``compare`` exits 1
+and lists the arrays that differ. It is not a test: results legitimately change when a change
+alters the order of floating-point work (and its note says so), and NumPy's reductions may
+differ between CPUs.
 """
 
 from __future__ import annotations
@@ -45,6 +47,69 @@ CASES = {
         heating="boundary",
         wall_kick="fixed",
         samples=20000,
+    ),
+    # the box's compiled variants (straight flights, gravity, a mixture, a vibrating floor) and
+    # the periodic box's particle models
+    "box_gravity": dict(
+        n=300,
+        geometry="box",
+        box=(40.0, 60.0),
+        walls="x=periodic,bottom=thermal,top=elastic",
+        gravity=(0.0, -0.2),
+        eta=0.9,
+        collisions_per_disk=40,
+    ),
+    "box_flat": dict(
+        n=200,
+        phi=0.2,
+        geometry="box",
+        walls="left=thermal,right=thermal,y=periodic",
+        eta=0.9,
+        collisions_per_disk=40,
+    ),
+    "box_vibrating_rough_mixture": dict(
+        n=200,
+        geometry="box",
+        box=(70.0, 60.0),
+        species=((0.6, 1.0, 1.0), (0.4, 1.5, 2.5)),
+        beta=0.5,
+        walls="x=periodic,bottom=vibrating,top=elastic",
+        gravity=(0.0, -0.5),
+        amplitude=0.2,
+        frequency=10.0,
+        eta=0.7,
+        collisions_per_disk=30,
+    ),
+    "box_gravity_mixture": dict(
+        n=200,
+        geometry="box",
+        box=(80.0, 60.0),
+        species=((0.5, 1.0, 1.0), (0.5, 2.0, 4.0)),
+        walls="x=periodic,bottom=thermal,top=elastic",
+        gravity=(0.0, -0.2),
+        eta=0.9,
+        collisions_per_disk=30,
+    ),
+    "mixture_rough": dict(
+        n=300,
+        phi=0.3,
+        eta=0.9,
+        species=((0.5, 1.0, 1.0), (0.5, 2.0, 4.0)),
+        beta=0.3,
+        heating="uniform",
+        dt=0.05,
+        collisions_per_disk=30,
+    ),
+    "polydisperse_viscoelastic": dict(
+        n=300,
+        phi=0.3,
+        polydispersity="lognormal",
+        size_spread=0.2,
+        restitution="viscoelastic",
+        delta=0.05,
+        heating="uniform",
+        dt=0.05,
+        collisions_per_disk=30,
     ),
 }
 #: Scalars that measure the machine, not the physics.

@@ -68,6 +68,16 @@ def test_reach_time_exact_roots_and_edge_cases():
     assert reach_time(1e-12, 1e-9, -1.0) == math.inf  # turns back before the plane
 
 
+@pytest.mark.parametrize("d", [-1.0, -1e-16, 0.0, 1e-16, 1.0, 1e300])
+@pytest.mark.parametrize("u", [-2.0, -1e-300, -0.0, 0.0])
+def test_reach_time_moving_away_and_pulled_away_is_never(d, u):
+    # answered before the square root (issue 12, eleventh pass): the distance still to go,
+    # d - u t - a t^2 / 2, only grows, so the plane is never reached moving toward it (past
+    # it, d < 0, the coordinate comes back through it moving away)
+    for a in (-1e-300, -0.2, -5.0):
+        assert reach_time(d, u, a) == math.inf
+
+
 def test_disk_at_rest_on_an_elastic_floor_is_reported_as_a_stall_not_a_hang():
     pos = np.array([[10.0, 1.0], [30.0, 10.0]])
     vel = np.zeros((2, 2))

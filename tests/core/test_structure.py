@@ -7,7 +7,12 @@ comparisons are for equality, not within a tolerance.
 import numpy as np
 import pytest
 
-from granulargas._core.sampling import kinetic_energy_numpy_order, pairwise_sum
+from granulargas._core import layout as L
+from granulargas._core.sampling import (
+    kinetic_energy_mixture_numpy_order,
+    kinetic_energy_numpy_order,
+    pairwise_sum,
+)
 from granulargas._core.structure import neighbour_counts, neighbour_counts_box
 
 
@@ -83,3 +88,42 @@ def test_kinetic_energy_is_the_numpy_expression_bit_for_bit(n):
     vel = rows[:, 2:4]  # a strided view, as the engine's rows give it
     expected = 0.5 * float(np.sum((vel - vel.mean(axis=0)) ** 2))
     assert kinetic_energy_numpy_order(vel, np.empty(2 * n)) == expected
+
+
+@pytest.mark.parametrize("n", [1, 2, 50, 333, 10_000, 65_537])
+def test_mixture_kinetic_energy_is_the_numpy_expression_bit_for_bit(n):
+    rng = np.random.default_rng(n)
+    rows = rng.standard_normal((n, 8)) * 3.0 + 0.7
+    vel = rows[:, 2:4]  # a strided view, as the engine's rows give it
+    ints = rng.integers(0, 3, (n, 8)).astype(np.int32)
+    species = ints[:, 7]  # strided int32, as the engine's species column
+    mass = 10.0 ** rng.uniform(-3, 3, 3)  # masses over decades: the order of sums shows
+    m = mass[species]
+    v = vel - (m[:, None] * vel).sum(axis=0) / m.sum()
+    expected = 0.5 * float(np.sum(m[:, None] * v**2))
+    got = kinetic_energy_mixture_numpy_order(vel, species, mass, np.empty(2 * n))
+    assert got == expected
+
+
+@pytest.mark.parametrize(
+    "extra",
+    [
+        dict(phi=0.3),
+        dict(
+            geometry="box",
+            box=(80.0, 60.0),
+            walls="x=periodic,bottom=thermal,top=elastic",
+            gravity=(0.0, -0.2),
+        ),
+    ],
+)
+def test_series_kinetic_energy_of_a_mixture_is_the_engines(extra):
+    from granulargas.api.engine import Engine
+    from granulargas.api.params import SimulationParams
+    from granulargas.api.simulate import _series_kinetic_energy
+
+    p = SimulationParams(n=300, species=((0.6, 1.0, 1.0), (0.4, 2.0, 3.7)), eta=0.9, **extra)
+    e = Engine.create(p, np.random.default_rng(3))
+    for _ in range(3):
+        e.advance(collision_target=e.counter(L.C_COLLISIONS) + 500)
+        assert _series_kinetic_energy(e) == e.kinetic_energy()

@@ -131,6 +131,9 @@ def reach_time(d, u, a):
         if u > 0.0:
             return d / u if d > 0.0 else 0.0
         return INF
+    if u <= 0.0 and a < 0.0:
+        # moving away and pulled away: never (the roots below would say so after a square root)
+        return INF
     disc = u * u + 2.0 * a * d
     if disc < 0.0:
         # never gets there (a < 0, d > 0), or stays past the plane throughout (a > 0, d < 0)

@@ -710,14 +710,26 @@ def scan_cell_field(
     return best_t, best_p
 
 
-@nb.njit(cache=True, _nrt=False)
+# Inlined, as the crossing solvers below (issue 12, eleventh pass): as calls from the box's
+# predictors they cost about 120 instructions per prediction in argument passing alone (box
+# with gravity, N = 10^4). The one-species variants call the solver of their own flight.
+@nb.njit(cache=True, inline="always")
 def predict_crossing_box(i, t, pf, pi, fpar, ipar):
     """:func:`predict_crossing` in the box: ``mx x my`` cells, walled or periodic axes.
 
-    Straight flights: the face ahead on each axis. Under gravity (``I_GRAV``) a disk may turn
-    round inside the cell, so both faces of each axis are tried, each with the exact root of
-    its quadratic (:func:`~granulargas._core.collision.reach_time`).
+    Straight flights: the face ahead on each axis (:func:`_crossing_box_straight`). Under
+    gravity (``I_GRAV``) a disk may turn round inside the cell, so both faces of each axis are
+    tried, each with the exact root of its quadratic (:func:`_crossing_box_field`).
     """
+    if ipar[L.I_GRAV] == 1:
+        _crossing_box_field(i, t, pf, pi, fpar, ipar)
+    else:
+        _crossing_box_straight(i, t, pf, pi, fpar, ipar)
+
+
+@nb.njit(cache=True, inline="always")
+def _crossing_box_straight(i, t, pf, pi, fpar, ipar):
+    """:func:`predict_crossing_box` in straight flight."""
     mx = ipar[L.I_M]
     my = ipar[L.I_MY]
     perx = ipar[L.I_PER_X] == 1
@@ -728,9 +740,6 @@ def predict_crossing_box(i, t, pf, pi, fpar, ipar):
     oy = fpar[L.F_ORIGIN_Y]
     c = pi[i, L.PI_CELL]
     cx, cy = cell_xy(c, mx, fpar)
-    if ipar[L.I_GRAV] == 1:
-        _predict_crossing_field(i, t, cx, cy, mx, my, perx, pery, w, o, wy, oy, pf, pi, fpar)
-        return
     vx = pf[i, L.PF_VX]
     vy = pf[i, L.PF_VY]
     tx = INF
@@ -762,9 +771,19 @@ def predict_crossing_box(i, t, pf, pi, fpar, ipar):
     pi[i, L.PI_CROSS] = cdx
 
 
-@nb.njit(cache=True, _nrt=False)
-def _predict_crossing_field(i, t, cx, cy, mx, my, perx, pery, w, o, wy, oy, pf, pi, fpar):
-    """:func:`predict_crossing` under gravity: the earliest of the four faces' exact roots."""
+@nb.njit(cache=True, inline="always")
+def _crossing_box_field(i, t, pf, pi, fpar, ipar):
+    """:func:`predict_crossing_box` under gravity: the earliest of the four faces' exact
+    roots."""
+    mx = ipar[L.I_M]
+    my = ipar[L.I_MY]
+    perx = ipar[L.I_PER_X] == 1
+    pery = ipar[L.I_PER_Y] == 1
+    w = fpar[L.F_CELL_W]
+    o = fpar[L.F_ORIGIN]
+    wy = fpar[L.F_CELL_WY]
+    oy = fpar[L.F_ORIGIN_Y]
+    cx, cy = cell_xy(pi[i, L.PI_CELL], mx, fpar)
     x = pf[i, L.PF_X]
     y = pf[i, L.PF_Y]
     vx = pf[i, L.PF_VX]
@@ -797,18 +816,26 @@ def _predict_crossing_field(i, t, cx, cy, mx, my, perx, pery, w, o, wy, oy, pf, 
     pi[i, L.PI_CROSS] = code
 
 
-@nb.njit(cache=True, _nrt=False)
+# The dispatch is inlined into its callers (issue 12, eleventh pass): as a call of its own
+# that called the variant, every prediction under gravity passed its seven arguments twice
+# (about 100 instructions, 5 % of the event loop's).
+@nb.njit(cache=True, inline="always")
 def predict_box(i, pf, pi, head, ev_t, fpar, ipar):
-    """:func:`predict` in the box; under gravity :func:`predict_box_field` does it (a separate
-    compiled variant, so that straight flights pay one branch per call, not one per
-    neighbour). Mixtures go to :func:`predict_box_mix` (with or without gravity), chosen in
-    the same branch, so that the one-species straight-flight box pays no more than it did."""
-    if ipar[L.I_GRAV] + ipar[L.I_MIXTURE] > 0:
-        if ipar[L.I_MIXTURE] == 1:
-            predict_box_mix(i, pf, pi, head, ev_t, fpar, ipar)
-        else:
-            predict_box_field(i, pf, pi, head, ev_t, fpar, ipar)
-        return
+    """:func:`predict` in the box: :func:`predict_box_flat` for straight flights, under gravity
+    :func:`predict_box_field` (a separate compiled variant, so that straight flights pay one
+    branch per call, not one per neighbour), mixtures :func:`predict_box_mix` (with or without
+    gravity)."""
+    if ipar[L.I_MIXTURE] == 1:
+        predict_box_mix(i, pf, pi, head, ev_t, fpar, ipar)
+    elif ipar[L.I_GRAV] == 1:
+        predict_box_field(i, pf, pi, head, ev_t, fpar, ipar)
+    else:
+        predict_box_flat(i, pf, pi, head, ev_t, fpar, ipar)
+
+
+@nb.njit(cache=True, _nrt=False)
+def predict_box_flat(i, pf, pi, head, ev_t, fpar, ipar):
+    """:func:`predict_box` for one species in straight flight."""
     t = pf[i, L.PF_TLOC]
     mx = ipar[L.I_M]
     my = ipar[L.I_MY]
@@ -851,26 +878,30 @@ def predict_box(i, pf, pi, head, ev_t, fpar, ipar):
                     best_p,
                 )
     _store_candidate(i, best_t, best_p, pf, pi)
-    predict_crossing_box(i, t, pf, pi, fpar, ipar)
+    _crossing_box_straight(i, t, pf, pi, fpar, ipar)
     pf[i, L.PF_WALL_T] = t + box_wall_time(
         t, xi, yi, vxi, vyi, r, fpar, ipar, min(pf[i, L.PF_CAND_T], pf[i, L.PF_CROSS_T])
     )
     ev_t[i] = event_time(i, pf)
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, inline="always")  # inlined as predict_box is
 def rescan_after_crossing_box(i, code, pf, pi, head, ev_t, fpar, ipar):
-    """:func:`rescan_after_crossing` in the box (mixtures:
-    :func:`rescan_after_crossing_box_mix`)."""
-    if ipar[L.I_GRAV] + ipar[L.I_MIXTURE] > 0:
-        if ipar[L.I_MIXTURE] == 1:
-            rescan_after_crossing_box_mix(i, code, pf, pi, head, ev_t, fpar, ipar)
-        else:
-            rescan_after_crossing_box_field(i, code, pf, pi, head, ev_t, fpar, ipar)
-        return
+    """:func:`rescan_after_crossing` in the box: the variant of :func:`predict_box`'s choice."""
+    if ipar[L.I_MIXTURE] == 1:
+        rescan_after_crossing_box_mix(i, code, pf, pi, head, ev_t, fpar, ipar)
+    elif ipar[L.I_GRAV] == 1:
+        rescan_after_crossing_box_field(i, code, pf, pi, head, ev_t, fpar, ipar)
+    else:
+        rescan_after_crossing_box_flat(i, code, pf, pi, head, ev_t, fpar, ipar)
+
+
+@nb.njit(cache=True, _nrt=False)
+def rescan_after_crossing_box_flat(i, code, pf, pi, head, ev_t, fpar, ipar):
+    """:func:`rescan_after_crossing_box` for one species in straight flight."""
     p = pi[i, L.PI_CAND_P]
     if p >= 0 and pi[p, L.PI_COUNT] != pi[i, L.PI_CAND_C]:
-        predict_box(i, pf, pi, head, ev_t, fpar, ipar)
+        predict_box_flat(i, pf, pi, head, ev_t, fpar, ipar)
         return
     t = pf[i, L.PF_TLOC]
     mx = ipar[L.I_M]
@@ -889,15 +920,10 @@ def rescan_after_crossing_box(i, code, pf, pi, head, ev_t, fpar, ipar):
     cx, cy = cell_xy(c, mx, fpar)
     best_t = pf[i, L.PF_CAND_T]
     best_p = p
+    fx, fy, ax, ay = _face_offsets(code)
     for s in range(-1, 2):
-        if code == 0:
-            dx, dy = 1, s
-        elif code == 1:
-            dx, dy = -1, s
-        elif code == 2:
-            dx, dy = s, 1
-        else:
-            dx, dy = s, -1
+        dx = fx + s * ax
+        dy = fy + s * ay
         if interior(cx, cy, mx, my):
             nc, shx, shy = c + dx + mx * dy, 0.0, 0.0
         else:
@@ -921,7 +947,7 @@ def rescan_after_crossing_box(i, code, pf, pi, head, ev_t, fpar, ipar):
                 best_p,
             )
     _store_candidate(i, best_t, best_p, pf, pi)
-    predict_crossing_box(i, t, pf, pi, fpar, ipar)
+    _crossing_box_straight(i, t, pf, pi, fpar, ipar)
     if ipar[L.I_VIB] == 1:
         # a vibrating side was searched only up to the old horizon: search it again
         pf[i, L.PF_WALL_T] = t + box_wall_time(
@@ -979,7 +1005,7 @@ def predict_box_field(i, pf, pi, head, ev_t, fpar, ipar):
                     gy,
                 )
     _store_candidate(i, best_t, best_p, pf, pi)
-    predict_crossing_box(i, t, pf, pi, fpar, ipar)
+    _crossing_box_field(i, t, pf, pi, fpar, ipar)
     pf[i, L.PF_WALL_T] = t + box_wall_time(
         t, xi, yi, vxi, vyi, r, fpar, ipar, min(pf[i, L.PF_CAND_T], pf[i, L.PF_CROSS_T])
     )
@@ -1012,15 +1038,10 @@ def rescan_after_crossing_box_field(i, code, pf, pi, head, ev_t, fpar, ipar):
     cx, cy = cell_xy(c, mx, fpar)
     best_t = pf[i, L.PF_CAND_T]
     best_p = p
+    fx, fy, ax, ay = _face_offsets(code)
     for s in range(-1, 2):
-        if code == 0:
-            dx, dy = 1, s
-        elif code == 1:
-            dx, dy = -1, s
-        elif code == 2:
-            dx, dy = s, 1
-        else:
-            dx, dy = s, -1
+        dx = fx + s * ax
+        dy = fy + s * ay
         if interior(cx, cy, mx, my):
             nc, shx, shy = c + dx + mx * dy, 0.0, 0.0
         else:
@@ -1046,7 +1067,7 @@ def rescan_after_crossing_box_field(i, code, pf, pi, head, ev_t, fpar, ipar):
                 gy,
             )
     _store_candidate(i, best_t, best_p, pf, pi)
-    predict_crossing_box(i, t, pf, pi, fpar, ipar)
+    _crossing_box_field(i, t, pf, pi, fpar, ipar)
     if ipar[L.I_VIB] == 1:
         # a vibrating side was searched only up to the old horizon: search it again
         pf[i, L.PF_WALL_T] = t + box_wall_time(
@@ -1169,15 +1190,10 @@ def rescan_after_crossing_box_mix(i, code, pf, pi, head, ev_t, fpar, ipar):
     cx, cy = cell_xy(c, mx, fpar)
     best_t = pf[i, L.PF_CAND_T]
     best_p = p
+    fx, fy, ax, ay = _face_offsets(code)
     for s in range(-1, 2):
-        if code == 0:
-            dx, dy = 1, s
-        elif code == 1:
-            dx, dy = -1, s
-        elif code == 2:
-            dx, dy = s, 1
-        else:
-            dx, dy = s, -1
+        dx = fx + s * ax
+        dy = fy + s * ay
         if interior(cx, cy, mx, my):
             nc, shx, shy = c + dx + mx * dy, 0.0, 0.0
         else:

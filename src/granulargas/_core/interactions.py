@@ -142,7 +142,10 @@ def pair_collide(i, j, t, pf, tlast, pi, omega, spec, pcount, fpar, ipar, acc, c
     tlast[j] = t
 
 
-@nb.njit(cache=True, _nrt=False)
+# Inlined into the two event loops, its only callers (issue 12, eleventh pass): as a call it
+# took its thirteen arguments as about 80 words on the stack, some 150 instructions of the 290
+# a collision of a mixture cost here.
+@nb.njit(cache=True, inline="always")
 def pair_collide_particle(i, j, t, pf, tlast, pi, omega, spec, pcount, fpar, ipar, acc, cnt):
     """The collision of disks with their own radius, mass and inertia, smooth or rough.
 

@@ -370,3 +370,35 @@ def kinetic_energy_numpy_order(vel, scratch):
         scratch[2 * i] = dx * dx
         scratch[2 * i + 1] = dy * dy
     return 0.5 * pairwise_sum(scratch[: 2 * n])
+
+
+@nb.njit(cache=True)
+def kinetic_energy_mixture_numpy_order(vel, species, mass, scratch):
+    """:meth:`Engine.kinetic_energy` of a mixture, bit for bit: with m = ``mass[species]``,
+    ``v = vel - (m[:, None] * vel).sum(axis=0) / m.sum()`` and
+    ``0.5 * np.sum(m[:, None] * v**2)``.
+
+    The momentum's rows are added in order (NumPy's reduction over the first axis of an (N, 2)
+    array), the total mass and the 2N energies pairwise (:func:`pairwise_sum`). ``species``
+    (N,) indexes ``mass``; ``scratch`` (2N,) holds the energies. A mixture's run records this
+    at every series point, where NumPy's gather, copies and temporaries cost 0.5 ms at
+    N = 10^4, about 10 % of the run.
+    """
+    n = vel.shape[0]
+    px = 0.0
+    py = 0.0
+    for i in range(n):
+        m = mass[species[i]]
+        scratch[i] = m
+        px += m * vel[i, 0]
+        py += m * vel[i, 1]
+    total = pairwise_sum(scratch[:n])
+    cx = px / total
+    cy = py / total
+    for i in range(n):
+        m = mass[species[i]]
+        dx = vel[i, 0] - cx
+        dy = vel[i, 1] - cy
+        scratch[2 * i] = m * (dx * dx)
+        scratch[2 * i + 1] = m * (dy * dy)
+    return 0.5 * pairwise_sum(scratch[: 2 * n])

@@ -112,7 +112,9 @@ def side_normal(s):
     return 0.0, 1.0
 
 
-@nb.njit(cache=True, _nrt=False)
+# Inlined into the box's predictors (issue 12, eleventh pass): a call cost more in argument
+# passing than the two sides of a box under gravity cost to solve.
+@nb.njit(cache=True, inline="always")
 def box_wall_time(t, x, y, vx, vy, r, fpar, ipar, horizon=INF):
     """Time until a disk of radius r at (x, y) with velocity (vx, vy) at time t reaches the
     first wall side of the box (under gravity ``F_GX``, ``F_GY``; 0 without), inf if none lies

@@ -39,7 +39,10 @@ from typing import Any, cast
 import numpy as np
 
 from granulargas._core import layout as L
-from granulargas._core.sampling import kinetic_energy_numpy_order
+from granulargas._core.sampling import (
+    kinetic_energy_mixture_numpy_order,
+    kinetic_energy_numpy_order,
+)
 from granulargas._core.structure import neighbour_counts, neighbour_counts_box
 from granulargas._version import __version__
 from granulargas.api.engine import Engine, enskog_collision_rate, warm_up_compiler
@@ -141,16 +144,23 @@ def _warm_up_series() -> float:
     rows = np.zeros((2, 4))
     kinetic_energy_numpy_order(rows[:, 1:3], np.empty(4))  # the engine's strided rows
     kinetic_energy_numpy_order(pos, np.empty(4))  # contiguous velocities (gravity)
+    species = np.zeros((2, L.PI_COLS), dtype=np.int32)[:, L.PI_SPECIES]  # the engine's column
+    kinetic_energy_mixture_numpy_order(rows[:, 1:3], species, np.ones(1), np.empty(4))
+    kinetic_energy_mixture_numpy_order(pos, species, np.ones(1), np.empty(4))
     return time.perf_counter() - start
 
 
 def _series_kinetic_energy(engine: Engine) -> float:
-    """:meth:`Engine.kinetic_energy` bit for bit, compiled for one species: NumPy's copy, mean
-    and temporaries cost 80-100 ns per collision at one series point per N/2 collisions."""
-    if engine.params.mixture is not None:
-        return engine.kinetic_energy()
+    """:meth:`Engine.kinetic_energy` bit for bit, compiled: NumPy's copy, mean and temporaries
+    cost 80-100 ns per collision at one series point per N/2 collisions (a mixture's gather
+    of the masses twice that)."""
     vel = engine.vel if engine.ipar[L.I_GRAV] == 0 else engine.velocities()
-    return float(kinetic_energy_numpy_order(vel, np.empty(2 * engine.n)))
+    scratch = np.empty(2 * engine.n)
+    if engine.params.mixture is not None:
+        species = engine.pi[:, L.PI_SPECIES]
+        mass = np.ascontiguousarray(engine.spec[:, L.SP_MASS])
+        return float(kinetic_energy_mixture_numpy_order(vel, species, mass, scratch))
+    return float(kinetic_energy_numpy_order(vel, scratch))
 
 
 class Simulation:
