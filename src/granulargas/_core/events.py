@@ -896,7 +896,12 @@ def rescan_after_crossing_box(i, code, pf, pi, head, ev_t, fpar, ipar):
         rescan_after_crossing_box_flat(i, code, pf, pi, head, ev_t, fpar, ipar)
 
 
-@nb.njit(cache=True, _nrt=False)
+# Inlined into the box's event loop, as the periodic box's rescan is (issue 12, twelfth pass):
+# as a call it left the box 7 % slower than the periodic box with the same disks (N = 10^4,
+# phi = 0.4, all sides periodic); inlined, 4-8 % faster, for 8 s more compile time. The gravity
+# and mixture variants stay calls: inlined as well they added 27 s and 44 s of compile time for
+# about 2 % under gravity.
+@nb.njit(cache=True, inline="always")
 def rescan_after_crossing_box_flat(i, code, pf, pi, head, ev_t, fpar, ipar):
     """:func:`rescan_after_crossing_box` for one species in straight flight."""
     p = pi[i, L.PI_CAND_P]
