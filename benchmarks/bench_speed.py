@@ -94,7 +94,13 @@ def models(n: int, phi: float) -> list[tuple[str, dict, dict]]:
         ("rough beta=0.5", dict(n=n, phi=phi, beta=0.5), {}),
         ("mixture 1:2", dict(n=n, phi=phi, species=((0.5, 1.0, 1.0), (0.5, 2.0, 4.0))), {}),
         ("gravity g=0.2", dict(n=n, **gravity_box(n, phi)), {}),
+        # the same box and sides without gravity: the box kernel's own cost, apart from the field
+        ("box, no gravity", dict(n=n, **_without_gravity(gravity_box(n, phi))), {}),
     ]
+
+
+def _without_gravity(fields: dict) -> dict:
+    return {k: v for k, v in fields.items() if k != "gravity"}
 
 
 def engine_rate(fields: dict, seed: int = 1, segments: int = 3, per_segment: float = 2.0) -> dict:
