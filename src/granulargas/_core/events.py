@@ -255,9 +255,9 @@ def predict_mix(i, pf, pi, head, ev_t, fpar, ipar):
     best_p = -1
     ri = fpar[L.F_SPECIES_R + pi[i, L.PI_SPECIES]]
     inner = interior(cx, cy, m, m)
-    for dy in range(-1, 2):
-        for dx in range(-1, 2):
-            if inner:
+    if inner:
+        for dy in range(-1, 2):
+            for dx in range(-1, 2):
                 best_t, best_p = scan_cell_mix(
                     i,
                     c + dx + m * dy,
@@ -276,12 +276,14 @@ def predict_mix(i, pf, pi, head, ev_t, fpar, ipar):
                     best_t,
                     best_p,
                 )
-                continue
-            nc, shx, shy = neighbour_cell(cx, cy, dx, dy, m, periodic, box)
-            if nc >= 0:
-                best_t, best_p = scan_cell_mix(
-                    i, nc, shx, shy, t, xi, yi, vxi, vyi, ri, pf, pi, head, fpar, best_t, best_p
-                )
+    else:
+        for dy in range(-1, 2):
+            for dx in range(-1, 2):
+                nc, shx, shy = neighbour_cell(cx, cy, dx, dy, m, periodic, box)
+                if nc >= 0:
+                    best_t, best_p = scan_cell_mix(
+                        i, nc, shx, shy, t, xi, yi, vxi, vyi, ri, pf, pi, head, fpar, best_t, best_p
+                    )
     _store_candidate(i, best_t, best_p, pf, pi)
     predict_crossing(i, t, cx, cy, xi, yi, vxi, vyi, pf, pi, fpar, ipar)
     pf[i, L.PF_WALL_T] = wall_predict(t, xi, yi, vxi, vyi, ri, fpar, ipar)
@@ -325,10 +327,10 @@ def rescan_after_crossing(i, code, pf, pi, head, ev_t, fpar, ipar):
     best_p = p
     inner = interior(cx, cy, m, m)
     fx, fy, gx, gy = _face_offsets(code)
-    for s in range(-1, 2):
-        dx = fx + s * gx
-        dy = fy + s * gy
-        if inner:
+    if inner:
+        for s in range(-1, 2):
+            dx = fx + s * gx
+            dy = fy + s * gy
             best_t, best_p = scan_cell(
                 i,
                 c + dx + m * dy,
@@ -346,12 +348,15 @@ def rescan_after_crossing(i, code, pf, pi, head, ev_t, fpar, ipar):
                 best_t,
                 best_p,
             )
-            continue
-        nc, shx, shy = neighbour_cell(cx, cy, dx, dy, m, periodic, box)
-        if nc >= 0:
-            best_t, best_p = scan_cell(
-                i, nc, shx, shy, t, xi, yi, vxi, vyi, pf, pi, head, diam2, best_t, best_p
-            )
+    else:
+        for s in range(-1, 2):
+            dx = fx + s * gx
+            dy = fy + s * gy
+            nc, shx, shy = neighbour_cell(cx, cy, dx, dy, m, periodic, box)
+            if nc >= 0:
+                best_t, best_p = scan_cell(
+                    i, nc, shx, shy, t, xi, yi, vxi, vyi, pf, pi, head, diam2, best_t, best_p
+                )
     _store_candidate(i, best_t, best_p, pf, pi)
     predict_crossing(i, t, cx, cy, xi, yi, vxi, vyi, pf, pi, fpar, ipar)
     ev_t[i] = event_time(i, pf)
@@ -379,10 +384,10 @@ def rescan_mix(i, code, pf, pi, head, ev_t, fpar, ipar):
     ri = fpar[L.F_SPECIES_R + pi[i, L.PI_SPECIES]]
     inner = interior(cx, cy, m, m)
     fx, fy, gx, gy = _face_offsets(code)
-    for s in range(-1, 2):
-        dx = fx + s * gx
-        dy = fy + s * gy
-        if inner:
+    if inner:
+        for s in range(-1, 2):
+            dx = fx + s * gx
+            dy = fy + s * gy
             best_t, best_p = scan_cell_mix(
                 i,
                 c + dx + m * dy,
@@ -401,12 +406,15 @@ def rescan_mix(i, code, pf, pi, head, ev_t, fpar, ipar):
                 best_t,
                 best_p,
             )
-            continue
-        nc, shx, shy = neighbour_cell(cx, cy, dx, dy, m, periodic, box)
-        if nc >= 0:
-            best_t, best_p = scan_cell_mix(
-                i, nc, shx, shy, t, xi, yi, vxi, vyi, ri, pf, pi, head, fpar, best_t, best_p
-            )
+    else:
+        for s in range(-1, 2):
+            dx = fx + s * gx
+            dy = fy + s * gy
+            nc, shx, shy = neighbour_cell(cx, cy, dx, dy, m, periodic, box)
+            if nc >= 0:
+                best_t, best_p = scan_cell_mix(
+                    i, nc, shx, shy, t, xi, yi, vxi, vyi, ri, pf, pi, head, fpar, best_t, best_p
+                )
     _store_candidate(i, best_t, best_p, pf, pi)
     predict_crossing(i, t, cx, cy, xi, yi, vxi, vyi, pf, pi, fpar, ipar)
     ev_t[i] = event_time(i, pf)
@@ -853,18 +861,18 @@ def predict_box_flat(i, pf, pi, head, ev_t, fpar, ipar):
     cx, cy = cell_xy(c, mx, fpar)
     best_t = INF
     best_p = -1
-    for dy in range(-1, 2):
-        for dx in range(-1, 2):
-            if interior(cx, cy, mx, my):
-                nc, shx, shy = c + dx + mx * dy, 0.0, 0.0
-            else:
-                nc, shx, shy = neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
-            if nc >= 0:
+    # The interior and the rim are two loops here and in every predictor and rescan (issue 12,
+    # twelfth pass): one loop that chose each neighbour's cell and shift kept that choice
+    # inside each of the nine inlined scans (callgrind, with the rescan inlined: box-flat
+    # 328 -> 295 M instructions, box-gravity 417 -> 386 M).
+    if interior(cx, cy, mx, my):
+        for dy in range(-1, 2):
+            for dx in range(-1, 2):
                 best_t, best_p = scan_cell(
                     i,
-                    nc,
-                    shx,
-                    shy,
+                    c + dx + mx * dy,
+                    0.0,
+                    0.0,
                     t,
                     xi,
                     yi,
@@ -877,6 +885,28 @@ def predict_box_flat(i, pf, pi, head, ev_t, fpar, ipar):
                     best_t,
                     best_p,
                 )
+    else:
+        for dy in range(-1, 2):
+            for dx in range(-1, 2):
+                nc, shx, shy = neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
+                if nc >= 0:
+                    best_t, best_p = scan_cell(
+                        i,
+                        nc,
+                        shx,
+                        shy,
+                        t,
+                        xi,
+                        yi,
+                        vxi,
+                        vyi,
+                        pf,
+                        pi,
+                        head,
+                        diam2,
+                        best_t,
+                        best_p,
+                    )
     _store_candidate(i, best_t, best_p, pf, pi)
     _crossing_box_straight(i, t, pf, pi, fpar, ipar)
     pf[i, L.PF_WALL_T] = t + box_wall_time(
@@ -923,22 +953,19 @@ def rescan_after_crossing_box_flat(i, code, pf, pi, head, ev_t, fpar, ipar):
     vyi = pf[i, L.PF_VY]
     c = pi[i, L.PI_CELL]
     cx, cy = cell_xy(c, mx, fpar)
+    inner = interior(cx, cy, mx, my)
     best_t = pf[i, L.PF_CAND_T]
     best_p = p
     fx, fy, ax, ay = _face_offsets(code)
-    for s in range(-1, 2):
-        dx = fx + s * ax
-        dy = fy + s * ay
-        if interior(cx, cy, mx, my):
-            nc, shx, shy = c + dx + mx * dy, 0.0, 0.0
-        else:
-            nc, shx, shy = neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
-        if nc >= 0:
+    if inner:
+        for s in range(-1, 2):
+            dx = fx + s * ax
+            dy = fy + s * ay
             best_t, best_p = scan_cell(
                 i,
-                nc,
-                shx,
-                shy,
+                c + dx + mx * dy,
+                0.0,
+                0.0,
                 t,
                 xi,
                 yi,
@@ -951,6 +978,29 @@ def rescan_after_crossing_box_flat(i, code, pf, pi, head, ev_t, fpar, ipar):
                 best_t,
                 best_p,
             )
+    else:
+        for s in range(-1, 2):
+            dx = fx + s * ax
+            dy = fy + s * ay
+            nc, shx, shy = neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
+            if nc >= 0:
+                best_t, best_p = scan_cell(
+                    i,
+                    nc,
+                    shx,
+                    shy,
+                    t,
+                    xi,
+                    yi,
+                    vxi,
+                    vyi,
+                    pf,
+                    pi,
+                    head,
+                    diam2,
+                    best_t,
+                    best_p,
+                )
     _store_candidate(i, best_t, best_p, pf, pi)
     _crossing_box_straight(i, t, pf, pi, fpar, ipar)
     if ipar[L.I_VIB] == 1:
@@ -981,20 +1031,17 @@ def predict_box_field(i, pf, pi, head, ev_t, fpar, ipar):
     vyi = pf[i, L.PF_VY]
     c = pi[i, L.PI_CELL]
     cx, cy = cell_xy(c, mx, fpar)
+    inner = interior(cx, cy, mx, my)
     best_t = INF
     best_p = -1
-    for dy in range(-1, 2):
-        for dx in range(-1, 2):
-            if interior(cx, cy, mx, my):
-                nc, shx, shy = c + dx + mx * dy, 0.0, 0.0
-            else:
-                nc, shx, shy = neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
-            if nc >= 0:
+    if inner:
+        for dy in range(-1, 2):
+            for dx in range(-1, 2):
                 best_t, best_p = scan_cell_field(
                     i,
-                    nc,
-                    shx,
-                    shy,
+                    c + dx + mx * dy,
+                    0.0,
+                    0.0,
                     t,
                     xi,
                     yi,
@@ -1009,6 +1056,30 @@ def predict_box_field(i, pf, pi, head, ev_t, fpar, ipar):
                     gx,
                     gy,
                 )
+    else:
+        for dy in range(-1, 2):
+            for dx in range(-1, 2):
+                nc, shx, shy = neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
+                if nc >= 0:
+                    best_t, best_p = scan_cell_field(
+                        i,
+                        nc,
+                        shx,
+                        shy,
+                        t,
+                        xi,
+                        yi,
+                        vxi,
+                        vyi,
+                        pf,
+                        pi,
+                        head,
+                        diam2,
+                        best_t,
+                        best_p,
+                        gx,
+                        gy,
+                    )
     _store_candidate(i, best_t, best_p, pf, pi)
     _crossing_box_field(i, t, pf, pi, fpar, ipar)
     pf[i, L.PF_WALL_T] = t + box_wall_time(
@@ -1041,22 +1112,19 @@ def rescan_after_crossing_box_field(i, code, pf, pi, head, ev_t, fpar, ipar):
     vyi = pf[i, L.PF_VY]
     c = pi[i, L.PI_CELL]
     cx, cy = cell_xy(c, mx, fpar)
+    inner = interior(cx, cy, mx, my)
     best_t = pf[i, L.PF_CAND_T]
     best_p = p
     fx, fy, ax, ay = _face_offsets(code)
-    for s in range(-1, 2):
-        dx = fx + s * ax
-        dy = fy + s * ay
-        if interior(cx, cy, mx, my):
-            nc, shx, shy = c + dx + mx * dy, 0.0, 0.0
-        else:
-            nc, shx, shy = neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
-        if nc >= 0:
+    if inner:
+        for s in range(-1, 2):
+            dx = fx + s * ax
+            dy = fy + s * ay
             best_t, best_p = scan_cell_field(
                 i,
-                nc,
-                shx,
-                shy,
+                c + dx + mx * dy,
+                0.0,
+                0.0,
                 t,
                 xi,
                 yi,
@@ -1071,6 +1139,31 @@ def rescan_after_crossing_box_field(i, code, pf, pi, head, ev_t, fpar, ipar):
                 gx,
                 gy,
             )
+    else:
+        for s in range(-1, 2):
+            dx = fx + s * ax
+            dy = fy + s * ay
+            nc, shx, shy = neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
+            if nc >= 0:
+                best_t, best_p = scan_cell_field(
+                    i,
+                    nc,
+                    shx,
+                    shy,
+                    t,
+                    xi,
+                    yi,
+                    vxi,
+                    vyi,
+                    pf,
+                    pi,
+                    head,
+                    diam2,
+                    best_t,
+                    best_p,
+                    gx,
+                    gy,
+                )
     _store_candidate(i, best_t, best_p, pf, pi)
     _crossing_box_field(i, t, pf, pi, fpar, ipar)
     if ipar[L.I_VIB] == 1:
@@ -1130,20 +1223,17 @@ def predict_box_mix(i, pf, pi, head, ev_t, fpar, ipar):
     vyi = pf[i, L.PF_VY]
     c = pi[i, L.PI_CELL]
     cx, cy = cell_xy(c, mx, fpar)
+    inner = interior(cx, cy, mx, my)
     best_t = INF
     best_p = -1
-    for dy in range(-1, 2):
-        for dx in range(-1, 2):
-            if interior(cx, cy, mx, my):
-                nc, shx, shy = c + dx + mx * dy, 0.0, 0.0
-            else:
-                nc, shx, shy = neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
-            if nc >= 0:
+    if inner:
+        for dy in range(-1, 2):
+            for dx in range(-1, 2):
                 best_t, best_p = scan_cell_field_mix(
                     i,
-                    nc,
-                    shx,
-                    shy,
+                    c + dx + mx * dy,
+                    0.0,
+                    0.0,
                     t,
                     xi,
                     yi,
@@ -1159,6 +1249,31 @@ def predict_box_mix(i, pf, pi, head, ev_t, fpar, ipar):
                     gx,
                     gy,
                 )
+    else:
+        for dy in range(-1, 2):
+            for dx in range(-1, 2):
+                nc, shx, shy = neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
+                if nc >= 0:
+                    best_t, best_p = scan_cell_field_mix(
+                        i,
+                        nc,
+                        shx,
+                        shy,
+                        t,
+                        xi,
+                        yi,
+                        vxi,
+                        vyi,
+                        ri,
+                        pf,
+                        pi,
+                        head,
+                        fpar,
+                        best_t,
+                        best_p,
+                        gx,
+                        gy,
+                    )
     _store_candidate(i, best_t, best_p, pf, pi)
     predict_crossing_box(i, t, pf, pi, fpar, ipar)
     pf[i, L.PF_WALL_T] = t + box_wall_time(
@@ -1193,22 +1308,19 @@ def rescan_after_crossing_box_mix(i, code, pf, pi, head, ev_t, fpar, ipar):
     vyi = pf[i, L.PF_VY]
     c = pi[i, L.PI_CELL]
     cx, cy = cell_xy(c, mx, fpar)
+    inner = interior(cx, cy, mx, my)
     best_t = pf[i, L.PF_CAND_T]
     best_p = p
     fx, fy, ax, ay = _face_offsets(code)
-    for s in range(-1, 2):
-        dx = fx + s * ax
-        dy = fy + s * ay
-        if interior(cx, cy, mx, my):
-            nc, shx, shy = c + dx + mx * dy, 0.0, 0.0
-        else:
-            nc, shx, shy = neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
-        if nc >= 0:
+    if inner:
+        for s in range(-1, 2):
+            dx = fx + s * ax
+            dy = fy + s * ay
             best_t, best_p = scan_cell_field_mix(
                 i,
-                nc,
-                shx,
-                shy,
+                c + dx + mx * dy,
+                0.0,
+                0.0,
                 t,
                 xi,
                 yi,
@@ -1224,6 +1336,32 @@ def rescan_after_crossing_box_mix(i, code, pf, pi, head, ev_t, fpar, ipar):
                 gx,
                 gy,
             )
+    else:
+        for s in range(-1, 2):
+            dx = fx + s * ax
+            dy = fy + s * ay
+            nc, shx, shy = neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
+            if nc >= 0:
+                best_t, best_p = scan_cell_field_mix(
+                    i,
+                    nc,
+                    shx,
+                    shy,
+                    t,
+                    xi,
+                    yi,
+                    vxi,
+                    vyi,
+                    ri,
+                    pf,
+                    pi,
+                    head,
+                    fpar,
+                    best_t,
+                    best_p,
+                    gx,
+                    gy,
+                )
     _store_candidate(i, best_t, best_p, pf, pi)
     predict_crossing_box(i, t, pf, pi, fpar, ipar)
     if ipar[L.I_VIB] == 1:
