@@ -208,22 +208,9 @@ def predict_one(i, pf, pi, head, ev_t, fpar, ipar):
         for dy in range(-1, 2):
             for dx in range(-1, 2):
                 best_t, best_p = scan_cell(
-                    i,
-                    c + dx + m * dy,
-                    0.0,
-                    0.0,
-                    t,
-                    xi,
-                    yi,
-                    vxi,
-                    vyi,
-                    pf,
-                    pi,
-                    head,
-                    diam2,
-                    best_t,
+                    i, c + dx + m * dy, 0.0, 0.0, t, xi, yi, vxi, vyi, pf, pi, head, diam2, best_t,
                     best_p,
-                )
+                )  # fmt: skip
     else:
         for dy in range(-1, 2):
             for dx in range(-1, 2):
@@ -259,23 +246,9 @@ def predict_mix(i, pf, pi, head, ev_t, fpar, ipar):
         for dy in range(-1, 2):
             for dx in range(-1, 2):
                 best_t, best_p = scan_cell_mix(
-                    i,
-                    c + dx + m * dy,
-                    0.0,
-                    0.0,
-                    t,
-                    xi,
-                    yi,
-                    vxi,
-                    vyi,
-                    ri,
-                    pf,
-                    pi,
-                    head,
-                    fpar,
-                    best_t,
-                    best_p,
-                )
+                    i, c + dx + m * dy, 0.0, 0.0, t, xi, yi, vxi, vyi, ri, pf, pi, head, fpar,
+                    best_t, best_p,
+                )  # fmt: skip
     else:
         for dy in range(-1, 2):
             for dx in range(-1, 2):
@@ -332,22 +305,9 @@ def rescan_after_crossing(i, code, pf, pi, head, ev_t, fpar, ipar):
             dx = fx + s * gx
             dy = fy + s * gy
             best_t, best_p = scan_cell(
-                i,
-                c + dx + m * dy,
-                0.0,
-                0.0,
-                t,
-                xi,
-                yi,
-                vxi,
-                vyi,
-                pf,
-                pi,
-                head,
-                diam2,
-                best_t,
+                i, c + dx + m * dy, 0.0, 0.0, t, xi, yi, vxi, vyi, pf, pi, head, diam2, best_t,
                 best_p,
-            )
+            )  # fmt: skip
     else:
         for s in range(-1, 2):
             dx = fx + s * gx
@@ -389,23 +349,9 @@ def rescan_mix(i, code, pf, pi, head, ev_t, fpar, ipar):
             dx = fx + s * gx
             dy = fy + s * gy
             best_t, best_p = scan_cell_mix(
-                i,
-                c + dx + m * dy,
-                0.0,
-                0.0,
-                t,
-                xi,
-                yi,
-                vxi,
-                vyi,
-                ri,
-                pf,
-                pi,
-                head,
-                fpar,
-                best_t,
+                i, c + dx + m * dy, 0.0, 0.0, t, xi, yi, vxi, vyi, ri, pf, pi, head, fpar, best_t,
                 best_p,
-            )
+            )  # fmt: skip
     else:
         for s in range(-1, 2):
             dx = fx + s * gx
@@ -869,44 +815,17 @@ def predict_box_flat(i, pf, pi, head, ev_t, fpar, ipar):
         for dy in range(-1, 2):
             for dx in range(-1, 2):
                 best_t, best_p = scan_cell(
-                    i,
-                    c + dx + mx * dy,
-                    0.0,
-                    0.0,
-                    t,
-                    xi,
-                    yi,
-                    vxi,
-                    vyi,
-                    pf,
-                    pi,
-                    head,
-                    diam2,
-                    best_t,
+                    i, c + dx + mx * dy, 0.0, 0.0, t, xi, yi, vxi, vyi, pf, pi, head, diam2, best_t,
                     best_p,
-                )
+                )  # fmt: skip
     else:
         for dy in range(-1, 2):
             for dx in range(-1, 2):
                 nc, shx, shy = neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
                 if nc >= 0:
                     best_t, best_p = scan_cell(
-                        i,
-                        nc,
-                        shx,
-                        shy,
-                        t,
-                        xi,
-                        yi,
-                        vxi,
-                        vyi,
-                        pf,
-                        pi,
-                        head,
-                        diam2,
-                        best_t,
-                        best_p,
-                    )
+                        i, nc, shx, shy, t, xi, yi, vxi, vyi, pf, pi, head, diam2, best_t, best_p,
+                    )  # fmt: skip
     _store_candidate(i, best_t, best_p, pf, pi)
     _crossing_box_straight(i, t, pf, pi, fpar, ipar)
     pf[i, L.PF_WALL_T] = t + box_wall_time(
@@ -962,22 +881,9 @@ def rescan_after_crossing_box_flat(i, code, pf, pi, head, ev_t, fpar, ipar):
             dx = fx + s * ax
             dy = fy + s * ay
             best_t, best_p = scan_cell(
-                i,
-                c + dx + mx * dy,
-                0.0,
-                0.0,
-                t,
-                xi,
-                yi,
-                vxi,
-                vyi,
-                pf,
-                pi,
-                head,
-                diam2,
-                best_t,
+                i, c + dx + mx * dy, 0.0, 0.0, t, xi, yi, vxi, vyi, pf, pi, head, diam2, best_t,
                 best_p,
-            )
+            )  # fmt: skip
     else:
         for s in range(-1, 2):
             dx = fx + s * ax
@@ -985,22 +891,8 @@ def rescan_after_crossing_box_flat(i, code, pf, pi, head, ev_t, fpar, ipar):
             nc, shx, shy = neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
             if nc >= 0:
                 best_t, best_p = scan_cell(
-                    i,
-                    nc,
-                    shx,
-                    shy,
-                    t,
-                    xi,
-                    yi,
-                    vxi,
-                    vyi,
-                    pf,
-                    pi,
-                    head,
-                    diam2,
-                    best_t,
-                    best_p,
-                )
+                    i, nc, shx, shy, t, xi, yi, vxi, vyi, pf, pi, head, diam2, best_t, best_p,
+                )  # fmt: skip
     _store_candidate(i, best_t, best_p, pf, pi)
     _crossing_box_straight(i, t, pf, pi, fpar, ipar)
     if ipar[L.I_VIB] == 1:
@@ -1038,48 +930,18 @@ def predict_box_field(i, pf, pi, head, ev_t, fpar, ipar):
         for dy in range(-1, 2):
             for dx in range(-1, 2):
                 best_t, best_p = scan_cell_field(
-                    i,
-                    c + dx + mx * dy,
-                    0.0,
-                    0.0,
-                    t,
-                    xi,
-                    yi,
-                    vxi,
-                    vyi,
-                    pf,
-                    pi,
-                    head,
-                    diam2,
-                    best_t,
-                    best_p,
-                    gx,
-                    gy,
-                )
+                    i, c + dx + mx * dy, 0.0, 0.0, t, xi, yi, vxi, vyi, pf, pi, head, diam2, best_t,
+                    best_p, gx, gy,
+                )  # fmt: skip
     else:
         for dy in range(-1, 2):
             for dx in range(-1, 2):
                 nc, shx, shy = neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
                 if nc >= 0:
                     best_t, best_p = scan_cell_field(
-                        i,
-                        nc,
-                        shx,
-                        shy,
-                        t,
-                        xi,
-                        yi,
-                        vxi,
-                        vyi,
-                        pf,
-                        pi,
-                        head,
-                        diam2,
-                        best_t,
-                        best_p,
-                        gx,
-                        gy,
-                    )
+                        i, nc, shx, shy, t, xi, yi, vxi, vyi, pf, pi, head, diam2, best_t, best_p,
+                        gx, gy,
+                    )  # fmt: skip
     _store_candidate(i, best_t, best_p, pf, pi)
     _crossing_box_field(i, t, pf, pi, fpar, ipar)
     pf[i, L.PF_WALL_T] = t + box_wall_time(
@@ -1121,24 +983,9 @@ def rescan_after_crossing_box_field(i, code, pf, pi, head, ev_t, fpar, ipar):
             dx = fx + s * ax
             dy = fy + s * ay
             best_t, best_p = scan_cell_field(
-                i,
-                c + dx + mx * dy,
-                0.0,
-                0.0,
-                t,
-                xi,
-                yi,
-                vxi,
-                vyi,
-                pf,
-                pi,
-                head,
-                diam2,
-                best_t,
-                best_p,
-                gx,
-                gy,
-            )
+                i, c + dx + mx * dy, 0.0, 0.0, t, xi, yi, vxi, vyi, pf, pi, head, diam2, best_t,
+                best_p, gx, gy,
+            )  # fmt: skip
     else:
         for s in range(-1, 2):
             dx = fx + s * ax
@@ -1146,24 +993,9 @@ def rescan_after_crossing_box_field(i, code, pf, pi, head, ev_t, fpar, ipar):
             nc, shx, shy = neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
             if nc >= 0:
                 best_t, best_p = scan_cell_field(
-                    i,
-                    nc,
-                    shx,
-                    shy,
-                    t,
-                    xi,
-                    yi,
-                    vxi,
-                    vyi,
-                    pf,
-                    pi,
-                    head,
-                    diam2,
-                    best_t,
-                    best_p,
-                    gx,
+                    i, nc, shx, shy, t, xi, yi, vxi, vyi, pf, pi, head, diam2, best_t, best_p, gx,
                     gy,
-                )
+                )  # fmt: skip
     _store_candidate(i, best_t, best_p, pf, pi)
     _crossing_box_field(i, t, pf, pi, fpar, ipar)
     if ipar[L.I_VIB] == 1:
@@ -1230,50 +1062,18 @@ def predict_box_mix(i, pf, pi, head, ev_t, fpar, ipar):
         for dy in range(-1, 2):
             for dx in range(-1, 2):
                 best_t, best_p = scan_cell_field_mix(
-                    i,
-                    c + dx + mx * dy,
-                    0.0,
-                    0.0,
-                    t,
-                    xi,
-                    yi,
-                    vxi,
-                    vyi,
-                    ri,
-                    pf,
-                    pi,
-                    head,
-                    fpar,
-                    best_t,
-                    best_p,
-                    gx,
-                    gy,
-                )
+                    i, c + dx + mx * dy, 0.0, 0.0, t, xi, yi, vxi, vyi, ri, pf, pi, head, fpar,
+                    best_t, best_p, gx, gy,
+                )  # fmt: skip
     else:
         for dy in range(-1, 2):
             for dx in range(-1, 2):
                 nc, shx, shy = neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
                 if nc >= 0:
                     best_t, best_p = scan_cell_field_mix(
-                        i,
-                        nc,
-                        shx,
-                        shy,
-                        t,
-                        xi,
-                        yi,
-                        vxi,
-                        vyi,
-                        ri,
-                        pf,
-                        pi,
-                        head,
-                        fpar,
-                        best_t,
-                        best_p,
-                        gx,
-                        gy,
-                    )
+                        i, nc, shx, shy, t, xi, yi, vxi, vyi, ri, pf, pi, head, fpar, best_t,
+                        best_p, gx, gy,
+                    )  # fmt: skip
     _store_candidate(i, best_t, best_p, pf, pi)
     predict_crossing_box(i, t, pf, pi, fpar, ipar)
     pf[i, L.PF_WALL_T] = t + box_wall_time(
@@ -1317,25 +1117,9 @@ def rescan_after_crossing_box_mix(i, code, pf, pi, head, ev_t, fpar, ipar):
             dx = fx + s * ax
             dy = fy + s * ay
             best_t, best_p = scan_cell_field_mix(
-                i,
-                c + dx + mx * dy,
-                0.0,
-                0.0,
-                t,
-                xi,
-                yi,
-                vxi,
-                vyi,
-                ri,
-                pf,
-                pi,
-                head,
-                fpar,
-                best_t,
-                best_p,
-                gx,
-                gy,
-            )
+                i, c + dx + mx * dy, 0.0, 0.0, t, xi, yi, vxi, vyi, ri, pf, pi, head, fpar, best_t,
+                best_p, gx, gy,
+            )  # fmt: skip
     else:
         for s in range(-1, 2):
             dx = fx + s * ax
@@ -1343,25 +1127,9 @@ def rescan_after_crossing_box_mix(i, code, pf, pi, head, ev_t, fpar, ipar):
             nc, shx, shy = neighbour_cell_box(cx, cy, dx, dy, mx, my, perx, pery, boxx, boxy)
             if nc >= 0:
                 best_t, best_p = scan_cell_field_mix(
-                    i,
-                    nc,
-                    shx,
-                    shy,
-                    t,
-                    xi,
-                    yi,
-                    vxi,
-                    vyi,
-                    ri,
-                    pf,
-                    pi,
-                    head,
-                    fpar,
-                    best_t,
-                    best_p,
-                    gx,
-                    gy,
-                )
+                    i, nc, shx, shy, t, xi, yi, vxi, vyi, ri, pf, pi, head, fpar, best_t, best_p,
+                    gx, gy,
+                )  # fmt: skip
     _store_candidate(i, best_t, best_p, pf, pi)
     predict_crossing_box(i, t, pf, pi, fpar, ipar)
     if ipar[L.I_VIB] == 1:
