@@ -28,6 +28,9 @@ Rows (wall-clock on this machine; one process, one thread):
   the kernel (the run's heatings / kernel seconds).
 - Mean-field model, N = 10^4, q = 0.1, sampling on: the Maxwell and hard-disk kernels, timed by
   :func:`bench_meanfield.time_kernel`.
+- The paper's systems: N = 350 in the circle under boundary heating (Fig. 2, phi = 0.02,
+  eta = 0.6; Fig. 3, phi = 0.05, eta = 0.9), engine and run as above, and run / engine: a run
+  stops the kernel for a series point every N/2 collisions, which at N = 350 is every 175.
 
 The reduced pressure P/(nT) and the collision rate per disk of the runs are printed next to the
 anchor's and Henderson's (Z = (1 + phi^2/8)/(1 - phi)^2; Enskog rate with Henderson's contact
@@ -109,7 +112,7 @@ def engine_rate(fields: dict, seed: int = 1, segments: int = 3, per_segment: flo
     Each segment is ``per_segment`` collisions per disk (at least 2 * 10^5 collisions) after
     :data:`EQUIL_PER_DISK` collisions per disk; only the kernel's own seconds count.
     """
-    p = SimulationParams(eta=1.0, **fields)
+    p = SimulationParams(**{"eta": 1.0, **fields})
     e = Engine.create(p, np.random.default_rng(seed))
     e.run_until(collision_target=int(EQUIL_PER_DISK * p.n / 2))
     piece = max(200_000, int(per_segment * p.n / 2))
@@ -293,6 +296,34 @@ def steady_kick_rate(fields: dict, seed: int = 3, segments: int = 4) -> float:
     return best
 
 
+#: the paper's systems of :func:`paper_rows`: (label, SimulationParams fields)
+PAPER_SYSTEMS = (
+    ("Fig. 2, boundary, eta = 0.6", dict(phi=0.02, eta=0.6)),
+    ("Fig. 3, boundary, eta = 0.9", dict(phi=0.05, eta=0.9)),
+)
+
+
+def paper_rows(quick: bool) -> list[dict]:
+    """N = 350 in the circle under boundary heating: engine, run and the run's share."""
+    rows = []
+    print("\nthe paper's systems, N = 350, circle, boundary heating\n")
+    print("| system | engine M coll/s | run M coll/s | run / engine |")
+    print("|---|---|---|---|")
+    for label, extra in PAPER_SYSTEMS:
+        fields = dict(n=350, geometry="circle", heating="boundary", **extra)
+        e = engine_rate(fields)
+        r = run_rate(fields, 200_000, repeats=1 if quick else 3)
+        r.pop("run_summary")
+        row = dict(system=label, **fields, **e, **r)
+        rows.append(row)
+        ratio = r["run_Mcoll_s"] / e["engine_Mcoll_s"]
+        print(
+            f"| {label} | {e['engine_Mcoll_s']:.3f} | {r['run_Mcoll_s']:.3f} | {ratio:.2f} |",
+            flush=True,
+        )
+    return rows
+
+
 def meanfield_rows(quick: bool) -> list[dict]:
     """Maxwell and hard-disk kernels at N = 10^4, q = 0.1, sampling on (bench_meanfield)."""
     n, q = 10_000, 0.1
@@ -339,6 +370,7 @@ def main(argv=None) -> dict:
     out["models"] = model_table(a.model_n, 0.4, a.quick)
     out["heating"] = heating_row(a.model_n, quick=a.quick)
     out["meanfield"] = meanfield_rows(a.quick)
+    out["paper"] = paper_rows(a.quick)
     out["load_end"] = os.getloadavg()[0] if hasattr(os, "getloadavg") else math.nan
     out["seconds"] = time.perf_counter() - t0
     print(f"\n# load {out['load_end']:.2f} at the end, {out['seconds']:.0f} s in all")

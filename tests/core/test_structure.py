@@ -13,7 +13,7 @@ from granulargas._core.sampling import (
     kinetic_energy_numpy_order,
     pairwise_sum,
 )
-from granulargas._core.structure import neighbour_counts, neighbour_counts_box
+from granulargas._core.structure import count_at_least, neighbour_counts, neighbour_counts_box
 
 
 def brute_counts(pos, cutoff, periodic=False, box=None):
@@ -127,3 +127,41 @@ def test_series_kinetic_energy_of_a_mixture_is_the_engines(extra):
     for _ in range(3):
         e.advance(collision_target=e.counter(L.C_COLLISIONS) + 500)
         assert _series_kinetic_energy(e) == e.kinetic_energy()
+
+
+@pytest.mark.parametrize("n", [1, 2, 7, 350, 10_001])
+def test_cluster_fraction_is_numpys_mean_of_the_mask_bit_for_bit(n):
+    """count_at_least / N is the float np.mean(counts >= k) gives, for every k."""
+    rng = np.random.default_rng(n)
+    counts = rng.poisson(2.0, n).astype(np.int64)
+    for k in range(0, 8):
+        assert count_at_least(counts, k) == int(np.sum(counts >= k))
+        assert count_at_least(counts, k) / n == float(np.mean(counts >= k))
+
+
+@pytest.mark.parametrize(
+    "extra",
+    [
+        dict(phi=0.3),
+        dict(geometry="circle", heating="boundary", phi=0.2, eta=0.8),
+        dict(geometry="box", box=(60.0, 50.0), walls="x=periodic,bottom=thermal,top=elastic"),
+    ],
+)
+def test_series_point_buffers_give_the_allocating_calls_results(extra):
+    """The series point written into the engine's scratch arrays: the positions of
+    Engine.positions() and the cluster fraction of a fresh count, at several times."""
+    from granulargas.api.engine import Engine
+    from granulargas.api.params import SimulationParams
+    from granulargas.api.simulate import CLUSTER_CUTOFF, CLUSTER_NEIGHBOURS, _cluster_fraction
+
+    p = SimulationParams(n=400, **extra)
+    e = Engine.create(p, np.random.default_rng(5))
+    for _ in range(3):
+        e.advance(collision_target=e.counter(L.C_COLLISIONS) + 700)
+        fresh = e.positions()
+        pos = e.positions(e.series_pos)
+        assert pos is e.series_pos
+        np.testing.assert_array_equal(pos, fresh)
+        brute = brute_counts(fresh, CLUSTER_CUTOFF * p.radius, p.geometry == "periodic", p.length)
+        expected = float(np.mean(brute >= CLUSTER_NEIGHBOURS))
+        assert _cluster_fraction(e, pos) == expected

@@ -123,6 +123,15 @@ def _count_on_grid(pos, cell, gx, gy, periodic, box, cutoff, out):
         out[order[a]] = cnt[a]
 
 
+@nb.njit(cache=True, _nrt=False)
+def count_at_least(counts, k):
+    """How many entries of ``counts`` are at least ``k``."""
+    total = 0
+    for c in counts:
+        total += c >= k
+    return total
+
+
 @nb.njit(cache=True)
 def neighbour_counts(pos, cutoff, periodic, box, out):
     """Number of other disk centres within ``cutoff`` of each disk, written to ``out`` (N,).

@@ -324,6 +324,9 @@ def maxwellian(
     return vel
 
 
+#: "No collision target" (np.iinfo built on every call cost a microsecond).
+_NO_TARGET = int(np.iinfo(np.int64).max)
+
 _STATE_ARRAYS = (
     "pf",
     "tlast",
@@ -357,9 +360,10 @@ class Engine:
         Per-disk table holding positions, velocities, local times and predictions.
     """
 
-    #: Scratch arrays that every heating step writes in full before it reads them: rebuilt by
-    #: __init__, not stored in the state (their contents never change a result).
-    SCRATCH = ("sort_f", "sort_i")
+    #: Scratch arrays written in full before they are read (by every heating step, by every
+    #: series point of a run): rebuilt by __init__, not stored in the state (their contents
+    #: never change a result).
+    SCRATCH = ("sort_f", "sort_i", "series_pos", "series_counts", "series_sums")
 
     # The arrays of _STATE_ARRAYS, set by __init__ (declared for type checkers).
     pf: np.ndarray
@@ -399,6 +403,13 @@ class Engine:
             self.sort_f, self.sort_i = new_sort_buffers(self.pf.shape[0], self.head.shape[0])
         else:
             self.sort_f, self.sort_i = np.zeros((0, L.SF_COLS)), np.zeros(0, dtype=np.int64)
+        # the series points' positions, neighbour counts and summation buffer: a run takes one
+        # every N/2 collisions, and allocating them each time cost about as much as the
+        # collisions in between at N = 350 (see granulargas.api.simulate)
+        n = self.pf.shape[0]
+        self.series_pos = np.empty((n, 2))
+        self.series_counts = np.empty(n, dtype=np.int64)
+        self.series_sums = np.empty(2 * n)
         self.rng = rng
         self.trace = np.zeros((1, 4))
         self.kernel_seconds = 0.0
@@ -615,7 +626,7 @@ class Engine:
     ) -> int:
         """Run the kernel once; returns the kernel's status code (see ``layout.S_*``)."""
         if collision_target is None:
-            collision_target = np.iinfo(np.int64).max
+            collision_target = _NO_TARGET
         start = time.perf_counter()
         kernel = _eng.run_events_box if self.params.geometry == "box" else _eng.run_events
         status = kernel(
@@ -713,9 +724,11 @@ class Engine:
     def counter(self, index: int) -> int:
         return int(self.cnt[index])
 
-    def positions(self) -> np.ndarray:
-        """Positions of all disks at the current time (periodic: wrapped into the box)."""
-        out = np.empty_like(self.pos)
+    def positions(self, out: np.ndarray | None = None) -> np.ndarray:
+        """Positions of all disks at the current time (periodic: wrapped into the box), in a new
+        array or in ``out`` (a C-contiguous (N, 2) float64 array)."""
+        if out is None:
+            out = np.empty_like(self.pos)
         _eng.positions_at(self.pf, self.time, self.fpar, self.ipar, out)
         return out
 

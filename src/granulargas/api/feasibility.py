@@ -36,6 +36,9 @@ QUEUE_BYTES_PER_DISK = 86
 STATE_BYTES_PER_DISK = 4 * 16
 #: Bytes per disk of one snapshot (positions and velocities).
 SNAPSHOT_BYTES_PER_DISK = 32
+#: Bytes per disk of the series points' scratch (``Engine.series_pos``, ``series_counts``,
+#: ``series_sums``).
+SERIES_BYTES_PER_DISK = 16 + 8 + 16
 
 
 def physical_memory() -> int | None:
@@ -65,7 +68,13 @@ def simulation_memory(params) -> int:
     side = params.length if params.geometry == "periodic" else 2.0 * params.length
     cells = min(int(side / (2.0 * params.radius_max)), int(math.sqrt(2.0 * n)) + 1) ** 2
     running = (
-        n * (ENGINE_BYTES_PER_DISK + QUEUE_BYTES_PER_DISK + STATE_BYTES_PER_DISK)
+        n
+        * (
+            ENGINE_BYTES_PER_DISK
+            + QUEUE_BYTES_PER_DISK
+            + STATE_BYTES_PER_DISK
+            + SERIES_BYTES_PER_DISK
+        )
         + 8 * cells
         + 8 * params.nbins
         + n * SNAPSHOT_BYTES_PER_DISK * params.snapshots

@@ -43,7 +43,7 @@ from granulargas._core.sampling import (
     kinetic_energy_mixture_numpy_order,
     kinetic_energy_numpy_order,
 )
-from granulargas._core.structure import neighbour_counts, neighbour_counts_box
+from granulargas._core.structure import count_at_least, neighbour_counts, neighbour_counts_box
 from granulargas._version import __version__
 from granulargas.api.engine import Engine, enskog_collision_rate, warm_up_compiler
 from granulargas.api.feasibility import check_simulation
@@ -63,6 +63,8 @@ WARMUP_RELAXATION_TIMES = 5.0
 CLUSTER_NEIGHBOURS = 4
 CLUSTER_CUTOFF = 2.5
 SERIES_MAX = 20_000
+#: A collision count never reached (np.iinfo built on every step cost a microsecond).
+_NO_COUNT = int(np.iinfo(np.int64).max)
 #: Layout version of :meth:`Simulation.to_state`; a state of another version is refused.
 STATE_VERSION = 1
 
@@ -121,7 +123,10 @@ class Driver:
 
 
 def _cluster_fraction(engine: Engine, positions: np.ndarray) -> float:
-    counts = np.empty(engine.n, dtype=np.int64)
+    """Fraction of the disks with at least CLUSTER_NEIGHBOURS others within CLUSTER_CUTOFF
+    radii: the count over N, as ``np.mean(counts >= k)`` gives it bit for bit (an exact integer
+    sum divided once), compiled because NumPy's mask and mean cost 6 us a call."""
+    counts = engine.series_counts
     p = engine.params
     if p.geometry == "box":
         neighbour_counts_box(positions, CLUSTER_CUTOFF * p.radius, p.length, p.height, counts)
@@ -129,7 +134,7 @@ def _cluster_fraction(engine: Engine, positions: np.ndarray) -> float:
         neighbour_counts(
             positions, CLUSTER_CUTOFF * p.radius, p.geometry == "periodic", p.length, counts
         )
-    return float(np.mean(counts >= CLUSTER_NEIGHBOURS))
+    return count_at_least(counts, CLUSTER_NEIGHBOURS) / engine.n
 
 
 def _warm_up_series() -> float:
@@ -141,6 +146,7 @@ def _warm_up_series() -> float:
     neighbour_counts(pos, 1.0, True, 4.0, counts)
     neighbour_counts(pos, 1.0, False, 4.0, counts)
     neighbour_counts_box(pos, 1.0, 4.0, 4.0, counts)
+    count_at_least(counts, CLUSTER_NEIGHBOURS)
     rows = np.zeros((2, 4))
     kinetic_energy_numpy_order(rows[:, 1:3], np.empty(4))  # the engine's strided rows
     kinetic_energy_numpy_order(pos, np.empty(4))  # contiguous velocities (gravity)
@@ -155,7 +161,7 @@ def _series_kinetic_energy(engine: Engine) -> float:
     cost 80-100 ns per collision at one series point per N/2 collisions (a mixture's gather
     of the masses twice that)."""
     vel = engine.vel if engine.ipar[L.I_GRAV] == 0 else engine.velocities()
-    scratch = np.empty(2 * engine.n)
+    scratch = engine.series_sums
     if engine.params.mixture is not None:
         species = engine.pi[:, L.PI_SPECIES]
         mass = np.ascontiguousarray(engine.spec[:, L.SP_MASS])
@@ -257,7 +263,7 @@ class Simulation:
             self._begin_sampling()
             return
         d.phase = "warmup"
-        d.window_end = self._window_collisions() if p.warmup == "auto" else np.iinfo(np.int64).max
+        d.window_end = self._window_collisions() if p.warmup == "auto" else _NO_COUNT
         self.engine.reset_energy_sums()
 
     def _finish_window(self) -> bool:
@@ -328,7 +334,7 @@ class Simulation:
         d.sample_t0 = e.time
         d.start_counts = [int(c) for c in e.cnt]
         c0 = e.counter(L.C_COLLISIONS)
-        d.end_collisions = np.iinfo(np.int64).max
+        d.end_collisions = _NO_COUNT
         d.end_time = math.inf
         if p.time is not None:
             d.end_time = e.time + p.time
@@ -354,7 +360,7 @@ class Simulation:
     def _snapshot_due(self) -> tuple[float, int]:
         """(time, collision count) of the next snapshot, inf/max when none is pending."""
         d, p = self.driver, self.params
-        big = np.iinfo(np.int64).max
+        big = _NO_COUNT
         if d.phase != "sampling" or d.snap_index >= p.snapshots or p.samples is not None:
             return math.inf, big
         frac = (d.snap_index + 1) / p.snapshots
@@ -365,7 +371,7 @@ class Simulation:
 
     def _record_series(self) -> None:
         d, e = self.driver, self.engine
-        pos = e.positions()
+        pos = e.positions(e.series_pos)
         s = d.series
         s["time"].append(e.time)
         s["collisions"].append(e.counter(L.C_COLLISIONS))
