@@ -59,10 +59,9 @@ def test_memory_estimate_counts_every_per_disk_array_of_the_engine(kw):
         if isinstance(a, np.ndarray) and a.ndim >= 1 and a.shape[0] == p.n
     )
     assert per_disk == p.n * F.ENGINE_BYTES_PER_DISK
-    series = sum(
-        getattr(sim.engine, name).nbytes for name in sim.engine.SCRATCH if "series" in name
-    )
-    assert series == p.n * F.SERIES_BYTES_PER_DISK
+    e = sim.engine
+    series = sum(a.nbytes for a in (e.spos, e.svel, e.siscr, e.sfscr, e.series, e.sctl, e.sctf))
+    assert series <= p.n * F.SERIES_BYTES_PER_DISK + F.SERIES_BYTES
     queue = sim.engine.qwho.nbytes  # qtime is a view of the same nodes (_core/queue.py)
     assert queue <= p.n * F.QUEUE_BYTES_PER_DISK
     total = sum(a.nbytes for a in state.values() if isinstance(a, np.ndarray))

@@ -145,7 +145,7 @@ def test_interrupted_and_resumed_run_equals_uninterrupted(tmp_path, kw):
     full = gg.simulate(params, seed=9)
     sim = Simulation(params, seed=9)
     for k in range(25):  # stop in the middle of the warm-up
-        sim.step(event_budget=3000 + 17 * k)
+        sim.step(event_budget=3000 + 17 * k, points=1)
     assert sim.driver.phase == "warmup"
     _resumed_equals_uninterrupted(tmp_path, params, sim, full)
 
@@ -208,7 +208,7 @@ def test_state_rebuilds_every_attribute(tmp_path, kw, steps):
     params = gg.SimulationParams(n=120, phi=0.05, snapshots=3, **kw)
     sim = Simulation(params, seed=4)
     for _ in range(steps):  # 0: new; 30: warm-up; 10_000: finished
-        if not sim.step(event_budget=5000):
+        if not sim.step(event_budget=5000, points=1):
             break
     assert sim.driver.phase == {0: "warmup", 30: "warmup", 10_000: "done"}[steps]
     state = sim.to_state()

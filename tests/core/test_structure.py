@@ -7,7 +7,6 @@ comparisons are for equality, not within a tolerance.
 import numpy as np
 import pytest
 
-from granulargas._core import layout as L
 from granulargas._core.sampling import (
     kinetic_energy_mixture_numpy_order,
     kinetic_energy_numpy_order,
@@ -105,30 +104,6 @@ def test_mixture_kinetic_energy_is_the_numpy_expression_bit_for_bit(n):
     assert got == expected
 
 
-@pytest.mark.parametrize(
-    "extra",
-    [
-        dict(phi=0.3),
-        dict(
-            geometry="box",
-            box=(80.0, 60.0),
-            walls="x=periodic,bottom=thermal,top=elastic",
-            gravity=(0.0, -0.2),
-        ),
-    ],
-)
-def test_series_kinetic_energy_of_a_mixture_is_the_engines(extra):
-    from granulargas.api.engine import Engine
-    from granulargas.api.params import SimulationParams
-    from granulargas.api.simulate import _series_kinetic_energy
-
-    p = SimulationParams(n=300, species=((0.6, 1.0, 1.0), (0.4, 2.0, 3.7)), eta=0.9, **extra)
-    e = Engine.create(p, np.random.default_rng(3))
-    for _ in range(3):
-        e.advance(collision_target=e.counter(L.C_COLLISIONS) + 500)
-        assert _series_kinetic_energy(e) == e.kinetic_energy()
-
-
 @pytest.mark.parametrize("n", [1, 2, 7, 350, 10_001])
 def test_cluster_fraction_is_numpys_mean_of_the_mask_bit_for_bit(n):
     """count_at_least / N is the float np.mean(counts >= k) gives, for every k."""
@@ -139,29 +114,24 @@ def test_cluster_fraction_is_numpys_mean_of_the_mask_bit_for_bit(n):
         assert count_at_least(counts, k) / n == float(np.mean(counts >= k))
 
 
-@pytest.mark.parametrize(
-    "extra",
-    [
-        dict(phi=0.3),
-        dict(geometry="circle", heating="boundary", phi=0.2, eta=0.8),
-        dict(geometry="box", box=(60.0, 50.0), walls="x=periodic,bottom=thermal,top=elastic"),
-    ],
-)
-def test_series_point_buffers_give_the_allocating_calls_results(extra):
-    """The series point written into the engine's scratch arrays: the positions of
-    Engine.positions() and the cluster fraction of a fresh count, at several times."""
-    from granulargas.api.engine import Engine
-    from granulargas.api.params import SimulationParams
-    from granulargas.api.simulate import CLUSTER_CUTOFF, CLUSTER_NEIGHBOURS, _cluster_fraction
+@pytest.mark.parametrize("shape", [(1.0, 900.0), (900.0, 1.0), (3.0, 400.0)])
+def test_long_thin_box_counts_match_brute_force(shape):
+    """A box whose grid, capped at N cells, still rounds up to one cell across: the long side
+    gives way, and the counts are those of the definition."""
+    rng = np.random.default_rng(7)
+    w, h = shape
+    n = 12
+    pos = np.c_[rng.uniform(0, w, n), rng.uniform(0, h, n)]
+    pos[1] = pos[0] + 0.3  # some pairs within the cutoff
+    out = np.empty(n, dtype=np.int64)
+    neighbour_counts_box(pos, 2.5, w, h, out)
+    np.testing.assert_array_equal(out, brute_counts(pos, 2.5))
 
-    p = SimulationParams(n=400, **extra)
-    e = Engine.create(p, np.random.default_rng(5))
-    for _ in range(3):
-        e.advance(collision_target=e.counter(L.C_COLLISIONS) + 700)
-        fresh = e.positions()
-        pos = e.positions(e.series_pos)
-        assert pos is e.series_pos
-        np.testing.assert_array_equal(pos, fresh)
-        brute = brute_counts(fresh, CLUSTER_CUTOFF * p.radius, p.geometry == "periodic", p.length)
-        expected = float(np.mean(brute >= CLUSTER_NEIGHBOURS))
-        assert _cluster_fraction(e, pos) == expected
+
+@pytest.mark.parametrize("n", [1, 129, 1000, 20_001])
+def test_pairwise_sum_of_a_column_is_numpys(n):
+    """A strided column (the potential energy's sum of positions) in NumPy's order too."""
+    rng = np.random.default_rng(n)
+    pos = rng.standard_normal((n, 2)) * 10.0 ** rng.uniform(-6, 6, (n, 2))
+    assert pairwise_sum(pos[:, 0]) == pos[:, 0].sum()
+    assert pairwise_sum(pos[:, 1]) == pos[:, 1].sum()

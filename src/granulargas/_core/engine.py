@@ -35,7 +35,19 @@ from granulargas._core.events import (
 )
 from granulargas._core.interactions import pair_collide
 from granulargas._core.queue import queue_build, queue_root, queue_update, queue_update_root
+from granulargas._core.sampling import (
+    PAIRWISE_TASKS,
+    PAIRWISE_VALUES,
+    kinetic_energy_mixture_numpy_order_into,
+    kinetic_energy_numpy_order_into,
+    pairwise_sum_into,
+)
 from granulargas._core.state import advance, advance_field, flight
+from granulargas._core.structure import (
+    count_at_least,
+    neighbour_counts_box_into,
+    neighbour_counts_into,
+)
 from granulargas._core.system import (
     heating_step,
     next_heating,
@@ -132,6 +144,89 @@ def velocities_at(pf, t, fpar, out):
         dt = t - pf[i, L.PF_TLOC]
         out[i, 0] = pf[i, L.PF_VX] + gx * dt
         out[i, 1] = pf[i, L.PF_VY] + gy * dt
+
+
+def new_series_scratch(n, gravity):
+    """Scratch of :func:`series_point` for n disks: positions (n, 2), velocities (n, 2) under
+    gravity (else (0, 2)), int64 (counts, the neighbour count's scratch, the pairwise sums'
+    stack) and float64 (sums, sorted coordinates, partial sums) arrays."""
+    return (
+        np.empty((n, 2)),
+        np.empty((n if gravity else 0, 2)),
+        np.empty(6 * n + 2 + 2 * PAIRWISE_TASKS, dtype=np.int64),
+        np.empty(2 * n + PAIRWISE_VALUES),
+    )
+
+
+@nb.njit(cache=True, _nrt=False)
+def series_point(t, pf, pi, spec, fpar, ipar, cnt, sctl, sctf, series, spos, svel, siscr, sfscr):
+    """Take a run's series point at time t into row ``sctl[SC_ROWS]`` of ``series`` and move
+    ``SC_ROWS`` and ``SC_NEXT`` on (``SC_EVERY``).
+
+    The row holds what the Python layer computed before the loop took the points
+    (``granulargas.api.simulate``), bit for bit: the time, the collision count, the kinetic
+    energy in the c.o.m. frame (:meth:`Engine.kinetic_energy`'s NumPy order of additions), the
+    fraction of disks with at least ``sctl[SC_KMIN]`` others within ``sctf[ST_CUT]``, and in
+    the box the potential energy ``-sum m g . r`` (NumPy's pairwise sums). Nothing is
+    allocated: ``spos``, ``svel``, ``siscr``, ``sfscr`` come from :func:`new_series_scratch`.
+    """
+    n = pf.shape[0]
+    positions_at(pf, t, fpar, ipar, spos)
+    counts = siscr[:n]
+    nscr = siscr[n : 6 * n + 2]
+    tasks = siscr[6 * n + 2 :]
+    fscr = sfscr[: 2 * n]
+    vals = sfscr[2 * n :]
+    mix = ipar[L.I_MIXTURE] == 1
+    if ipar[L.I_GRAV] == 1:
+        velocities_at(pf, t, fpar, svel)
+        if mix:
+            ke = kinetic_energy_mixture_numpy_order_into(
+                svel, pi[:, L.PI_SPECIES], spec[:, L.SP_MASS], fscr, tasks, vals
+            )
+        else:
+            ke = kinetic_energy_numpy_order_into(svel, fscr, tasks, vals)
+    else:
+        vel = pf[:, L.PF_VX : L.PF_VY + 1]
+        if mix:
+            ke = kinetic_energy_mixture_numpy_order_into(
+                vel, pi[:, L.PI_SPECIES], spec[:, L.SP_MASS], fscr, tasks, vals
+            )
+        else:
+            ke = kinetic_energy_numpy_order_into(vel, fscr, tasks, vals)
+    geom = ipar[L.I_GEOM]
+    if geom == L.GEOM_BOX:
+        neighbour_counts_box_into(
+            spos, sctf[L.ST_CUT], sctf[L.ST_LENGTH], sctf[L.ST_HEIGHT], counts, nscr, fscr
+        )
+    else:
+        neighbour_counts_into(
+            spos, sctf[L.ST_CUT], geom == L.GEOM_PERIODIC, sctf[L.ST_LENGTH], counts, nscr, fscr
+        )
+    cluster = count_at_least(counts, sctl[L.SC_KMIN]) / n
+    potential = 0.0
+    gx = fpar[L.F_GX]
+    gy = fpar[L.F_GY]
+    if geom == L.GEOM_BOX and not (gx == 0.0 and gy == 0.0):
+        if mix:
+            for i in range(n):
+                fscr[i] = spec[pi[i, L.PI_SPECIES], L.SP_MASS] * spos[i, 0]
+            sx = pairwise_sum_into(fscr[:n], tasks, vals)
+            for i in range(n):
+                fscr[i] = spec[pi[i, L.PI_SPECIES], L.SP_MASS] * spos[i, 1]
+            sy = pairwise_sum_into(fscr[:n], tasks, vals)
+        else:
+            sx = pairwise_sum_into(spos[:, 0], tasks, vals)
+            sy = pairwise_sum_into(spos[:, 1], tasks, vals)
+        potential = -(gx * sx + gy * sy)
+    r = sctl[L.SC_ROWS]
+    series[r, L.SR_TIME] = t
+    series[r, L.SR_COLLISIONS] = cnt[L.C_COLLISIONS]
+    series[r, L.SR_KE] = ke
+    series[r, L.SR_CLUSTER] = cluster
+    series[r, L.SR_POTENTIAL] = potential
+    sctl[L.SC_ROWS] = r + 1
+    sctl[L.SC_NEXT] += sctl[L.SC_EVERY]
 
 
 @nb.njit(cache=True, inline="always")
@@ -279,6 +374,26 @@ def system_event(
         )
 
 
+@nb.njit(cache=True, inline="always")
+def _first_target(collision_target, sctl):
+    """The collision count at which the loop next stops: the caller's target or the next
+    series point, whichever comes first."""
+    nxt = sctl[L.SC_NEXT]
+    if nxt >= 0 and nxt < collision_target:
+        return nxt
+    return collision_target
+
+
+@nb.njit(cache=True, inline="always")
+def _after_series_point(collision_target, sctl, cnt):
+    """The status after a series point: the caller's target reached, the buffer full, or on."""
+    if cnt[L.C_COLLISIONS] >= collision_target:
+        return L.S_COLLISIONS
+    if sctl[L.SC_ROWS] >= sctl[L.SC_CAP]:
+        return L.S_SERIES_FULL
+    return L.S_NONE
+
+
 # No reference counting (_nrt=False, as every non-inline helper it calls, see _core/__init__):
 # the loop allocates nothing, and Numba's refcount pruning leaves in place many of the increments
 # that inlining the event handlers (which take arrays) creates: measured +13 % instructions per
@@ -310,6 +425,13 @@ def run_events(
     acc,
     cnt,
     rng,
+    series,
+    sctl,
+    sctf,
+    spos,
+    svel,
+    siscr,
+    sfscr,
     t_stop,
     collision_target,
     event_budget,
@@ -354,6 +476,13 @@ def run_events(
         Parameters, running sums and counters.
     rng : numpy.random.Generator
         Source of all randomness (kicks, heated subsets).
+    series, sctl, sctf : ndarray
+        A run's series points (:func:`series_point`): rows (K, SR_COLS), control (SC_*) and
+        the cluster measure's geometry (ST_*). With ``sctl[SC_NEXT]`` >= 0 the loop takes a
+        point right after the collision that brings the count to it, at most ``SC_CAP`` in
+        this call; -1 takes none.
+    spos, svel, siscr, sfscr : ndarray
+        Scratch of the series points (:func:`new_series_scratch`).
     t_stop : float
         Simulated time at which to stop.
     collision_target : int
@@ -364,9 +493,10 @@ def run_events(
     Returns
     -------
     int
-        Status: S_TIME, S_COLLISIONS, S_BUDGET, S_TRACE_FULL or S_STALL.
+        Status: S_TIME, S_COLLISIONS, S_BUDGET, S_TRACE_FULL, S_STALL or S_SERIES_FULL.
     """
     done = 0
+    target = _first_target(collision_target, sctl)
     # only a system event moves the next system event (the loop's stores to the other arrays
     # could alias acc, so the compiler would reload it after every event)
     t_heat = next_heating(ipar, acc)
@@ -441,7 +571,7 @@ def run_events(
                 ipar,
                 acc,
                 cnt,
-                collision_target,
+                target,
             )
         elif t == pf[i, L.PF_WALL_T]:
             status = local_event(
@@ -467,6 +597,19 @@ def run_events(
             global_event(i, t, pf, pi, head, ev_t, qtime, qwho, fpar, ipar, cnt)
             status = L.S_NONE
         if status != L.S_NONE:
+            if status == L.S_COLLISIONS and cnt[L.C_COLLISIONS] == sctl[L.SC_NEXT]:
+                series_point(
+                    t, pf, pi, spec, fpar, ipar, cnt, sctl, sctf, series, spos, svel, siscr,
+                    sfscr,
+                )  # fmt: skip
+                status = _after_series_point(collision_target, sctl, cnt)
+                if status != L.S_NONE:
+                    return status
+                target = _first_target(collision_target, sctl)
+                # on, as a return to the caller at the point and a new call would: this
+                # event is not counted in the stall check's block, as before the loop took
+                # the points (the block's sums are part of the state)
+                continue
             return status
         if stalled(t, fpar, ipar, acc, cnt):
             return L.S_STALL
@@ -588,6 +731,13 @@ def run_events_box(
     acc,
     cnt,
     rng,
+    series,
+    sctl,
+    sctf,
+    spos,
+    svel,
+    siscr,
+    sfscr,
     t_stop,
     collision_target,
     event_budget,
@@ -601,6 +751,7 @@ def run_events_box(
     A change to the loop or to a handler above is to be made in both variants.
     """
     done = 0
+    target = _first_target(collision_target, sctl)
     # only a system event moves the next system event (the loop's stores to the other arrays
     # could alias acc, so the compiler would reload it after every event)
     t_heat = next_heating(ipar, acc)
@@ -675,7 +826,7 @@ def run_events_box(
                 ipar,
                 acc,
                 cnt,
-                collision_target,
+                target,
             )
         elif t == pf[i, L.PF_WALL_T]:
             status = local_event_box(
@@ -701,6 +852,19 @@ def run_events_box(
             global_event_box(i, t, pf, pi, head, ev_t, qtime, qwho, fpar, ipar, cnt)
             status = L.S_NONE
         if status != L.S_NONE:
+            if status == L.S_COLLISIONS and cnt[L.C_COLLISIONS] == sctl[L.SC_NEXT]:
+                series_point(
+                    t, pf, pi, spec, fpar, ipar, cnt, sctl, sctf, series, spos, svel, siscr,
+                    sfscr,
+                )  # fmt: skip
+                status = _after_series_point(collision_target, sctl, cnt)
+                if status != L.S_NONE:
+                    return status
+                target = _first_target(collision_target, sctl)
+                # on, as a return to the caller at the point and a new call would: this
+                # event is not counted in the stall check's block, as before the loop took
+                # the points (the block's sums are part of the state)
+                continue
             return status
         if stalled(t, fpar, ipar, acc, cnt):
             return L.S_STALL

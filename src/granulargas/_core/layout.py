@@ -190,7 +190,29 @@ S_COLLISIONS = 1  # reached the collision target
 S_BUDGET = 2  # event budget of this call used up
 S_TRACE_FULL = 3
 S_STALL = 4
+S_SERIES_FULL = 5  # the series buffer of this call is full
 S_NONE = -1  # returned by an event handler to the loop: carry on
+
+# series: a run's series points, taken by the event loop at fixed collision counts (one row
+# each; ``series`` (K, SR_COLS) float64, see engine.series_point)
+SR_TIME = 0
+SR_COLLISIONS = 1
+SR_KE = 2  # translational kinetic energy, c.o.m. frame
+SR_CLUSTER = 3  # fraction of the disks with at least SC_KMIN neighbours within ST_CUT
+SR_POTENTIAL = 4  # potential energy in the field (the box; 0 elsewhere)
+SR_COLS = 5
+# sctl (int64): the series' control
+SC_NEXT = 0  # collision count of the next point; -1: no points in this call
+SC_EVERY = 1  # collisions between points
+SC_CAP = 2  # rows of ``series`` this call may fill
+SC_ROWS = 3  # rows filled
+SC_KMIN = 4  # neighbours that make a disk part of a cluster
+SC_COLS = 5
+# sctf (float64): the cluster measure's geometry
+ST_CUT = 0  # neighbour distance
+ST_LENGTH = 1  # periodic side L, circle radius R, box width W
+ST_HEIGHT = 2  # box height H
+ST_COLS = 3
 
 # spec: the species table, one row per species
 SP_RADIUS = 0

@@ -314,19 +314,33 @@ def _pairwise_block(a, lo, n):
     return res
 
 
-@nb.njit(cache=True)
-def pairwise_sum(a):
+#: Stack of :func:`pairwise_sum_into`: ``PAIRWISE_TASKS`` (lo, n) task slots in an int64 array
+#: of twice that length, ``PAIRWISE_VALUES`` partial sums in a float64 array. Each halving of a
+#: range of more than 128 values takes three task slots and one value slot; 256 and 128 cover
+#: every length below 2**80.
+PAIRWISE_TASKS = 256
+PAIRWISE_VALUES = 128
+
+
+def new_pairwise_stack():
+    """The (int64, float64) stack arrays of :func:`pairwise_sum_into`."""
+    return np.empty(2 * PAIRWISE_TASKS, dtype=np.int64), np.empty(PAIRWISE_VALUES)
+
+
+@nb.njit(cache=True, _nrt=False)
+def pairwise_sum_into(a, tasks, vals):
     """Sum of the 1-D array ``a`` in exactly NumPy's order of additions (the ``pairwise_sum``
     of its ``add`` reduction: blocks of at most 128 summed in eight lanes, larger ranges split
     in two halves at a multiple of 8), so that a compiled sum reproduces ``np.sum`` bit for bit.
 
-    The halving is walked with an explicit stack: Numba's cache of a recursive function can
-    crash when it is loaded in another process.
+    The halving is walked with an explicit stack (``tasks``, ``vals`` from
+    :func:`new_pairwise_stack`): Numba's cache of a recursive function can crash when it is
+    loaded in another process, and the caller's arrays let the event loop, which allocates
+    nothing, take a run's series points.
     """
     # tasks: (lo, n) to evaluate, or n = -1 to add the two values on top of the value stack
-    task_lo = np.empty(256, dtype=np.int64)
-    task_n = np.empty(256, dtype=np.int64)
-    vals = np.empty(128)
+    task_lo = tasks[:PAIRWISE_TASKS]
+    task_n = tasks[PAIRWISE_TASKS:]
     nt = 1
     nv = 0
     task_lo[0] = 0
@@ -354,7 +368,22 @@ def pairwise_sum(a):
 
 
 @nb.njit(cache=True)
+def pairwise_sum(a):
+    """:func:`pairwise_sum_into` with a stack of its own."""
+    return pairwise_sum_into(
+        a, np.empty(2 * PAIRWISE_TASKS, dtype=np.int64), np.empty(PAIRWISE_VALUES)
+    )
+
+
+@nb.njit(cache=True)
 def kinetic_energy_numpy_order(vel, scratch):
+    """:func:`kinetic_energy_numpy_order_into` with a stack of its own."""
+    tasks, vals = np.empty(2 * PAIRWISE_TASKS, dtype=np.int64), np.empty(PAIRWISE_VALUES)
+    return kinetic_energy_numpy_order_into(vel, scratch, tasks, vals)
+
+
+@nb.njit(cache=True, _nrt=False)
+def kinetic_energy_numpy_order_into(vel, scratch, tasks, vals):
     """``0.5 * np.sum((vel - vel.mean(axis=0)) ** 2)`` for ``vel`` (N, 2), bit for bit.
 
     NumPy's ``mean(axis=0)`` of an (N, 2) array adds the rows in order; its ``np.sum`` over the
@@ -369,11 +398,18 @@ def kinetic_energy_numpy_order(vel, scratch):
         dy = vel[i, 1] - cy
         scratch[2 * i] = dx * dx
         scratch[2 * i + 1] = dy * dy
-    return 0.5 * pairwise_sum(scratch[: 2 * n])
+    return 0.5 * pairwise_sum_into(scratch[: 2 * n], tasks, vals)
 
 
 @nb.njit(cache=True)
 def kinetic_energy_mixture_numpy_order(vel, species, mass, scratch):
+    """:func:`kinetic_energy_mixture_numpy_order_into` with a stack of its own."""
+    tasks, vals = np.empty(2 * PAIRWISE_TASKS, dtype=np.int64), np.empty(PAIRWISE_VALUES)
+    return kinetic_energy_mixture_numpy_order_into(vel, species, mass, scratch, tasks, vals)
+
+
+@nb.njit(cache=True, _nrt=False)
+def kinetic_energy_mixture_numpy_order_into(vel, species, mass, scratch, tasks, vals):
     """:meth:`Engine.kinetic_energy` of a mixture, bit for bit: with m = ``mass[species]``,
     ``v = vel - (m[:, None] * vel).sum(axis=0) / m.sum()`` and
     ``0.5 * np.sum(m[:, None] * v**2)``.
@@ -392,7 +428,7 @@ def kinetic_energy_mixture_numpy_order(vel, species, mass, scratch):
         scratch[i] = m
         px += m * vel[i, 0]
         py += m * vel[i, 1]
-    total = pairwise_sum(scratch[:n])
+    total = pairwise_sum_into(scratch[:n], tasks, vals)
     cx = px / total
     cy = py / total
     for i in range(n):
@@ -401,4 +437,4 @@ def kinetic_energy_mixture_numpy_order(vel, species, mass, scratch):
         dy = vel[i, 1] - cy
         scratch[2 * i] = m * (dx * dx)
         scratch[2 * i + 1] = m * (dy * dy)
-    return 0.5 * pairwise_sum(scratch[: 2 * n])
+    return 0.5 * pairwise_sum_into(scratch[: 2 * n], tasks, vals)

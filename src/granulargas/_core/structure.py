@@ -21,17 +21,26 @@ import numba as nb
 import numpy as np
 
 
+@nb.njit(cache=True)
+def new_scratch(n):
+    """The (int64, float64) scratch arrays of :func:`neighbour_counts_into` for n disks."""
+    return np.empty(5 * n + 2, dtype=np.int64), np.empty(2 * n)
+
+
 @nb.njit(cache=True, inline="always")
-def _sort_into_cells(cell, ncells, pos, order, xs, ys):
-    """Counting sort of the disks by ``cell`` (N,): returns ``start`` (ncells + 1,); fills
-    ``order`` (disk of each sorted slot) and the sorted coordinates ``xs``, ``ys``."""
+def _sort_into_cells(cell, ncells, pos, order, xs, ys, start, fill):
+    """Counting sort of the disks by ``cell`` (N,): fills ``start`` (ncells + 1,), ``order``
+    (disk of each sorted slot) and the sorted coordinates ``xs``, ``ys``; ``fill`` (ncells,)
+    is scratch."""
     n = cell.shape[0]
-    start = np.zeros(ncells + 1, dtype=np.int64)
+    for c in range(ncells + 1):
+        start[c] = 0
     for i in range(n):
         start[cell[i] + 1] += 1
     for c in range(ncells):
         start[c + 1] += start[c]
-    fill = start[:ncells].copy()
+    for c in range(ncells):
+        fill[c] = start[c]
     for i in range(n):
         c = cell[i]
         a = fill[c]
@@ -39,7 +48,6 @@ def _sort_into_cells(cell, ncells, pos, order, xs, ys):
         order[a] = i
         xs[a] = pos[i, 0]
         ys[a] = pos[i, 1]
-    return start
 
 
 @nb.njit(cache=True, inline="always")
@@ -62,17 +70,24 @@ def _run(a, b0, b1, xs, ys, wrap, box, cut2, cnt):
     return ca
 
 
-@nb.njit(cache=True)
-def _count_on_grid(pos, cell, gx, gy, periodic, box, cutoff, out):
-    """Neighbour counts of disks already assigned to cells ``cell`` of a gx x gy grid whose
-    cells are at least ``cutoff`` wide (periodic: wrapped, and gx = gy = 1 or both >= 3)."""
+@nb.njit(cache=True, _nrt=False)
+def _count_on_grid(pos, gx, gy, periodic, box, cutoff, out, iscr, fscr):
+    """Neighbour counts of disks already assigned to cells ``iscr[:N]`` of a gx x gy grid
+    (at most N cells) whose cells are at least ``cutoff`` wide (periodic: wrapped, and
+    gx = gy = 1 or both >= 3); the rest of ``iscr``, ``fscr`` (:func:`new_scratch`) is
+    scratch."""
     n = pos.shape[0]
     ncells = gx * gy
-    order = np.empty(n, dtype=np.int64)
-    xs = np.empty(n)
-    ys = np.empty(n)
-    start = _sort_into_cells(cell, ncells, pos, order, xs, ys)
-    cnt = np.zeros(n, dtype=np.int64)
+    cell = iscr[:n]
+    order = iscr[n : 2 * n]
+    cnt = iscr[2 * n : 3 * n]
+    start = iscr[3 * n : 3 * n + ncells + 1]
+    fill = iscr[3 * n + ncells + 1 : 3 * n + 2 * ncells + 1]
+    xs = fscr[:n]
+    ys = fscr[n : 2 * n]
+    _sort_into_cells(cell, ncells, pos, order, xs, ys, start, fill)
+    for a in range(n):
+        cnt[a] = 0
     cut2 = cutoff * cutoff
     # Periodic: two disks in one cell, or in neighbouring cells that do not straddle an edge,
     # are less than 2 box / g <= box / 2 apart (g >= 4) in each coordinate, where the nearest
@@ -139,6 +154,14 @@ def neighbour_counts(pos, cutoff, periodic, box, out):
     Periodic: positions in [0, box)^2, distances to the nearest image. Circle: within
     [-box, box]^2.
     """
+    iscr, fscr = new_scratch(pos.shape[0])
+    neighbour_counts_into(pos, cutoff, periodic, box, out, iscr, fscr)
+
+
+@nb.njit(cache=True, _nrt=False)
+def neighbour_counts_into(pos, cutoff, periodic, box, out, iscr, fscr):
+    """:func:`neighbour_counts` with the scratch arrays of :func:`new_scratch` (nothing is
+    allocated: the event loop takes a run's series points with it)."""
     n = pos.shape[0]
     if periodic:
         side = box
@@ -153,18 +176,24 @@ def neighbour_counts(pos, cutoff, periodic, box, out):
     if periodic and g < 3:
         g = 1
     gw = side / g
-    cell = np.empty(n, dtype=np.int64)
     for i in range(n):
         cx = min(max(int((pos[i, 0] - go) / gw), 0), g - 1)
         cy = min(max(int((pos[i, 1] - go) / gw), 0), g - 1)
-        cell[i] = cx + g * cy
-    _count_on_grid(pos, cell, g, g, periodic, box, cutoff, out)
+        iscr[i] = cx + g * cy
+    _count_on_grid(pos, g, g, periodic, box, cutoff, out, iscr, fscr)
 
 
 @nb.njit(cache=True)
 def neighbour_counts_box(pos, cutoff, w, h, out):
     """:func:`neighbour_counts` in the box [0, W] x [0, H] (no wrap: a cluster across a
     periodic edge counts as two), on a grid of the box's own shape."""
+    iscr, fscr = new_scratch(pos.shape[0])
+    neighbour_counts_box_into(pos, cutoff, w, h, out, iscr, fscr)
+
+
+@nb.njit(cache=True, _nrt=False)
+def neighbour_counts_box_into(pos, cutoff, w, h, out, iscr, fscr):
+    """:func:`neighbour_counts_box` with the scratch arrays of :func:`new_scratch`."""
     n = pos.shape[0]
     gx = max(1, int(w / cutoff))
     gy = max(1, int(h / cutoff))
@@ -172,11 +201,14 @@ def neighbour_counts_box(pos, cutoff, w, h, out):
         f = math.sqrt(n / (gx * gy))
         gx = max(1, int(gx * f))
         gy = max(1, int(gy * f))
+        # a long thin box can keep more than n after rounding up to one cell across: the
+        # long side gives way (wider cells find the same pairs)
+        gx = min(gx, n)
+        gy = min(gy, max(1, n // gx))
     wx = w / gx
     wy = h / gy
-    cell = np.empty(n, dtype=np.int64)
     for i in range(n):
         cx = min(max(int(pos[i, 0] / wx), 0), gx - 1)
         cy = min(max(int(pos[i, 1] / wy), 0), gy - 1)
-        cell[i] = cx + gx * cy
-    _count_on_grid(pos, cell, gx, gy, False, 0.0, cutoff, out)
+        iscr[i] = cx + gx * cy
+    _count_on_grid(pos, gx, gy, False, 0.0, cutoff, out, iscr, fscr)

@@ -326,6 +326,8 @@ def maxwellian(
 
 #: "No collision target" (np.iinfo built on every call cost a microsecond).
 _NO_TARGET = int(np.iinfo(np.int64).max)
+#: Series points one kernel call may take before it hands them to the Python layer.
+SERIES_BATCH = 1024
 
 _STATE_ARRAYS = (
     "pf",
@@ -363,7 +365,17 @@ class Engine:
     #: Scratch arrays written in full before they are read (by every heating step, by every
     #: series point of a run): rebuilt by __init__, not stored in the state (their contents
     #: never change a result).
-    SCRATCH = ("sort_f", "sort_i", "series_pos", "series_counts", "series_sums")
+    SCRATCH = (
+        "sort_f",
+        "sort_i",
+        "series",
+        "sctl",
+        "sctf",
+        "spos",
+        "svel",
+        "siscr",
+        "sfscr",
+    )
 
     # The arrays of _STATE_ARRAYS, set by __init__ (declared for type checkers).
     pf: np.ndarray
@@ -403,13 +415,16 @@ class Engine:
             self.sort_f, self.sort_i = new_sort_buffers(self.pf.shape[0], self.head.shape[0])
         else:
             self.sort_f, self.sort_i = np.zeros((0, L.SF_COLS)), np.zeros(0, dtype=np.int64)
-        # the series points' positions, neighbour counts and summation buffer: a run takes one
-        # every N/2 collisions, and allocating them each time cost about as much as the
-        # collisions in between at N = 350 (see granulargas.api.simulate)
+        # a run's series points, taken by the event loop (_core.engine.series_point): rows,
+        # control (off until advance is asked for points) and scratch
         n = self.pf.shape[0]
-        self.series_pos = np.empty((n, 2))
-        self.series_counts = np.empty(n, dtype=np.int64)
-        self.series_sums = np.empty(2 * n)
+        self.series = np.zeros((SERIES_BATCH, L.SR_COLS))
+        self.sctl = np.zeros(L.SC_COLS, dtype=np.int64)
+        self.sctl[L.SC_NEXT] = -1
+        self.sctf = np.zeros(L.ST_COLS)
+        self.spos, self.svel, self.siscr, self.sfscr = _eng.new_series_scratch(
+            n, bool(self.ipar[L.I_GRAV] == 1)
+        )
         self.rng = rng
         self.trace = np.zeros((1, 4))
         self.kernel_seconds = 0.0
@@ -623,10 +638,25 @@ class Engine:
         t_stop: float = np.inf,
         collision_target: int | None = None,
         event_budget: int = 2_000_000,
+        series_next: int = -1,
+        series_every: int = 1,
+        series_capacity: int = 0,
     ) -> int:
-        """Run the kernel once; returns the kernel's status code (see ``layout.S_*``)."""
+        """Run the kernel once; returns the kernel's status code (see ``layout.S_*``).
+
+        With ``series_next`` >= 0 the kernel also takes series points (:meth:`set_series`):
+        one right after the collision that brings the count to ``series_next``, then every
+        ``series_every`` collisions, at most ``series_capacity`` (<= ``SERIES_BATCH``) in
+        this call; :meth:`series_rows` gives them. ``series_next`` must lie beyond the
+        current count.
+        """
         if collision_target is None:
             collision_target = _NO_TARGET
+        sctl = self.sctl
+        sctl[L.SC_NEXT] = series_next
+        sctl[L.SC_EVERY] = series_every
+        sctl[L.SC_CAP] = min(series_capacity, SERIES_BATCH)
+        sctl[L.SC_ROWS] = 0
         start = time.perf_counter()
         kernel = _eng.run_events_box if self.params.geometry == "box" else _eng.run_events
         status = kernel(
@@ -655,11 +685,19 @@ class Engine:
             self.acc,
             self.cnt,
             self.rng,
+            self.series,
+            sctl,
+            self.sctf,
+            self.spos,
+            self.svel,
+            self.siscr,
+            self.sfscr,
             float(t_stop),
             int(collision_target),
             int(event_budget),
         )
         self.kernel_seconds += time.perf_counter() - start
+        sctl[L.SC_NEXT] = -1
         if status == L.S_STALL:
             hint = ""
             if self.params.geometry == "box" and self.ipar[L.I_GRAV] == 1:
@@ -723,6 +761,31 @@ class Engine:
 
     def counter(self, index: int) -> int:
         return int(self.cnt[index])
+
+    def set_series(self, cutoff: float, min_neighbours: int) -> None:
+        """Define the series points' cluster measure: a disk with at least ``min_neighbours``
+        other centres within ``cutoff`` is clustered (the periodic box: nearest images)."""
+        p = self.params
+        self.sctf[L.ST_CUT] = cutoff
+        self.sctf[L.ST_LENGTH] = p.length
+        self.sctf[L.ST_HEIGHT] = p.height if p.geometry == "box" else p.length
+        self.sctl[L.SC_KMIN] = min_neighbours
+
+    def series_point_now(self) -> np.ndarray:
+        """The series point at the current time and count (the row the kernel takes)."""
+        sctl = self.sctl
+        sctl[L.SC_ROWS] = 0
+        sctl[L.SC_EVERY] = 0
+        _eng.series_point(
+            self.time, self.pf, self.pi, self.spec, self.fpar, self.ipar, self.cnt, sctl,
+            self.sctf, self.series, self.spos, self.svel, self.siscr, self.sfscr,
+        )  # fmt: skip
+        sctl[L.SC_NEXT] = -1
+        return self.series[0]
+
+    def series_rows(self) -> np.ndarray:
+        """The series points the last :meth:`advance` took, one row each (``layout.SR_*``)."""
+        return self.series[: self.sctl[L.SC_ROWS]]
 
     def positions(self, out: np.ndarray | None = None) -> np.ndarray:
         """Positions of all disks at the current time (periodic: wrapped into the box), in a new

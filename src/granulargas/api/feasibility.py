@@ -19,7 +19,8 @@ import os
 
 from granulargas._core import layout as L
 from granulargas._core.meanfield import N_SERIES
-from granulargas.api.engine import enskog_collision_rate
+from granulargas._core.sampling import PAIRWISE_TASKS, PAIRWISE_VALUES
+from granulargas.api.engine import SERIES_BATCH, enskog_collision_rate
 from granulargas.errors import InfeasibleRunError
 
 #: Most heating steps, pair collisions or mean-field events a run may need.
@@ -36,9 +37,11 @@ QUEUE_BYTES_PER_DISK = 86
 STATE_BYTES_PER_DISK = 4 * 16
 #: Bytes per disk of one snapshot (positions and velocities).
 SNAPSHOT_BYTES_PER_DISK = 32
-#: Bytes per disk of the series points' scratch (``Engine.series_pos``, ``series_counts``,
-#: ``series_sums``).
-SERIES_BYTES_PER_DISK = 16 + 8 + 16
+#: Bytes per disk of the series points' scratch (``Engine.spos``, ``svel`` under gravity,
+#: ``siscr``, ``sfscr``: _core.engine.new_series_scratch), and the bytes besides (the rows
+#: of one kernel call and the pairwise sums' stack).
+SERIES_BYTES_PER_DISK = 16 + 16 + 6 * 8 + 2 * 8
+SERIES_BYTES = 8 * (SERIES_BATCH * L.SR_COLS + 2 + 2 * PAIRWISE_TASKS + PAIRWISE_VALUES)
 
 
 def physical_memory() -> int | None:
@@ -75,6 +78,7 @@ def simulation_memory(params) -> int:
             + STATE_BYTES_PER_DISK
             + SERIES_BYTES_PER_DISK
         )
+        + SERIES_BYTES
         + 8 * cells
         + 8 * params.nbins
         + n * SNAPSHOT_BYTES_PER_DISK * params.snapshots

@@ -15,7 +15,8 @@ Sampling
     Velocities are sampled every ``sample_dt`` of simulated time into a histogram on
     ``[-vmax, vmax]``, vmax = ``vmax_sigma`` x the sigma of the sampled population at the end of
     the warm-up. Energy, collisions and a cluster measure are recorded once per collision per
-    disk (every N/2 pair collisions) throughout.
+    disk (every N/2 pair collisions) throughout, by the event loop itself
+    (``_core.engine.series_point``; docs/engine.md, "Series points").
 
 Every decision of the driver is taken at a collision count or a simulated time fixed in advance,
 so that a run stopped and resumed from its checkpoint ends bit for bit where an uninterrupted run
@@ -39,11 +40,6 @@ from typing import Any, cast
 import numpy as np
 
 from granulargas._core import layout as L
-from granulargas._core.sampling import (
-    kinetic_energy_mixture_numpy_order,
-    kinetic_energy_numpy_order,
-)
-from granulargas._core.structure import count_at_least, neighbour_counts, neighbour_counts_box
 from granulargas._version import __version__
 from granulargas.api.engine import Engine, enskog_collision_rate, warm_up_compiler
 from granulargas.api.feasibility import check_simulation
@@ -122,51 +118,16 @@ class Driver:
         return cls(**values, series=series, snapshots=snapshots)
 
 
-def _cluster_fraction(engine: Engine, positions: np.ndarray) -> float:
-    """Fraction of the disks with at least CLUSTER_NEIGHBOURS others within CLUSTER_CUTOFF
-    radii: the count over N, as ``np.mean(counts >= k)`` gives it bit for bit (an exact integer
-    sum divided once), compiled because NumPy's mask and mean cost 6 us a call."""
-    counts = engine.series_counts
-    p = engine.params
-    if p.geometry == "box":
-        neighbour_counts_box(positions, CLUSTER_CUTOFF * p.radius, p.length, p.height, counts)
-    else:
-        neighbour_counts(
-            positions, CLUSTER_CUTOFF * p.radius, p.geometry == "periodic", p.length, counts
-        )
-    return count_at_least(counts, CLUSTER_NEIGHBOURS) / engine.n
-
-
 def _warm_up_series() -> float:
-    """Load (or compile) the series' kernels now, so that their first call does not fall in
-    the run's wall-clock time; returns the seconds taken."""
+    """Load (or compile) the series point's kernel now (the event loop's own copy comes with
+    warm_up_compiler), so that its first call does not fall in the run's wall-clock time;
+    returns the seconds taken."""
     start = time.perf_counter()
-    pos = np.array([[0.5, 0.5], [1.0, 1.5]])
-    counts = np.empty(2, dtype=np.int64)
-    neighbour_counts(pos, 1.0, True, 4.0, counts)
-    neighbour_counts(pos, 1.0, False, 4.0, counts)
-    neighbour_counts_box(pos, 1.0, 4.0, 4.0, counts)
-    count_at_least(counts, CLUSTER_NEIGHBOURS)
-    rows = np.zeros((2, 4))
-    kinetic_energy_numpy_order(rows[:, 1:3], np.empty(4))  # the engine's strided rows
-    kinetic_energy_numpy_order(pos, np.empty(4))  # contiguous velocities (gravity)
-    species = np.zeros((2, L.PI_COLS), dtype=np.int32)[:, L.PI_SPECIES]  # the engine's column
-    kinetic_energy_mixture_numpy_order(rows[:, 1:3], species, np.ones(1), np.empty(4))
-    kinetic_energy_mixture_numpy_order(pos, species, np.ones(1), np.empty(4))
+    p = SimulationParams(n=4, phi=0.1)
+    e = Engine.create(p, np.random.default_rng(0))
+    e.set_series(CLUSTER_CUTOFF * p.radius, CLUSTER_NEIGHBOURS)
+    e.series_point_now()
     return time.perf_counter() - start
-
-
-def _series_kinetic_energy(engine: Engine) -> float:
-    """:meth:`Engine.kinetic_energy` bit for bit, compiled: NumPy's copy, mean and temporaries
-    cost 80-100 ns per collision at one series point per N/2 collisions (a mixture's gather
-    of the masses twice that)."""
-    vel = engine.vel if engine.ipar[L.I_GRAV] == 0 else engine.velocities()
-    scratch = engine.series_sums
-    if engine.params.mixture is not None:
-        species = engine.pi[:, L.PI_SPECIES]
-        mass = np.ascontiguousarray(engine.spec[:, L.SP_MASS])
-        return float(kinetic_energy_mixture_numpy_order(vel, species, mass, scratch))
-    return float(kinetic_energy_numpy_order(vel, scratch))
 
 
 class Simulation:
@@ -193,6 +154,7 @@ class Simulation:
         rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(self.seed)))
         self.engine = Engine.create(params, rng)
         self.driver = Driver(kinetic_energy_initial=self.engine.kinetic_energy())
+        self.engine.set_series(CLUSTER_CUTOFF * params.radius, CLUSTER_NEIGHBOURS)
         self.driver.series_every = max(1, params.n // 2)
         self.driver.next_series = 0
         for key in ("time", "collisions", "kinetic_energy", "cluster_fraction", "sampling"):
@@ -249,6 +211,7 @@ class Simulation:
         sim.wall_seconds = float(state["wall_seconds"])
         sim.compile_seconds = float(state["compile_seconds"])
         sim.engine = Engine.from_state(params, state["engine"])
+        sim.engine.set_series(CLUSTER_CUTOFF * params.radius, CLUSTER_NEIGHBOURS)
         sim.engine.kernel_seconds = float(state["kernel_seconds"])
         sim.driver = Driver.from_state(state["driver"])
         return sim
@@ -369,21 +332,23 @@ class Simulation:
         c0 = d.start_counts[L.C_COLLISIONS]
         return math.inf, c0 + round(frac * (d.end_collisions - c0))
 
-    def _record_series(self) -> None:
-        d, e = self.driver, self.engine
-        pos = e.positions(e.series_pos)
+    def _append_series(self, row: np.ndarray) -> None:
+        """Append one series point (a row of the event loop's, ``layout.SR_*``)."""
+        d = self.driver
         s = d.series
-        s["time"].append(e.time)
-        s["collisions"].append(e.counter(L.C_COLLISIONS))
-        s["kinetic_energy"].append(_series_kinetic_energy(e))
-        s["cluster_fraction"].append(_cluster_fraction(e, pos))
+        c = int(row[L.SR_COLLISIONS])
+        s["time"].append(float(row[L.SR_TIME]))
+        s["collisions"].append(c)
+        s["kinetic_energy"].append(float(row[L.SR_KE]))
+        s["cluster_fraction"].append(float(row[L.SR_CLUSTER]))
         if "potential_energy" in s:
-            s["potential_energy"].append(e.potential_energy())
+            s["potential_energy"].append(float(row[L.SR_POTENTIAL]))
         s["sampling"].append(1 if d.phase == "sampling" else 0)
         if len(s["time"]) >= SERIES_MAX:  # keep memory bounded: halve the resolution
             for key in s:
                 s[key] = s[key][::2]
             d.series_every *= 2
+        d.next_series = c + d.series_every
 
     def _record_snapshot(self) -> None:
         d, e = self.driver, self.engine
@@ -394,8 +359,15 @@ class Simulation:
             d.snapshots.setdefault("omega", []).append(e.omega.copy())
         d.snap_index += 1
 
-    def step(self, event_budget: int = 2_000_000) -> bool:
-        """Advance by one kernel call (at most ``event_budget`` events); False once finished."""
+    def step(self, event_budget: int = 2_000_000, points: int | None = None) -> bool:
+        """Advance by one kernel call (at most ``event_budget`` events); False once finished.
+
+        A call takes series points on its way, at most ``points`` of them (None: as many as
+        the series has room for; a run to a number of samples always 1, so that it ends at
+        the first point that has them). With ``points=1`` every call ends at the next series
+        point at the latest, where a caller can look at the run (batch edges: the sweep's
+        tasks).
+        """
         d, e = self.driver, self.engine
         if d.phase == "done":
             return False
@@ -404,22 +376,37 @@ class Simulation:
             return False
         snap_t, snap_c = self._snapshot_due()
         auto = self.params.warmup == "auto"
-        target = d.next_series
+        target = _NO_COUNT
         t_stop = snap_t
         if d.phase == "warmup":
             if auto:
-                target = min(target, d.window_end)
+                target = d.window_end
             else:
                 t_stop = float(cast(float, self.params.warmup))
         else:
-            target = min(target, d.end_collisions, snap_c)
+            target = min(d.end_collisions, snap_c)
             t_stop = min(t_stop, d.end_time)
-        if e.counter(L.C_COLLISIONS) < target and e.time < t_stop:
-            e.advance(t_stop, target, event_budget)
         c = e.counter(L.C_COLLISIONS)
         if c >= d.next_series:
-            self._record_series()
-            d.next_series = c + d.series_every
+            # due before the kernel runs on (the first point, at collision 0)
+            self._append_series(e.series_point_now())
+        elif c < target and e.time < t_stop:
+            # The kernel takes the series points on its way (one every N/2 collisions, which
+            # at N = 350 cost more in calls than the collisions between them did), all that
+            # fit before the series must halve; a run to a number of samples checks after
+            # each point, as before, whether it has them.
+            room = SERIES_MAX - len(d.series["time"])
+            if self.params.samples is not None:
+                room = 1
+            elif points is not None:
+                room = min(room, max(1, points))
+            e.advance(t_stop, target, event_budget, d.next_series, d.series_every, room)
+            for row in e.series_rows():
+                self._append_series(row)
+            if e.counter(L.C_COLLISIONS) >= d.next_series:
+                # a stop the kernel did not take the point at (a full trace)
+                self._append_series(e.series_point_now())
+        c = e.counter(L.C_COLLISIONS)
         if d.phase == "warmup":
             if auto and c >= d.window_end and self._finish_window():
                 self._begin_sampling()

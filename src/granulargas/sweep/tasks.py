@@ -363,10 +363,11 @@ def _batched_edmd(params, seed: int, nb: int):
         )
 
     next_b = 1
-    while sim.step():
+    while sim.step(points=1):
         done, total = sim.progress
         # Batch edges at fixed fractions of the sampling phase; the driver's steps end at fixed
-        # collision counts, so the edges (hence the batches) are reproducible from the seed.
+        # collision counts (every series point: points=1), so the edges (hence the batches)
+        # are reproducible from the seed.
         while next_b < nb and math.isfinite(total) and total > 0 and done >= next_b * total / nb:
             mark(sim.result())
             next_b += 1

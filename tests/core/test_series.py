@@ -1,0 +1,121 @@
+"""A run's series points taken by the event loop (``_core.engine.series_point``).
+
+The loop takes a point right after the collision that brings the count to the next one and
+goes on; before, it returned to Python there, which computed the point and called it again.
+Both must give the same points and leave the same state bit for bit (the stall check's block
+sums included), and each point must be what the engine's own observables say.
+"""
+
+import numpy as np
+import pytest
+
+from granulargas._core import layout as L
+from granulargas.api import simulate as S
+from granulargas.api.engine import SERIES_BATCH, Engine
+from granulargas.api.params import SimulationParams
+
+try:
+    from tests.core.test_structure import brute_counts
+except ImportError:  # run from inside tests/
+    from core.test_structure import brute_counts
+
+CASES = [
+    dict(phi=0.3, eta=0.9),
+    dict(geometry="circle", heating="boundary", phi=0.1, eta=0.8),
+    dict(heating="uniform", dt=0.05, kick=0.1, phi=0.1, eta=0.8),
+    dict(phi=0.3, species=((0.6, 1.0, 1.0), (0.4, 2.0, 3.7)), eta=0.9, beta=0.5),
+    dict(
+        geometry="box",
+        box=(60.0, 50.0),
+        walls="x=periodic,bottom=thermal,top=elastic",
+        gravity=(0.0, -0.2),
+        species=((0.5, 1.0, 1.0), (0.5, 1.5, 2.0)),
+    ),
+]
+
+
+def _engine(n, kw):
+    p = SimulationParams(n=n, **kw)
+    e = Engine.create(p, np.random.default_rng(11))
+    e.set_series(S.CLUSTER_CUTOFF * p.radius, S.CLUSTER_NEIGHBOURS)
+    e.advance(collision_target=3 * n)
+    return e
+
+
+@pytest.mark.parametrize("kw", CASES)
+def test_points_in_the_loop_are_those_of_a_kernel_stopped_at_each(kw):
+    n, every, points = 200, 37, 23
+    a, b = _engine(n, kw), _engine(n, kw)
+    c0 = a.counter(L.C_COLLISIONS) + 5
+    # a: the loop takes the points, 10 per call (so that it also stops with a full buffer)
+    rows_a = []
+    nxt = c0
+    while len(rows_a) < points:
+        status = a.advance(
+            collision_target=c0 + every * (points - 1), series_next=nxt, series_every=every,
+            series_capacity=min(10, points - len(rows_a)),
+        )  # fmt: skip
+        got = a.series_rows().copy()
+        assert len(got) >= 1 and status in (L.S_SERIES_FULL, L.S_COLLISIONS)
+        rows_a.extend(got)
+        nxt = int(got[-1, L.SR_COLLISIONS]) + every
+    # b: stopped at each point, which is computed afterwards
+    rows_b = []
+    for k in range(points):
+        b.advance(collision_target=c0 + every * k)
+        rows_b.append(b.series_point_now().copy())
+    np.testing.assert_array_equal(np.array(rows_a), np.array(rows_b))
+    assert [int(r[L.SR_COLLISIONS]) for r in rows_a] == [c0 + every * k for k in range(points)]
+    for name in ("pf", "pi", "acc", "cnt", "ev_t", "omega", "moments", "hist"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+
+
+@pytest.mark.parametrize("kw", CASES)
+def test_a_point_is_the_engines_energy_clusters_and_potential(kw):
+    e = _engine(300, kw)
+    p = e.params
+    for _ in range(3):
+        e.advance(collision_target=e.counter(L.C_COLLISIONS) + 400)
+        row = e.series_point_now()
+        assert row[L.SR_TIME] == e.time
+        assert row[L.SR_COLLISIONS] == e.counter(L.C_COLLISIONS)
+        assert row[L.SR_KE] == e.kinetic_energy()
+        pos = e.positions()
+        counts = brute_counts(pos, S.CLUSTER_CUTOFF * p.radius, p.geometry == "periodic", p.length)
+        assert row[L.SR_CLUSTER] == float(np.mean(counts >= S.CLUSTER_NEIGHBOURS))
+        potential = e.potential_energy() if p.geometry == "box" else 0.0
+        assert row[L.SR_POTENTIAL] == potential
+
+
+def test_the_loop_takes_no_point_unless_asked():
+    e = _engine(200, CASES[0])
+    before = e.series.copy()
+    e.advance(collision_target=e.counter(L.C_COLLISIONS) + 500)
+    assert len(e.series_rows()) == 0
+    np.testing.assert_array_equal(e.series, before)
+    assert e.sctl[L.SC_NEXT] == -1
+
+
+def test_halving_of_a_long_series_keeps_the_schedule(monkeypatch):
+    """With room for 10 points the series halves (every second point kept, the spacing
+    doubled after the point that filled it) as it did when Python took each point: the counts
+    follow that schedule exactly (the same run before the loop took the points gave
+    0, 340, 700, 1100, 1420, 1900)."""
+    monkeypatch.setattr(S, "SERIES_MAX", 10)
+    n = 40
+    p = SimulationParams(n=n, phi=0.2, eta=0.9, collisions=2000)
+    sim = S.Simulation(p, seed=3)
+    while sim.step():
+        pass
+    got = sim.driver.series["collisions"]
+    expected: list[int] = []
+    every, nxt, end = n // 2, 0, sim.engine.counter(L.C_COLLISIONS)
+    while nxt <= end:
+        c = nxt
+        expected.append(c)
+        if len(expected) >= 10:
+            expected = expected[::2]
+            every *= 2
+        nxt = c + every
+    assert got == expected
+    assert len(got) < 10 and SERIES_BATCH >= 10
