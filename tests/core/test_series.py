@@ -119,3 +119,61 @@ def test_halving_of_a_long_series_keeps_the_schedule(monkeypatch):
         nxt = c + every
     assert got == expected
     assert len(got) < 10 and SERIES_BATCH >= 10
+
+
+def _one_point_per_call(monkeypatch):
+    """Make every Simulation.step end at the next series point: the old granularity, where
+    Python looked at the run after every point."""
+    step = S.Simulation.step
+
+    def old_step(self, event_budget=2_000_000, points=None, until_samples=None):
+        return step(self, event_budget, points=1)
+
+    monkeypatch.setattr(S.Simulation, "step", old_step)
+
+
+def _same(a, b):
+    np.testing.assert_array_equal(a.histogram.counts, b.histogram.counts)
+    np.testing.assert_array_equal(a.histogram.moments, b.histogram.moments)
+    assert set(a.series) == set(b.series)
+    for k in a.series:
+        np.testing.assert_array_equal(np.asarray(a.series[k]), np.asarray(b.series[k]), k)
+    for k, v in a.scalars.items():
+        if not any(w in k for w in ("wall", "time_s", "per_s", "seconds")):  # timings
+            assert v == b.scalars[k] or (v != v and b.scalars[k] != b.scalars[k]), k
+
+
+@pytest.mark.parametrize(
+    "kw",
+    [
+        dict(geometry="circle", heating="boundary", phi=0.05, eta=0.7, samples=4000),
+        dict(heating="uniform", dt=0.05, kick=0.1, phi=0.1, eta=0.8, samples=3000),
+    ],
+)
+def test_a_run_to_a_number_of_samples_ends_where_it_did(monkeypatch, kw):
+    """Its kernel stops at the first point with the samples (a small event budget stops it
+    between points too, at the same events either way)."""
+    p = SimulationParams(n=60, **kw)
+
+    def run():
+        sim = S.Simulation(p, seed=5)
+        while sim.step(event_budget=900):
+            pass
+        return sim.result()
+
+    many = run()
+    _one_point_per_call(monkeypatch)
+    _same(many, run())
+
+
+def test_the_batches_of_a_sweep_task_are_those_of_a_call_per_point(monkeypatch):
+    from granulargas.sweep.tasks import _batched_edmd
+
+    p = SimulationParams(
+        n=60, geometry="circle", heating="boundary", phi=0.05, eta=0.7, samples=6000
+    )
+    many = _batched_edmd(p, 8, 5)
+    _one_point_per_call(monkeypatch)
+    one = _batched_edmd(p, 8, 5)
+    _same(many, one)
+    assert many.series["batch_counts"].shape[0] == 5

@@ -385,11 +385,12 @@ def _first_target(collision_target, sctl):
 
 
 @nb.njit(cache=True, inline="always")
-def _after_series_point(collision_target, sctl, cnt):
-    """The status after a series point: the caller's target reached, the buffer full, or on."""
+def _after_series_point(collision_target, sctl, sctf, moments, cnt):
+    """The status after a series point: the caller's target reached, the buffer full, the
+    samples the caller waits for taken, or on."""
     if cnt[L.C_COLLISIONS] >= collision_target:
         return L.S_COLLISIONS
-    if sctl[L.SC_ROWS] >= sctl[L.SC_CAP]:
+    if sctl[L.SC_ROWS] >= sctl[L.SC_CAP] or moments[0] >= sctf[L.ST_SAMPLES]:
         return L.S_SERIES_FULL
     return L.S_NONE
 
@@ -480,7 +481,9 @@ def run_events(
         A run's series points (:func:`series_point`): rows (K, SR_COLS), control (SC_*) and
         the cluster measure's geometry (ST_*). With ``sctl[SC_NEXT]`` >= 0 the loop takes a
         point right after the collision that brings the count to it, at most ``SC_CAP`` in
-        this call; -1 takes none.
+        this call, and returns at the first point with ``moments[0] >= sctf[ST_SAMPLES]``;
+        -1 takes none. After a point the loop goes on as a new call would (the event budget
+        counts from there).
     spos, svel, siscr, sfscr : ndarray
         Scratch of the series points (:func:`new_series_scratch`).
     t_stop : float
@@ -602,13 +605,15 @@ def run_events(
                     t, pf, pi, spec, fpar, ipar, cnt, sctl, sctf, series, spos, svel, siscr,
                     sfscr,
                 )  # fmt: skip
-                status = _after_series_point(collision_target, sctl, cnt)
+                status = _after_series_point(collision_target, sctl, sctf, moments, cnt)
                 if status != L.S_NONE:
                     return status
+                # on, exactly as a return to the caller at the point and a new call would:
+                # this event is not counted in the stall check's block (whose sums are part
+                # of the state), and the event budget starts afresh, so that a budget's
+                # stops fall on the same events as before the loop took the points
                 target = _first_target(collision_target, sctl)
-                # on, as a return to the caller at the point and a new call would: this
-                # event is not counted in the stall check's block, as before the loop took
-                # the points (the block's sums are part of the state)
+                done = 0
                 continue
             return status
         if stalled(t, fpar, ipar, acc, cnt):
@@ -857,13 +862,15 @@ def run_events_box(
                     t, pf, pi, spec, fpar, ipar, cnt, sctl, sctf, series, spos, svel, siscr,
                     sfscr,
                 )  # fmt: skip
-                status = _after_series_point(collision_target, sctl, cnt)
+                status = _after_series_point(collision_target, sctl, sctf, moments, cnt)
                 if status != L.S_NONE:
                     return status
+                # on, exactly as a return to the caller at the point and a new call would:
+                # this event is not counted in the stall check's block (whose sums are part
+                # of the state), and the event budget starts afresh, so that a budget's
+                # stops fall on the same events as before the loop took the points
                 target = _first_target(collision_target, sctl)
-                # on, as a return to the caller at the point and a new call would: this
-                # event is not counted in the stall check's block, as before the loop took
-                # the points (the block's sums are part of the state)
+                done = 0
                 continue
             return status
         if stalled(t, fpar, ipar, acc, cnt):

@@ -212,7 +212,8 @@ SC_COLS = 5
 ST_CUT = 0  # neighbour distance
 ST_LENGTH = 1  # periodic side L, circle radius R, box width W
 ST_HEIGHT = 2  # box height H
-ST_COLS = 3
+ST_SAMPLES = 3  # stop at the first point with at least this many velocity samples (inf: none)
+ST_COLS = 4
 
 # spec: the species table, one row per species
 SP_RADIUS = 0

@@ -422,6 +422,7 @@ class Engine:
         self.sctl = np.zeros(L.SC_COLS, dtype=np.int64)
         self.sctl[L.SC_NEXT] = -1
         self.sctf = np.zeros(L.ST_COLS)
+        self.sctf[L.ST_SAMPLES] = math.inf
         self.spos, self.svel, self.siscr, self.sfscr = _eng.new_series_scratch(
             n, bool(self.ipar[L.I_GRAV] == 1)
         )
@@ -641,14 +642,17 @@ class Engine:
         series_next: int = -1,
         series_every: int = 1,
         series_capacity: int = 0,
+        until_samples: float = math.inf,
     ) -> int:
         """Run the kernel once; returns the kernel's status code (see ``layout.S_*``).
 
         With ``series_next`` >= 0 the kernel also takes series points (:meth:`set_series`):
         one right after the collision that brings the count to ``series_next``, then every
         ``series_every`` collisions, at most ``series_capacity`` (<= ``SERIES_BATCH``) in
-        this call; :meth:`series_rows` gives them. ``series_next`` must lie beyond the
-        current count.
+        this call, and it returns at the first point with at least ``until_samples``
+        velocity samples; :meth:`series_rows` gives them. ``series_next`` must lie beyond the
+        current count. After a point the kernel goes on as a new call would: the event budget
+        counts from the last point.
         """
         if collision_target is None:
             collision_target = _NO_TARGET
@@ -657,6 +661,7 @@ class Engine:
         sctl[L.SC_EVERY] = series_every
         sctl[L.SC_CAP] = min(series_capacity, SERIES_BATCH)
         sctl[L.SC_ROWS] = 0
+        self.sctf[L.ST_SAMPLES] = until_samples
         start = time.perf_counter()
         kernel = _eng.run_events_box if self.params.geometry == "box" else _eng.run_events
         status = kernel(

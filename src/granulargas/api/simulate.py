@@ -359,14 +359,20 @@ class Simulation:
             d.snapshots.setdefault("omega", []).append(e.omega.copy())
         d.snap_index += 1
 
-    def step(self, event_budget: int = 2_000_000, points: int | None = None) -> bool:
-        """Advance by one kernel call (at most ``event_budget`` events); False once finished.
+    def step(
+        self,
+        event_budget: int = 2_000_000,
+        points: int | None = None,
+        until_samples: float | None = None,
+    ) -> bool:
+        """Advance by one kernel call; False once finished.
 
-        A call takes series points on its way, at most ``points`` of them (None: as many as
-        the series has room for; a run to a number of samples always 1, so that it ends at
-        the first point that has them). With ``points=1`` every call ends at the next series
-        point at the latest, where a caller can look at the run (batch edges: the sweep's
-        tasks).
+        A call takes the series points on its way (one every N/2 collisions), at most
+        ``points`` of them (None: about ``event_budget`` events' worth), and at most
+        ``event_budget`` events after the last. It ends at the first point with
+        ``until_samples`` velocity samples or more, and a run to a number of samples at the
+        first point that has them. With ``points=1`` every call ends at the next point at the
+        latest, where a caller can look at the run.
         """
         d, e = self.driver, self.engine
         if d.phase == "done":
@@ -392,15 +398,19 @@ class Simulation:
             self._append_series(e.series_point_now())
         elif c < target and e.time < t_stop:
             # The kernel takes the series points on its way (one every N/2 collisions, which
-            # at N = 350 cost more in calls than the collisions between them did), all that
-            # fit before the series must halve; a run to a number of samples checks after
-            # each point, as before, whether it has them.
+            # at N = 350 cost more in calls than the collisions between them did), as many as
+            # fit before the series must halve, and stops at the first that has the samples
+            # waited for: where a call ending at every point would have seen them.
             room = SERIES_MAX - len(d.series["time"])
-            if self.params.samples is not None:
-                room = 1
-            elif points is not None:
+            room = min(room, max(1, event_budget // (2 * d.series_every)))
+            if points is not None:
                 room = min(room, max(1, points))
-            e.advance(t_stop, target, event_budget, d.next_series, d.series_every, room)
+            until = math.inf
+            if self.params.samples is not None:
+                until = float(self.params.samples)
+            if until_samples is not None:
+                until = min(until, float(until_samples))
+            e.advance(t_stop, target, event_budget, d.next_series, d.series_every, room, until)
             for row in e.series_rows():
                 self._append_series(row)
             if e.counter(L.C_COLLISIONS) >= d.next_series:

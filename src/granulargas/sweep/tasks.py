@@ -362,12 +362,18 @@ def _batched_edmd(params, seed: int, nb: int):
             )
         )
 
+    def step() -> bool:
+        # Batch edges at fixed fractions of the sampling phase, marked at the first series
+        # point (fixed collision counts) at or past each: a run to a number of samples has
+        # its kernel stop at the point that has the next edge's samples, any other at every
+        # point; either way the edges (hence the batches) are reproducible from the seed.
+        if params.samples is not None and next_b < nb:
+            return sim.step(until_samples=next_b * float(params.samples) / nb)
+        return sim.step(points=None if params.samples is not None else 1)
+
     next_b = 1
-    while sim.step(points=1):
+    while step():
         done, total = sim.progress
-        # Batch edges at fixed fractions of the sampling phase; the driver's steps end at fixed
-        # collision counts (every series point: points=1), so the edges (hence the batches)
-        # are reproducible from the seed.
         while next_b < nb and math.isfinite(total) and total > 0 and done >= next_b * total / nb:
             mark(sim.result())
             next_b += 1
