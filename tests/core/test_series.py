@@ -177,3 +177,44 @@ def test_the_batches_of_a_sweep_task_are_those_of_a_call_per_point(monkeypatch):
     one = _batched_edmd(p, 8, 5)
     _same(many, one)
     assert many.series["batch_counts"].shape[0] == 5
+
+
+def test_a_stalled_run_keeps_the_points_it_took():
+    """The kernel stalls (inelastic collapse) after many points of one call: they are all in
+    the series, as when it returned at each, and the next point is after the stall."""
+    from granulargas.errors import StallError
+
+    p = SimulationParams(n=400, phi=0.5, eta=0.05, tc=0.0, collisions=5_000_000)
+    sim = S.Simulation(p, seed=1)
+    with pytest.raises(StallError):
+        while sim.step():
+            pass
+    c = sim.engine.counter(L.C_COLLISIONS)
+    every = sim.driver.series_every
+    assert c > 20 * every  # many points in the call that stalled
+    assert sim.driver.series["collisions"] == list(range(0, c + 1, every))
+    assert sim.driver.next_series > c
+
+
+def test_a_step_uses_at_most_twice_its_event_budget():
+    """Heating steps far more frequent than collisions (system events between the points):
+    a call returns at the first point after its budget, as it returned at every point before."""
+    budget = 20_000
+    p = SimulationParams(
+        n=100, phi=0.1, eta=0.8, heating="uniform", dt=2e-4, kick=0.003, collisions=10**7,
+        warmup=0.0,
+    )  # fmt: skip
+    sim = S.Simulation(p, seed=1)
+    e = sim.engine
+    sim.step(event_budget=budget)
+    worst = 0
+    for _ in range(30):
+        before = (e.counter(L.C_EVENTS), e.counter(L.C_SAMPLES), e.counter(L.C_KICKS))
+        sim.step(event_budget=budget)
+        events = (
+            e.counter(L.C_EVENTS) - before[0]
+            + e.counter(L.C_SAMPLES) - before[1]
+            + (e.counter(L.C_KICKS) - before[2]) // p.n  # heating steps: every disk kicked
+        )  # fmt: skip
+        worst = max(worst, events)
+    assert budget // 2 < worst <= 2 * budget + 1

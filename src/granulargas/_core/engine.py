@@ -483,7 +483,8 @@ def run_events(
         point right after the collision that brings the count to it, at most ``SC_CAP`` in
         this call, and returns at the first point with ``moments[0] >= sctf[ST_SAMPLES]``;
         -1 takes none. After a point the loop goes on as a new call would (the event budget
-        counts from there).
+        counts from there), unless the call has used ``event_budget`` events by then: it
+        returns at that point (S_BUDGET), so a call takes at most twice the budget.
     spos, svel, siscr, sfscr : ndarray
         Scratch of the series points (:func:`new_series_scratch`).
     t_stop : float
@@ -499,6 +500,7 @@ def run_events(
         Status: S_TIME, S_COLLISIONS, S_BUDGET, S_TRACE_FULL, S_STALL or S_SERIES_FULL.
     """
     done = 0
+    spent = 0  # events before the last series point of this call
     target = _first_target(collision_target, sctl)
     # only a system event moves the next system event (the loop's stores to the other arrays
     # could alias acc, so the compiler would reload it after every event)
@@ -611,7 +613,12 @@ def run_events(
                 # on, exactly as a return to the caller at the point and a new call would:
                 # this event is not counted in the stall check's block (whose sums are part
                 # of the state), and the event budget starts afresh, so that a budget's
-                # stops fall on the same events as before the loop took the points
+                # stops fall on the same events as before the loop took the points; but a
+                # call that has used a budget's worth of events returns at the point, so
+                # that the caller hears from it as often as before
+                spent += done
+                if spent >= event_budget:
+                    return L.S_BUDGET
                 target = _first_target(collision_target, sctl)
                 done = 0
                 continue
@@ -756,6 +763,7 @@ def run_events_box(
     A change to the loop or to a handler above is to be made in both variants.
     """
     done = 0
+    spent = 0  # events before the last series point of this call
     target = _first_target(collision_target, sctl)
     # only a system event moves the next system event (the loop's stores to the other arrays
     # could alias acc, so the compiler would reload it after every event)
@@ -868,7 +876,12 @@ def run_events_box(
                 # on, exactly as a return to the caller at the point and a new call would:
                 # this event is not counted in the stall check's block (whose sums are part
                 # of the state), and the event budget starts afresh, so that a budget's
-                # stops fall on the same events as before the loop took the points
+                # stops fall on the same events as before the loop took the points; but a
+                # call that has used a budget's worth of events returns at the point, so
+                # that the caller hears from it as often as before
+                spent += done
+                if spent >= event_budget:
+                    return L.S_BUDGET
                 target = _first_target(collision_target, sctl)
                 done = 0
                 continue

@@ -649,15 +649,17 @@ class Engine:
         With ``series_next`` >= 0 the kernel also takes series points (:meth:`set_series`):
         one right after the collision that brings the count to ``series_next``, then every
         ``series_every`` collisions, at most ``series_capacity`` (<= ``SERIES_BATCH``) in
-        this call, and it returns at the first point with at least ``until_samples``
-        velocity samples; :meth:`series_rows` gives them. ``series_next`` must lie beyond the
-        current count. After a point the kernel goes on as a new call would: the event budget
-        counts from the last point.
+        this call (none if that is below 1), and it returns at the first point with at least
+        ``until_samples`` velocity samples; :meth:`series_rows` gives them. ``series_next``
+        must lie beyond the current count. After a point the kernel goes on as a new call
+        would (the event budget counts from the last point), unless the call has used
+        ``event_budget`` events: it then returns at that point, so that one call takes at most
+        twice the budget.
         """
         if collision_target is None:
             collision_target = _NO_TARGET
         sctl = self.sctl
-        sctl[L.SC_NEXT] = series_next
+        sctl[L.SC_NEXT] = series_next if series_capacity >= 1 else -1
         sctl[L.SC_EVERY] = series_every
         sctl[L.SC_CAP] = min(series_capacity, SERIES_BATCH)
         sctl[L.SC_ROWS] = 0

@@ -368,11 +368,12 @@ class Simulation:
         """Advance by one kernel call; False once finished.
 
         A call takes the series points on its way (one every N/2 collisions), at most
-        ``points`` of them (None: about ``event_budget`` events' worth), and at most
-        ``event_budget`` events after the last. It ends at the first point with
-        ``until_samples`` velocity samples or more, and a run to a number of samples at the
-        first point that has them. With ``points=1`` every call ends at the next point at the
-        latest, where a caller can look at the run.
+        ``points`` of them (None: as many as the series has room for), and ends at the first
+        point after ``event_budget`` events, or after ``event_budget`` events since the last
+        point, whichever comes first. It ends at the first point with ``until_samples``
+        velocity samples or more, and a run to a number of samples at the first point that
+        has them. With ``points=1`` every call ends at the next point at the latest, where a
+        caller can look at the run.
         """
         d, e = self.driver, self.engine
         if d.phase == "done":
@@ -402,7 +403,6 @@ class Simulation:
             # fit before the series must halve, and stops at the first that has the samples
             # waited for: where a call ending at every point would have seen them.
             room = SERIES_MAX - len(d.series["time"])
-            room = min(room, max(1, event_budget // (2 * d.series_every)))
             if points is not None:
                 room = min(room, max(1, points))
             until = math.inf
@@ -410,9 +410,13 @@ class Simulation:
                 until = float(self.params.samples)
             if until_samples is not None:
                 until = min(until, float(until_samples))
-            e.advance(t_stop, target, event_budget, d.next_series, d.series_every, room, until)
-            for row in e.series_rows():
-                self._append_series(row)
+            try:
+                e.advance(t_stop, target, event_budget, d.next_series, d.series_every, room, until)
+            finally:
+                # also when the kernel stalled: the points it took before stay in the series
+                # (and in the checkpoint written on the way out), as when it returned at each
+                for row in e.series_rows():
+                    self._append_series(row)
             if e.counter(L.C_COLLISIONS) >= d.next_series:
                 # a stop the kernel did not take the point at (a full trace)
                 self._append_series(e.series_point_now())
