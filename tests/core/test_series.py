@@ -218,3 +218,34 @@ def test_a_step_uses_at_most_twice_its_event_budget():
         )  # fmt: skip
         worst = max(worst, events)
     assert budget // 2 < worst <= 2 * budget + 1
+
+
+@pytest.mark.parametrize(
+    "kw, name",
+    [
+        (dict(points=0), "points"),
+        (dict(points=2.5), "points"),
+        (dict(points=True), "points"),
+        (dict(until_samples=-1.0), "until_samples"),
+        (dict(until_samples=float("nan")), "until_samples"),
+        (dict(until_samples="10"), "until_samples"),
+    ],
+)
+def test_step_refuses_bad_point_arguments(kw, name):
+    from granulargas.errors import ParameterError
+
+    sim = S.Simulation(SimulationParams(n=20, phi=0.1, collisions=100), seed=1)
+    with pytest.raises(ParameterError, match=name):
+        sim.step(**kw)
+
+
+@pytest.mark.parametrize(
+    "args, name",
+    [((0.0, 4), "cutoff"), ((float("inf"), 4), "cutoff"), ((2.5, -1), "min_neighbours")],
+)
+def test_set_series_refuses_bad_arguments(args, name):
+    from granulargas.errors import ParameterError
+
+    e = Engine.create(SimulationParams(n=20, phi=0.1), np.random.default_rng(0))
+    with pytest.raises(ParameterError, match=name):
+        e.set_series(*args)

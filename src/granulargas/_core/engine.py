@@ -385,13 +385,27 @@ def _first_target(collision_target, sctl):
 
 
 @nb.njit(cache=True, inline="always")
-def _after_series_point(collision_target, sctl, sctf, moments, cnt):
-    """The status after a series point: the caller's target reached, the buffer full, the
-    samples the caller waits for taken, or on."""
+def _at_series_point(
+    t, pf, pi, spec, fpar, ipar, cnt, moments, sctl, sctf, series, spos, svel, siscr, sfscr,
+    collision_target, spent, event_budget,
+):  # fmt: skip
+    """Take the series point due now; return the loop's status: the caller's target reached,
+    the buffer full, the samples the caller waits for taken, the call's event budget used
+    (``spent`` events before this point), or S_NONE to go on.
+
+    Going on is exactly what a return to the caller at the point and a new call would do: the
+    event at the point is not counted in the stall check's block (whose sums are part of the
+    state), and the event budget starts afresh (the caller sets ``done`` to 0), so that a
+    budget's stops fall on the same events as before the loop took the points; a call that has
+    used a budget's worth of events returns at the point, so that it takes at most two budgets.
+    """
+    series_point(t, pf, pi, spec, fpar, ipar, cnt, sctl, sctf, series, spos, svel, siscr, sfscr)
     if cnt[L.C_COLLISIONS] >= collision_target:
         return L.S_COLLISIONS
     if sctl[L.SC_ROWS] >= sctl[L.SC_CAP] or moments[0] >= sctf[L.ST_SAMPLES]:
         return L.S_SERIES_FULL
+    if spent >= event_budget:
+        return L.S_BUDGET
     return L.S_NONE
 
 
@@ -603,25 +617,15 @@ def run_events(
             status = L.S_NONE
         if status != L.S_NONE:
             if status == L.S_COLLISIONS and cnt[L.C_COLLISIONS] == sctl[L.SC_NEXT]:
-                series_point(
-                    t, pf, pi, spec, fpar, ipar, cnt, sctl, sctf, series, spos, svel, siscr,
-                    sfscr,
-                )  # fmt: skip
-                status = _after_series_point(collision_target, sctl, sctf, moments, cnt)
-                if status != L.S_NONE:
-                    return status
-                # on, exactly as a return to the caller at the point and a new call would:
-                # this event is not counted in the stall check's block (whose sums are part
-                # of the state), and the event budget starts afresh, so that a budget's
-                # stops fall on the same events as before the loop took the points; but a
-                # call that has used a budget's worth of events returns at the point, so
-                # that the caller hears from it as often as before
                 spent += done
-                if spent >= event_budget:
-                    return L.S_BUDGET
-                target = _first_target(collision_target, sctl)
-                done = 0
-                continue
+                status = _at_series_point(
+                    t, pf, pi, spec, fpar, ipar, cnt, moments, sctl, sctf, series, spos, svel,
+                    siscr, sfscr, collision_target, spent, event_budget,
+                )  # fmt: skip
+                if status == L.S_NONE:  # on, as a new call would (_at_series_point)
+                    target = _first_target(collision_target, sctl)
+                    done = 0
+                    continue
             return status
         if stalled(t, fpar, ipar, acc, cnt):
             return L.S_STALL
@@ -866,25 +870,15 @@ def run_events_box(
             status = L.S_NONE
         if status != L.S_NONE:
             if status == L.S_COLLISIONS and cnt[L.C_COLLISIONS] == sctl[L.SC_NEXT]:
-                series_point(
-                    t, pf, pi, spec, fpar, ipar, cnt, sctl, sctf, series, spos, svel, siscr,
-                    sfscr,
-                )  # fmt: skip
-                status = _after_series_point(collision_target, sctl, sctf, moments, cnt)
-                if status != L.S_NONE:
-                    return status
-                # on, exactly as a return to the caller at the point and a new call would:
-                # this event is not counted in the stall check's block (whose sums are part
-                # of the state), and the event budget starts afresh, so that a budget's
-                # stops fall on the same events as before the loop took the points; but a
-                # call that has used a budget's worth of events returns at the point, so
-                # that the caller hears from it as often as before
                 spent += done
-                if spent >= event_budget:
-                    return L.S_BUDGET
-                target = _first_target(collision_target, sctl)
-                done = 0
-                continue
+                status = _at_series_point(
+                    t, pf, pi, spec, fpar, ipar, cnt, moments, sctl, sctf, series, spos, svel,
+                    siscr, sfscr, collision_target, spent, event_budget,
+                )  # fmt: skip
+                if status == L.S_NONE:  # on, as a new call would (_at_series_point)
+                    target = _first_target(collision_target, sctl)
+                    done = 0
+                    continue
             return status
         if stalled(t, fpar, ipar, acc, cnt):
             return L.S_STALL

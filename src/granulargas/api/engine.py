@@ -324,8 +324,9 @@ def maxwellian(
     return vel
 
 
-#: "No collision target" (np.iinfo built on every call cost a microsecond).
-_NO_TARGET = int(np.iinfo(np.int64).max)
+#: A collision count never reached: "no collision target" (np.iinfo built on every call cost a
+#: microsecond).
+NEVER = int(np.iinfo(np.int64).max)
 #: Series points one kernel call may take before it hands them to the Python layer.
 SERIES_BATCH = 1024
 
@@ -657,7 +658,7 @@ class Engine:
         twice the budget.
         """
         if collision_target is None:
-            collision_target = _NO_TARGET
+            collision_target = NEVER
         sctl = self.sctl
         sctl[L.SC_NEXT] = series_next if series_capacity >= 1 else -1
         sctl[L.SC_EVERY] = series_every
@@ -772,6 +773,12 @@ class Engine:
     def set_series(self, cutoff: float, min_neighbours: int) -> None:
         """Define the series points' cluster measure: a disk with at least ``min_neighbours``
         other centres within ``cutoff`` is clustered (the periodic box: nearest images)."""
+        if not (isinstance(cutoff, int | float) and math.isfinite(cutoff) and cutoff > 0.0):
+            raise ParameterError(f"cutoff must be a finite number > 0, got {cutoff!r}")
+        if isinstance(min_neighbours, bool) or not isinstance(min_neighbours, int | np.integer):
+            raise ParameterError(f"min_neighbours must be an integer >= 0, got {min_neighbours!r}")
+        if min_neighbours < 0:
+            raise ParameterError(f"min_neighbours must be an integer >= 0, got {min_neighbours!r}")
         p = self.params
         self.sctf[L.ST_CUT] = cutoff
         self.sctf[L.ST_LENGTH] = p.length

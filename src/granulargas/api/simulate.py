@@ -41,7 +41,7 @@ import numpy as np
 
 from granulargas._core import layout as L
 from granulargas._version import __version__
-from granulargas.api.engine import Engine, enskog_collision_rate, warm_up_compiler
+from granulargas.api.engine import NEVER, Engine, enskog_collision_rate, warm_up_compiler
 from granulargas.api.feasibility import check_simulation
 from granulargas.api.histogram import VelocityHistogram
 from granulargas.api.params import SIDES, SimulationParams
@@ -59,8 +59,6 @@ WARMUP_RELAXATION_TIMES = 5.0
 CLUSTER_NEIGHBOURS = 4
 CLUSTER_CUTOFF = 2.5
 SERIES_MAX = 20_000
-#: A collision count never reached (np.iinfo built on every step cost a microsecond).
-_NO_COUNT = int(np.iinfo(np.int64).max)
 #: Layout version of :meth:`Simulation.to_state`; a state of another version is refused.
 STATE_VERSION = 1
 
@@ -226,7 +224,7 @@ class Simulation:
             self._begin_sampling()
             return
         d.phase = "warmup"
-        d.window_end = self._window_collisions() if p.warmup == "auto" else _NO_COUNT
+        d.window_end = self._window_collisions() if p.warmup == "auto" else NEVER
         self.engine.reset_energy_sums()
 
     def _finish_window(self) -> bool:
@@ -297,7 +295,7 @@ class Simulation:
         d.sample_t0 = e.time
         d.start_counts = [int(c) for c in e.cnt]
         c0 = e.counter(L.C_COLLISIONS)
-        d.end_collisions = _NO_COUNT
+        d.end_collisions = NEVER
         d.end_time = math.inf
         if p.time is not None:
             d.end_time = e.time + p.time
@@ -323,7 +321,7 @@ class Simulation:
     def _snapshot_due(self) -> tuple[float, int]:
         """(time, collision count) of the next snapshot, inf/max when none is pending."""
         d, p = self.driver, self.params
-        big = _NO_COUNT
+        big = NEVER
         if d.phase != "sampling" or d.snap_index >= p.snapshots or p.samples is not None:
             return math.inf, big
         frac = (d.snap_index + 1) / p.snapshots
@@ -375,6 +373,18 @@ class Simulation:
         has them. With ``points=1`` every call ends at the next point at the latest, where a
         caller can look at the run.
         """
+        if points is not None and (
+            isinstance(points, bool) or not isinstance(points, int | np.integer) or points < 1
+        ):
+            raise ParameterError(f"points must be an integer >= 1 or None, got {points!r}")
+        if until_samples is not None and (
+            isinstance(until_samples, bool)
+            or not isinstance(until_samples, int | float | np.integer | np.floating)
+            or not until_samples >= 0
+        ):
+            raise ParameterError(
+                f"until_samples must be a number >= 0 or None, got {until_samples!r}"
+            )
         d, e = self.driver, self.engine
         if d.phase == "done":
             return False
@@ -383,7 +393,7 @@ class Simulation:
             return False
         snap_t, snap_c = self._snapshot_due()
         auto = self.params.warmup == "auto"
-        target = _NO_COUNT
+        target = NEVER
         t_stop = snap_t
         if d.phase == "warmup":
             if auto:
@@ -404,7 +414,7 @@ class Simulation:
             # waited for: where a call ending at every point would have seen them.
             room = SERIES_MAX - len(d.series["time"])
             if points is not None:
-                room = min(room, max(1, points))
+                room = min(room, int(points))
             until = math.inf
             if self.params.samples is not None:
                 until = float(self.params.samples)
