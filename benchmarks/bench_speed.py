@@ -126,6 +126,24 @@ def _timed_run(fields: dict, seed: int, **length) -> tuple[float, dict]:
     return time.perf_counter() - t0, r.summary()
 
 
+def batched_rate(fields: dict, collisions: int, batches: int = 10, seed: int = 1) -> float:
+    """A sweep task cut into ``batches`` blocks (``sweep.tasks._batched_edmd``, as the figure
+    recipes and a sweep with ``batches`` run it), by collisions: M coll/s as in
+    :func:`run_rate`, best of 3."""
+    from granulargas.api.params import SimulationParams as P
+    from granulargas.sweep.tasks import _batched_edmd
+
+    def secs(c: int) -> float:
+        t0 = time.perf_counter()
+        _batched_edmd(P(**fields, collisions=c), seed, batches)
+        return time.perf_counter() - t0
+
+    t1 = t2 = math.inf
+    for _ in range(3):
+        t1, t2 = min(t1, secs(collisions)), min(t2, secs(2 * collisions))
+    return collisions / (t2 - t1) / 1e6 if t2 > t1 else math.nan
+
+
 def run_rate(fields: dict, collisions: int, seed: int = 1, repeats: int = 1) -> dict:
     """``granulargas.simulate`` end to end: C / (t(2C) - t(C)) for one seed, best of repeats.
 
@@ -307,18 +325,20 @@ def paper_rows(quick: bool) -> list[dict]:
     """N = 350 in the circle under boundary heating: engine, run and the run's share."""
     rows = []
     print("\nthe paper's systems, N = 350, circle, boundary heating\n")
-    print("| system | engine M coll/s | run M coll/s | run / engine |")
-    print("|---|---|---|---|")
+    print("| system | engine M coll/s | run M coll/s | run / engine | sweep task, 10 batches |")
+    print("|---|---|---|---|---|")
     for label, extra in PAPER_SYSTEMS:
         fields = dict(n=350, geometry="circle", heating="boundary", **extra)
         e = engine_rate(fields)
         r = run_rate(fields, 200_000, repeats=1 if quick else 3)
         r.pop("run_summary")
+        r["batched_Mcoll_s"] = batched_rate(fields, 200_000)
         row = dict(system=label, **fields, **e, **r)
         rows.append(row)
         ratio = r["run_Mcoll_s"] / e["engine_Mcoll_s"]
         print(
-            f"| {label} | {e['engine_Mcoll_s']:.3f} | {r['run_Mcoll_s']:.3f} | {ratio:.2f} |",
+            f"| {label} | {e['engine_Mcoll_s']:.3f} | {r['run_Mcoll_s']:.3f} | {ratio:.2f} "
+            f"| {r['batched_Mcoll_s']:.3f} |",
             flush=True,
         )
     return rows

@@ -126,7 +126,7 @@ def _one_point_per_call(monkeypatch):
     Python looked at the run after every point."""
     step = S.Simulation.step
 
-    def old_step(self, event_budget=2_000_000, points=None, until_samples=None):
+    def old_step(self, event_budget=2_000_000, points=None, until_samples=None, **_):
         return step(self, event_budget, points=1)
 
     monkeypatch.setattr(S.Simulation, "step", old_step)
@@ -166,17 +166,47 @@ def test_a_run_to_a_number_of_samples_ends_where_it_did(monkeypatch, kw):
     _same(many, run())
 
 
-def test_the_batches_of_a_sweep_task_are_those_of_a_call_per_point(monkeypatch):
+BY_LENGTH = [dict(samples=6000), dict(time=2.0), dict(collisions=1700)]
+
+
+@pytest.mark.parametrize("length", BY_LENGTH)
+def test_the_batches_of_a_sweep_task_are_those_of_a_call_per_point(monkeypatch, length):
+    """The kernel stops at each batch edge's point (by samples, time or collisions) where
+    Python, looking after every point, marked it; the batches themselves differ."""
     from granulargas.sweep.tasks import _batched_edmd
 
-    p = SimulationParams(
-        n=60, geometry="circle", heating="boundary", phi=0.05, eta=0.7, samples=6000
-    )
+    p = SimulationParams(n=60, geometry="circle", heating="boundary", phi=0.05, eta=0.7, **length)
     many = _batched_edmd(p, 8, 5)
     _one_point_per_call(monkeypatch)
     one = _batched_edmd(p, 8, 5)
     _same(many, one)
     assert many.series["batch_counts"].shape[0] == 5
+    assert len({int(c.sum()) for c in many.series["batch_counts"]}) > 1  # not all one batch
+
+
+@pytest.mark.parametrize("length", BY_LENGTH)
+def test_a_step_ends_at_the_first_point_with_the_progress_asked(length):
+    """``step(until_progress=x)`` in the sampling phase ends at the first series point whose
+    progress is x or more: one point earlier (stepping a point at a time) it was below x."""
+    p = SimulationParams(n=60, geometry="circle", heating="boundary", phi=0.05, eta=0.7, **length)
+    sim = S.Simulation(p, seed=4)
+    while sim.driver.phase == "warmup":
+        sim.step()
+    ref = S.Simulation(p, seed=4)
+    while ref.driver.phase == "warmup":
+        ref.step()
+    _, total = sim.progress
+    for frac in (0.2, 0.5, 0.9):
+        x = frac * total
+        sim.step(until_progress=x)
+        done, _ = sim.progress
+        assert done >= x
+        before = ref.progress[0]
+        while ref.progress[0] < x:
+            before = ref.progress[0]
+            ref.step(points=1)
+        assert before < x <= ref.progress[0] == done
+        assert sim.driver.series["collisions"] == ref.driver.series["collisions"]
 
 
 def test_a_stalled_run_keeps_the_points_it_took():
@@ -229,6 +259,8 @@ def test_a_step_uses_at_most_twice_its_event_budget():
         (dict(until_samples=-1.0), "until_samples"),
         (dict(until_samples=float("nan")), "until_samples"),
         (dict(until_samples="10"), "until_samples"),
+        (dict(until_progress=-0.5), "until_progress"),
+        (dict(until_progress=None, until_samples=True), "until_samples"),
     ],
 )
 def test_step_refuses_bad_point_arguments(kw, name):

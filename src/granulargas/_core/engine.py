@@ -390,7 +390,8 @@ def _at_series_point(
     collision_target, spent, event_budget,
 ):  # fmt: skip
     """Take the series point due now; return the loop's status: the caller's target reached,
-    the buffer full, the samples the caller waits for taken, the call's event budget used
+    the buffer full, the samples or the time the caller waits for reached, the call's event
+    budget used
     (``spent`` events before this point), or S_NONE to go on.
 
     Going on is exactly what a return to the caller at the point and a new call would do: the
@@ -402,7 +403,11 @@ def _at_series_point(
     series_point(t, pf, pi, spec, fpar, ipar, cnt, sctl, sctf, series, spos, svel, siscr, sfscr)
     if cnt[L.C_COLLISIONS] >= collision_target:
         return L.S_COLLISIONS
-    if sctl[L.SC_ROWS] >= sctl[L.SC_CAP] or moments[0] >= sctf[L.ST_SAMPLES]:
+    if (
+        sctl[L.SC_ROWS] >= sctl[L.SC_CAP]
+        or moments[0] >= sctf[L.ST_SAMPLES]
+        or t - sctf[L.ST_T0] >= sctf[L.ST_ELAPSED]
+    ):
         return L.S_SERIES_FULL
     if spent >= event_budget:
         return L.S_BUDGET
@@ -495,10 +500,11 @@ def run_events(
         A run's series points (:func:`series_point`): rows (K, SR_COLS), control (SC_*) and
         the cluster measure's geometry (ST_*). With ``sctl[SC_NEXT]`` >= 0 the loop takes a
         point right after the collision that brings the count to it, at most ``SC_CAP`` in
-        this call, and returns at the first point with ``moments[0] >= sctf[ST_SAMPLES]``;
-        -1 takes none. After a point the loop goes on as a new call would (the event budget
-        counts from there), unless the call has used ``event_budget`` events by then: it
-        returns at that point (S_BUDGET), so a call takes at most twice the budget.
+        this call, and returns at the first point with ``moments[0] >= sctf[ST_SAMPLES]``
+        or ``t - sctf[ST_T0] >= sctf[ST_ELAPSED]``; -1 takes none. After a point the loop
+        goes on as a new call would (the event budget counts from there), unless the call has
+        used ``event_budget`` events by then: it returns at that point (S_BUDGET), so a call
+        takes at most twice the budget.
     spos, svel, siscr, sfscr : ndarray
         Scratch of the series points (:func:`new_series_scratch`).
     t_stop : float

@@ -190,7 +190,7 @@ S_COLLISIONS = 1  # reached the collision target
 S_BUDGET = 2  # event budget of this call used up
 S_TRACE_FULL = 3
 S_STALL = 4
-S_SERIES_FULL = 5  # the series buffer of this call is full
+S_SERIES_FULL = 5  # the series buffer of this call is full, or the point waited for taken
 S_NONE = -1  # returned by an event handler to the loop: carry on
 
 # series: a run's series points, taken by the event loop at fixed collision counts (one row
@@ -208,12 +208,14 @@ SC_CAP = 2  # rows of ``series`` this call may fill
 SC_ROWS = 3  # rows filled
 SC_KMIN = 4  # neighbours that make a disk part of a cluster
 SC_COLS = 5
-# sctf (float64): the cluster measure's geometry
+# sctf (float64): the cluster measure's geometry and where the call stops
 ST_CUT = 0  # neighbour distance
 ST_LENGTH = 1  # periodic side L, circle radius R, box width W
 ST_HEIGHT = 2  # box height H
 ST_SAMPLES = 3  # stop at the first point with at least this many velocity samples (inf: none)
-ST_COLS = 4
+ST_T0 = 4  # stop at the first point with t - ST_T0 >= ST_ELAPSED (inf: none); the caller's
+ST_ELAPSED = 5  # own subtraction, so that it stops where the caller's test would
+ST_COLS = 6
 
 # spec: the species table, one row per species
 SP_RADIUS = 0

@@ -424,6 +424,7 @@ class Engine:
         self.sctl[L.SC_NEXT] = -1
         self.sctf = np.zeros(L.ST_COLS)
         self.sctf[L.ST_SAMPLES] = math.inf
+        self.sctf[L.ST_ELAPSED] = math.inf
         self.spos, self.svel, self.siscr, self.sfscr = _eng.new_series_scratch(
             n, bool(self.ipar[L.I_GRAV] == 1)
         )
@@ -644,6 +645,7 @@ class Engine:
         series_every: int = 1,
         series_capacity: int = 0,
         until_samples: float = math.inf,
+        until_elapsed: tuple[float, float] = (0.0, math.inf),
     ) -> int:
         """Run the kernel once; returns the kernel's status code (see ``layout.S_*``).
 
@@ -651,7 +653,8 @@ class Engine:
         one right after the collision that brings the count to ``series_next``, then every
         ``series_every`` collisions, at most ``series_capacity`` (<= ``SERIES_BATCH``) in
         this call (none if that is below 1), and it returns at the first point with at least
-        ``until_samples`` velocity samples; :meth:`series_rows` gives them. ``series_next``
+        ``until_samples`` velocity samples, or with ``t - t0 >= elapsed`` for
+        ``until_elapsed = (t0, elapsed)``; :meth:`series_rows` gives them. ``series_next``
         must lie beyond the current count. After a point the kernel goes on as a new call
         would (the event budget counts from the last point), unless the call has used
         ``event_budget`` events: it then returns at that point, so that one call takes at most
@@ -665,6 +668,7 @@ class Engine:
         sctl[L.SC_CAP] = min(series_capacity, SERIES_BATCH)
         sctl[L.SC_ROWS] = 0
         self.sctf[L.ST_SAMPLES] = until_samples
+        self.sctf[L.ST_T0], self.sctf[L.ST_ELAPSED] = until_elapsed
         start = time.perf_counter()
         kernel = _eng.run_events_box if self.params.geometry == "box" else _eng.run_events
         status = kernel(

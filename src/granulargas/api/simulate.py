@@ -362,6 +362,7 @@ class Simulation:
         event_budget: int = 2_000_000,
         points: int | None = None,
         until_samples: float | None = None,
+        until_progress: float | None = None,
     ) -> bool:
         """Advance by one kernel call; False once finished.
 
@@ -370,21 +371,17 @@ class Simulation:
         point after ``event_budget`` events, or after ``event_budget`` events since the last
         point, whichever comes first. It ends at the first point with ``until_samples``
         velocity samples or more, and a run to a number of samples at the first point that
-        has them. With ``points=1`` every call ends at the next point at the latest, where a
-        caller can look at the run.
+        has them. In the sampling phase it ends at the first point whose :attr:`progress`
+        (samples, time or collisions since the sampling began) is ``until_progress`` or more.
+        With ``points=1`` every call ends at the next point at the latest, where a caller can
+        look at the run.
         """
         if points is not None and (
             isinstance(points, bool) or not isinstance(points, int | np.integer) or points < 1
         ):
             raise ParameterError(f"points must be an integer >= 1 or None, got {points!r}")
-        if until_samples is not None and (
-            isinstance(until_samples, bool)
-            or not isinstance(until_samples, int | float | np.integer | np.floating)
-            or not until_samples >= 0
-        ):
-            raise ParameterError(
-                f"until_samples must be a number >= 0 or None, got {until_samples!r}"
-            )
+        _check_threshold("until_samples", until_samples)
+        _check_threshold("until_progress", until_progress)
         d, e = self.driver, self.engine
         if d.phase == "done":
             return False
@@ -420,8 +417,22 @@ class Simulation:
                 until = float(self.params.samples)
             if until_samples is not None:
                 until = min(until, float(until_samples))
+            elapsed = (0.0, math.inf)
+            if until_progress is not None and d.phase == "sampling":
+                x = float(until_progress)
+                if self.params.samples is not None:
+                    until = min(until, x)
+                elif math.isfinite(d.end_time):
+                    elapsed = (d.sample_t0, x)  # the kernel's t - t0 is progress's own
+                else:
+                    # collisions since the start c - c0 (an exact integer) reach x at ceil(x)
+                    c_x = d.start_counts[L.C_COLLISIONS] + math.ceil(x)
+                    room = min(room, _points_to(d.next_series, d.series_every, c_x))
             try:
-                e.advance(t_stop, target, event_budget, d.next_series, d.series_every, room, until)
+                e.advance(
+                    t_stop, target, event_budget, d.next_series, d.series_every, room, until,
+                    elapsed,
+                )  # fmt: skip
             finally:
                 # also when the kernel stalled: the points it took before stay in the series
                 # (and in the checkpoint written on the way out), as when it returned at each
@@ -601,6 +612,21 @@ class Simulation:
             snapshots=snaps,
             meta=meta,
         )
+
+
+def _check_threshold(name: str, value: object) -> None:
+    if value is not None and (
+        isinstance(value, bool)
+        or not isinstance(value, int | float | np.integer | np.floating)
+        or not value >= 0
+    ):
+        raise ParameterError(f"{name} must be a number >= 0 or None, got {value!r}")
+
+
+def _points_to(next_point: int, every: int, count: int) -> int:
+    """Series points from the one at ``next_point`` to the first at ``count`` collisions or
+    more (points every ``every`` collisions), both included."""
+    return 1 + max(0, -((next_point - count) // every))
 
 
 def _box_scalars(p: SimulationParams, e: Engine, start: list, span: float, coll_s: int) -> dict:

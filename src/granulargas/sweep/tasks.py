@@ -364,12 +364,12 @@ def _batched_edmd(params, seed: int, nb: int):
 
     def step() -> bool:
         # Batch edges at fixed fractions of the sampling phase, marked at the first series
-        # point (fixed collision counts) at or past each: a run to a number of samples has
-        # its kernel stop at the point that has the next edge's samples, any other at every
-        # point; either way the edges (hence the batches) are reproducible from the seed.
-        if params.samples is not None and next_b < nb:
-            return sim.step(until_samples=next_b * float(params.samples) / nb)
-        return sim.step(points=None if params.samples is not None else 1)
+        # point (fixed collision counts) at or past each, where the kernel stops (the test
+        # below is the one it makes), so the edges are reproducible from the seed.
+        _, total = sim.progress
+        if next_b < nb and math.isfinite(total) and total > 0:
+            return sim.step(until_progress=next_b * total / nb)
+        return sim.step()
 
     next_b = 1
     while step():
