@@ -127,8 +127,8 @@ def _timed_run(fields: dict, seed: int, **length) -> tuple[float, dict]:
 
 
 def batched_rate(fields: dict, collisions: int, batches: int = 10, seed: int = 1) -> float:
-    """A sweep task cut into ``batches`` blocks (``sweep.tasks._batched_edmd``, as the figure
-    recipes and a sweep with ``batches`` run it), by collisions: M coll/s as in
+    """A run task cut into ``batches`` blocks (``sweep.tasks._batched_edmd``, as the figure
+    recipes run it), by collisions: M coll/s as in
     :func:`run_rate`, best of 3."""
     from granulargas.api.params import SimulationParams as P
     from granulargas.sweep.tasks import _batched_edmd
@@ -325,7 +325,7 @@ def paper_rows(quick: bool) -> list[dict]:
     """N = 350 in the circle under boundary heating: engine, run and the run's share."""
     rows = []
     print("\nthe paper's systems, N = 350, circle, boundary heating\n")
-    print("| system | engine M coll/s | run M coll/s | run / engine | sweep task, 10 batches |")
+    print("| system | engine M coll/s | run M coll/s | run / engine | batched task, 10 batches |")
     print("|---|---|---|---|---|")
     for label, extra in PAPER_SYSTEMS:
         fields = dict(n=350, geometry="circle", heating="boundary", **extra)
