@@ -126,10 +126,12 @@ def _timed_run(fields: dict, seed: int, **length) -> tuple[float, dict]:
     return time.perf_counter() - t0, r.summary()
 
 
-def batched_rate(fields: dict, collisions: int, batches: int = 10, seed: int = 1) -> float:
+def batched_rate(
+    fields: dict, collisions: int, batches: int = 10, seed: int = 1, repeats: int = 3
+) -> float:
     """A run task cut into ``batches`` blocks (``sweep.tasks._batched_edmd``, as the figure
     recipes run it), by collisions: M coll/s as in
-    :func:`run_rate`, best of 3."""
+    :func:`run_rate`, best of ``repeats``."""
     from granulargas.api.params import SimulationParams as P
     from granulargas.sweep.tasks import _batched_edmd
 
@@ -139,7 +141,7 @@ def batched_rate(fields: dict, collisions: int, batches: int = 10, seed: int = 1
         return time.perf_counter() - t0
 
     t1 = t2 = math.inf
-    for _ in range(3):
+    for _ in range(repeats):
         t1, t2 = min(t1, secs(collisions)), min(t2, secs(2 * collisions))
     return collisions / (t2 - t1) / 1e6 if t2 > t1 else math.nan
 
@@ -332,7 +334,7 @@ def paper_rows(quick: bool) -> list[dict]:
         e = engine_rate(fields)
         r = run_rate(fields, 200_000, repeats=1 if quick else 3)
         r.pop("run_summary")
-        r["batched_Mcoll_s"] = batched_rate(fields, 200_000)
+        r["batched_Mcoll_s"] = batched_rate(fields, 200_000, repeats=1 if quick else 3)
         row = dict(system=label, **fields, **e, **r)
         rows.append(row)
         ratio = r["run_Mcoll_s"] / e["engine_Mcoll_s"]

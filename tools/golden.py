@@ -10,8 +10,9 @@ recording fixed-seed runs with the old tree and with the new one and comparing e
 ``record`` runs twelve event-driven configurations (elastic, inelastic, uniform heating of
 every disk and of a fraction, boundary heating with both wall kicks; the box straight, under
 gravity, with a mixture and on a vibrating floor; rough mixtures and polydisperse viscoelastic
-disks) and both mean-field kernels, and stores their scalars, histograms, moments, final
-states, series, snapshots and profiles (about 650 arrays, a few seconds). ``compare`` exits 1
+disks), three batched run tasks of the figure recipes (by samples, time and collisions) and
+both mean-field kernels, and stores their scalars, histograms, moments, final states, series
+(the batches' too), snapshots and profiles (about 800 arrays, a few seconds). ``compare`` exits 1
 and lists the arrays that differ. It is not a test: results legitimately change when a change
 alters the order of floating-point work (and its note says so), and NumPy's reductions may
 differ between CPUs.
@@ -112,6 +113,13 @@ CASES = {
         collisions_per_disk=30,
     ),
 }
+#: Batched run tasks (``sweep.tasks._batched_edmd``, 5 batches), by each unit of length.
+BATCHED = {
+    f"batched_{unit}": dict(
+        n=80, phi=0.05, eta=0.7, geometry="circle", heating="boundary", **{unit: value}
+    )
+    for unit, value in (("samples", 8000), ("time", 3.0), ("collisions", 2500))
+}
 #: Scalars that measure the machine, not the physics.
 TIMINGS = ("kernel_time_s", "collisions_per_s", "wall_time_s")
 
@@ -134,6 +142,11 @@ def record(path: str) -> None:
     out: dict = {}
     for name, kw in CASES.items():
         _flat(name, gg.simulate(seed=7, **kw), out)
+    from granulargas.api.params import SimulationParams
+    from granulargas.sweep.tasks import _batched_edmd
+
+    for name, kw in BATCHED.items():
+        _flat(name, _batched_edmd(SimulationParams(**kw), 7, 5), out)
     for kernel in ("maxwell", "hard-disk"):
         result = gg.meanfield(n=300, eta=0.7, q=0.3, kernel=kernel, collisions=200_000, seed=3)
         _flat(f"mf_{kernel}", result, out)

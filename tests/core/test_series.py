@@ -209,6 +209,18 @@ def test_a_step_ends_at_the_first_point_with_the_progress_asked(length):
         assert sim.driver.series["collisions"] == ref.driver.series["collisions"]
 
 
+@pytest.mark.parametrize("length", BY_LENGTH)
+def test_an_infinite_progress_is_no_stop(length):
+    """``until_progress=inf`` takes the points as a plain step does, in every unit (a run by
+    collisions once raised OverflowError from its point count)."""
+    p = SimulationParams(n=60, geometry="circle", heating="boundary", phi=0.05, eta=0.7, **length)
+    a, b = S.Simulation(p, seed=4), S.Simulation(p, seed=4)
+    while a.step(event_budget=5000, until_progress=float("inf")):
+        b.step(event_budget=5000)
+    assert not b.step(event_budget=5000)
+    assert a.driver.series["collisions"] == b.driver.series["collisions"]
+
+
 def test_a_stalled_run_keeps_the_points_it_took():
     """The kernel stalls (inelastic collapse) after many points of one call: they are all in
     the series, as when it returned at each, and the next point is after the stall."""

@@ -213,8 +213,10 @@ ST_CUT = 0  # neighbour distance
 ST_LENGTH = 1  # periodic side L, circle radius R, box width W
 ST_HEIGHT = 2  # box height H
 ST_SAMPLES = 3  # stop at the first point with at least this many velocity samples (inf: none)
-ST_T0 = 4  # stop at the first point with t - ST_T0 >= ST_ELAPSED (inf: none); the caller's
-ST_ELAPSED = 5  # own subtraction, so that it stops where the caller's test would
+# stop at the first point with t - ST_T0 >= ST_ELAPSED (inf: none): the caller's own
+# subtraction, so that the loop stops exactly where the caller's test would
+ST_T0 = 4
+ST_ELAPSED = 5
 ST_COLS = 6
 
 # spec: the species table, one row per species

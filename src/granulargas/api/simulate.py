@@ -372,7 +372,8 @@ class Simulation:
         point, whichever comes first. It ends at the first point with ``until_samples``
         velocity samples or more, and a run to a number of samples at the first point that
         has them. In the sampling phase it ends at the first point whose :attr:`progress`
-        (samples, time or collisions since the sampling began) is ``until_progress`` or more.
+        (samples, time or collisions since the sampling began) is ``until_progress`` or more;
+        in the warm-up, whose progress is not defined, ``until_progress`` is ignored.
         With ``points=1`` every call ends at the next point at the latest, where a caller can
         look at the run.
         """
@@ -424,7 +425,7 @@ class Simulation:
                     until = min(until, x)
                 elif math.isfinite(d.end_time):
                     elapsed = (d.sample_t0, x)  # the kernel's t - t0 is progress's own
-                else:
+                elif math.isfinite(x):
                     # collisions since the start c - c0 (an exact integer) reach x at ceil(x)
                     c_x = d.start_counts[L.C_COLLISIONS] + math.ceil(x)
                     room = min(room, _points_to(d.next_series, d.series_every, c_x))
@@ -615,6 +616,8 @@ class Simulation:
 
 
 def _check_threshold(name: str, value: object) -> None:
+    """Refuse a stop threshold of :meth:`Simulation.step` that is not None or a number >= 0
+    (inf: no stop)."""
     if value is not None and (
         isinstance(value, bool)
         or not isinstance(value, int | float | np.integer | np.floating)
