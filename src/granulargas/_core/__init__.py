@@ -10,3 +10,15 @@ that takes arrays pays an atomic increment and decrement per array (a prediction
 arrays, spent about a third of its time on them). Functions that allocate (placement, tables
 built once) keep it.
 """
+
+from pathlib import Path as _Path
+
+from granulargas._core import kernel_cache as _kernel_cache
+from granulargas._core import rng as _rng
+
+# Before any kernel loads its cache (Numba reads it at a kernel's first call): a kernel cached
+# with helpers of another file that has changed since would run stale (see kernel_cache). Every
+# kernel of this folder caches into the same place as rng's.
+_kernel_cache.drop_if_stale(
+    _Path(_rng.fill_uniform.stats.cache_path), _kernel_cache.sources_stamp(_Path(__file__).parent)
+)

@@ -1,0 +1,65 @@
+"""Numba's on-disk cache of the kernels, kept consistent across the package's files.
+
+Numba keys a cached kernel by the content of the one file that defines it (a SHA-256 of the
+source, in Numba 0.68). The kernels compile in helpers from other files of this package: an
+event loop in ``engine.py`` inlines the predictors of ``events.py``, the generator of ``rng.py``
+and the constants of ``layout.py``. A change to a helper alone (an upgrade, an edit, a
+``git pull``) would leave every kernel that inlines it cached with the old helper, and runs
+would mix old and new code without a sign. So the package keeps one stamp of all its sources
+beside the cache, and drops the whole cache (the ``.nbi`` index and ``.nbc`` data files, not
+Python's ``.pyc``) when the stamp differs: the next use compiles everything afresh.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import tempfile
+from pathlib import Path
+
+#: Name of the stamp file in the cache folder.
+STAMP_NAME = "granulargas-core.stamp"
+#: Suffixes of Numba's cache files.
+NUMBA_SUFFIXES = (".nbi", ".nbc")
+
+
+def sources_stamp(folder: Path) -> str:
+    """SHA-256 (hex) of the names and contents of every ``*.py`` file in ``folder``."""
+    h = hashlib.sha256()
+    for path in sorted(folder.glob("*.py")):
+        h.update(path.name.encode())
+        h.update(b"\0")
+        h.update(path.read_bytes())
+        h.update(b"\0")
+    return h.hexdigest()
+
+
+def drop_if_stale(cache_dir: Path, stamp: str) -> bool:
+    """Delete Numba's cache files in ``cache_dir`` unless its stamp file holds ``stamp``.
+
+    Writes ``stamp`` (atomically) after deleting. Returns True if the cache was dropped. A folder
+    that does not exist yet needs no dropping (its stamp is written when it can be); one that
+    cannot be written is left as it is, since Numba cannot cache into it either.
+
+    Another process may be reading or writing the cache meanwhile (a sweep's workers start
+    together): Numba treats a file deleted under it as a cache miss and compiles, so the
+    worst case is a compilation more.
+    """
+    marker = cache_dir / STAMP_NAME
+    try:
+        if marker.read_text() == stamp:
+            return False
+    except OSError:  # no stamp yet (a fresh cache, or one from before the stamp existed)
+        pass
+    try:
+        cache_dir.mkdir(parents=True, exist_ok=True)
+        for path in cache_dir.iterdir():
+            if path.suffix in NUMBA_SUFFIXES:
+                path.unlink(missing_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=cache_dir, prefix=".stamp-")
+        with os.fdopen(fd, "w") as fh:
+            fh.write(stamp)
+        os.replace(tmp, marker)
+    except OSError:  # read-only install: Numba caches elsewhere or not at all
+        return False
+    return True
