@@ -28,10 +28,18 @@ def pair_contact_time(dx, dy, dvx, dvy, diam2):
     collides at once (0), so round-off can never let disks pass through each other.
     """
     b = dx * dvx + dy * dvy
-    if b >= 0.0:
-        return INF
     c = dx * dx + dy * dy - diam2
-    return _approach_root(b, c, dvx * dvx + dvy * dvy)
+    a = dvx * dvx + dvy * dvy
+    # Every quantity computed and the answer chosen by selects, not branches: whether a
+    # neighbour approaches (b < 0) and then meets (disc >= 0) is a coin toss for the branch
+    # predictor. The same operations on the same operands as _approach_root where it answers,
+    # so the same bits; the square root and the division never see an argument out of range.
+    disc = b * b - a * c
+    hit = (b < 0.0) & (disc >= 0.0)
+    den = -b + math.sqrt(max(disc, 0.0))
+    root = c / (den if hit else 1.0)
+    root = 0.0 if c <= 0.0 else root
+    return root if hit else INF
 
 
 @nb.njit(cache=True, inline="always")
@@ -81,13 +89,15 @@ def wall_contact_time(x, y, vx, vy, rwall2):
     b = x * vx + y * vy
     c = x * x + y * y - rwall2
     disc = b * b - a * c
-    if disc < 0.0:
-        disc = 0.0
-    if b > 0.0:
-        if c >= 0.0:
-            return 0.0
-        return -c / (b + math.sqrt(disc))
-    return (-b + math.sqrt(disc)) / a
+    disc = 0.0 if disc < 0.0 else disc
+    sq = math.sqrt(disc)
+    # Outward (b > 0): the cancellation-free root -c / (b + sq), or 0 for a centre already at
+    # or past the wall by round-off; inward: (-b + sq) / a. Chosen with selects, not branches:
+    # outward or inward after a collision is a coin toss for the branch predictor. The same
+    # operations as a branch for each case, so the same bits.
+    out = b > 0.0
+    root = (-c if out else -b + sq) / (b + sq if out else a)
+    return 0.0 if out & (c >= 0.0) else root
 
 
 @nb.njit(cache=True, inline="always")

@@ -134,33 +134,35 @@ def predict_crossing(i, t, cx, cy, x, y, vx, vy, pf, pi, fpar, ipar):
     w = fpar[L.F_CELL_W]
     o = fpar[L.F_ORIGIN]
     skin = fpar[L.F_SKIN]  # 0 outside the periodic box (see cells): adding 0.0 changes no bit
-    tx = INF
-    cdx = -1
-    if vx > 0.0:
-        if periodic or cx + 1 < m:
-            tx = (o + (cx + 1) * w + skin - x) / vx
-            cdx = 0
-    elif vx < 0.0:
-        if periodic or cx > 0:
-            tx = (o + cx * w - skin - x) / vx
-            cdx = 1
-    ty = INF
-    cdy = -1
-    if vy > 0.0:
-        if periodic or cy + 1 < m:
-            ty = (o + (cy + 1) * w + skin - y) / vy
-            cdy = 2
-    elif vy < 0.0:
-        if periodic or cy > 0:
-            ty = (o + cy * w - skin - y) / vy
-            cdy = 3
-    if ty < tx:
-        tx = ty
-        cdx = cdy
-    if tx < 0.0:
-        tx = 0.0  # round-off put the centre a hair past the face: cross now
-    pf[i, L.PF_CROSS_T] = t + tx
-    pi[i, L.PI_CROSS] = cdx
+    tx, ty, code = _crossing_faces(cx, cy, x, y, vx, vy, m, m, periodic, periodic, w, w, o, o, skin)
+    tx = ty if ty < tx else tx
+    pf[i, L.PF_CROSS_T] = t + max(tx, 0.0)  # round-off put the centre a hair past: cross now
+    pi[i, L.PI_CROSS] = code
+
+
+@nb.njit(cache=True, inline="always")
+def _crossing_faces(cx, cy, x, y, vx, vy, mx, my, perx, pery, w, wy, o, oy, skin):
+    """Times to the face ahead on each axis (inf where there is none: a velocity of zero, or
+    the grid's edge on an axis that is not periodic) and the code of the earlier face (-1:
+    none), on an ``mx x my`` grid of cells ``w x wy`` from (``o``, ``oy``).
+
+    Chosen with selects, not branches: after a collision or a kick the signs of the velocity
+    are a coin toss for the branch predictor, and a mispredicted branch costs more than the
+    divisions it would save. The face is o + k w +- skin, added in that order, and the time
+    (face - x) / v, as a branch for each sign computed them, so the same bits.
+    """
+    kx = cx + 1 if vx > 0.0 else cx
+    ky = cy + 1 if vy > 0.0 else cy
+    okx = (vx != 0.0) & (perx | ((kx > 0) & (kx < mx)))
+    oky = (vy != 0.0) & (pery | ((ky > 0) & (ky < my)))
+    # a velocity of zero divides by 1 instead (the time is not used): no division by zero
+    tx = (o + kx * w + (skin if vx > 0.0 else -skin) - x) / (vx if vx != 0.0 else 1.0)
+    ty = (oy + ky * wy + (skin if vy > 0.0 else -skin) - y) / (vy if vy != 0.0 else 1.0)
+    tx = tx if okx else INF
+    ty = ty if oky else INF
+    code = (0 if vx > 0.0 else 1) if okx else -1
+    code = (2 if vy > 0.0 else 3) if ty < tx else code
+    return tx, ty, code
 
 
 @nb.njit(cache=True, inline="always")
@@ -415,12 +417,7 @@ def _half_shell_cell(s, cx, cy, m, periodic, box):
 @nb.njit(cache=True, inline="always")
 def _crossing_before(i, t, horizon, pf, pi, fpar, ipar):
     """:func:`predict_crossing` of disk i (at time t) if it leaves its cell before
-    ``horizon``, else none (inf, code -1).
-
-    The same faces, divisions and comparisons as :func:`predict_crossing`, so the same
-    result bit for bit, but chosen with selects instead of branches: after a kick the signs of
-    the velocity are a coin toss for the branch predictor, and a mispredicted branch costs
-    more than the division it would save.
+    ``horizon``, else none (inf, code -1): the same faces and times (:func:`_crossing_faces`).
     """
     m = ipar[L.I_M]
     periodic = ipar[L.I_GEOM] == L.GEOM_PERIODIC
@@ -431,19 +428,8 @@ def _crossing_before(i, t, horizon, pf, pi, fpar, ipar):
     y = pf[i, L.PF_Y]
     vx = pf[i, L.PF_VX]
     vy = pf[i, L.PF_VY]
-    # the face ahead on each axis; one the grid's edge has no cell beyond (the circle's
-    # bounding square) or a velocity of zero leaves that axis out
-    kx = cx + 1 if vx > 0.0 else cx
-    ky = cy + 1 if vy > 0.0 else cy
-    okx = (vx != 0.0) & (periodic | ((kx > 0) & (kx < m)))
-    oky = (vy != 0.0) & (periodic | ((ky > 0) & (ky < m)))
     skin = fpar[L.F_SKIN]
-    tx = (o + kx * w + (skin if vx > 0.0 else -skin) - x) / vx
-    ty = (o + ky * w + (skin if vy > 0.0 else -skin) - y) / vy
-    tx = tx if okx else INF
-    ty = ty if oky else INF
-    code = (0 if vx > 0.0 else 1) if okx else -1
-    code = (2 if vy > 0.0 else 3) if ty < tx else code
+    tx, ty, code = _crossing_faces(cx, cy, x, y, vx, vy, m, m, periodic, periodic, w, w, o, o, skin)
     tx = ty if ty < tx else tx
     tc = t + max(tx, 0.0)  # round-off put the centre a hair past the face: cross now
     due = tc < horizon
@@ -694,35 +680,14 @@ def _crossing_box_straight(i, t, pf, pi, fpar, ipar):
     oy = fpar[L.F_ORIGIN_Y]
     c = pi[i, L.PI_CELL]
     cx, cy = cell_xy(c, mx, fpar)
-    vx = pf[i, L.PF_VX]
-    vy = pf[i, L.PF_VY]
-    tx = INF
-    cdx = -1
-    if vx > 0.0:
-        if perx or cx + 1 < mx:
-            tx = (o + (cx + 1) * w - pf[i, L.PF_X]) / vx
-            cdx = 0
-    elif vx < 0.0:
-        if perx or cx > 0:
-            tx = (o + cx * w - pf[i, L.PF_X]) / vx
-            cdx = 1
-    ty = INF
-    cdy = -1
-    if vy > 0.0:
-        if pery or cy + 1 < my:
-            ty = (oy + (cy + 1) * wy - pf[i, L.PF_Y]) / vy
-            cdy = 2
-    elif vy < 0.0:
-        if pery or cy > 0:
-            ty = (oy + cy * wy - pf[i, L.PF_Y]) / vy
-            cdy = 3
-    if ty < tx:
-        tx = ty
-        cdx = cdy
-    if tx < 0.0:
-        tx = 0.0  # round-off put the centre a hair past the face: cross now
-    pf[i, L.PF_CROSS_T] = t + tx
-    pi[i, L.PI_CROSS] = cdx
+    # no skin in the box: adding 0.0 to the face changes no bit of the time
+    tx, ty, code = _crossing_faces(
+        cx, cy, pf[i, L.PF_X], pf[i, L.PF_Y], pf[i, L.PF_VX], pf[i, L.PF_VY], mx, my, perx,
+        pery, w, wy, o, oy, 0.0,
+    )  # fmt: skip
+    tx = ty if ty < tx else tx
+    pf[i, L.PF_CROSS_T] = t + max(tx, 0.0)  # round-off put the centre a hair past: cross now
+    pi[i, L.PI_CROSS] = code
 
 
 @nb.njit(cache=True, inline="always")
