@@ -44,26 +44,6 @@ def old_wall_contact_time(x, y, vx, vy, rwall2):
     return (-b + math.sqrt(disc)) / a
 
 
-def old_reach_time(d, u, a):
-    if a == 0.0:
-        if u > 0.0:
-            return d / u if d > 0.0 else 0.0
-        return INF
-    if u <= 0.0 and a < 0.0:
-        return INF
-    disc = u * u + 2.0 * a * d
-    if disc < 0.0:
-        return INF if d > 0.0 else 0.0
-    s = math.sqrt(disc)
-    if u > 0.0:
-        if d <= 0.0:
-            return 0.0
-        return 2.0 * d / (u + s)
-    if a > 0.0:
-        return (s - u) / a
-    return INF
-
-
 def old_crossing_faces(cx, cy, x, y, vx, vy, mx, my, perx, pery, w, wy, o, oy, skin):
     tx, cdx = INF, -1
     if vx > 0.0:
@@ -113,17 +93,6 @@ def test_wall_contact_time_is_the_branching_form():
     for k in range(n):
         args = (x[k], y[k], vx[k], vy[k], rw2[k])
         assert _same(C.wall_contact_time(*args), old_wall_contact_time(*args)), args
-
-
-def test_reach_time_is_the_branching_form():
-    g = np.random.default_rng(3)
-    n = 20000
-    d, u, a = (_values(g, n) for _ in range(3))
-    graze = g.random(n) < 0.1  # disc = 0 exactly where a != 0
-    a = np.where(graze & (a != 0.0), -u * u / (2.0 * np.where(d != 0.0, d, 1.0)), a)
-    for k in range(n):
-        args = (d[k], u[k], a[k])
-        assert _same(C.reach_time(*args), old_reach_time(*args)), args
 
 
 @pytest.mark.parametrize("periodic", [True, False])

@@ -137,21 +137,22 @@ def reach_time(d, u, a):
     roots are taken in the cancellation-free forms: 2 d / (u + s) when moving toward the plane,
     (s - u) / a (u <= 0, both terms >= 0) after turning round, s = sqrt(u^2 + 2 a d).
     """
-    # Every case by selects, not branches (the direction of a disk is a coin toss for the
-    # branch predictor), from the least to the most urgent; the answer's arithmetic is that of
-    # the case's own branch, so the same bits.
-    toward = u > 0.0
-    if a == 0.0:  # the same for every call of an axis: a branch the predictor learns
-        tau = d / (u if toward else 1.0)
-        tau = tau if d > 0.0 else 0.0
-        return tau if toward else INF
+    if a == 0.0:
+        if u > 0.0:
+            return d / u if d > 0.0 else 0.0
+        return INF
+    if u <= 0.0 and a < 0.0:
+        # moving away and pulled away: never (the roots below would say so after a square root)
+        return INF
     disc = u * u + 2.0 * a * d
-    s = math.sqrt(disc if disc >= 0.0 else 0.0)
-    # a moving toward the plane: 2 d / (u + s) (u + s > 0); turned round: (s - u) / a (a != 0)
-    tau = (2.0 * d if toward else s - u) / (u + s if toward else a)
-    tau = 0.0 if toward & (d <= 0.0) else tau  # on or past the plane already
-    tau = tau if toward | (a > 0.0) else INF
-    # never gets there (a < 0, d > 0), or stays past the plane throughout (a > 0, d < 0)
-    tau = (INF if d > 0.0 else 0.0) if disc < 0.0 else tau
-    # moving away and pulled away: never
-    return INF if (u <= 0.0) & (a < 0.0) else tau
+    if disc < 0.0:
+        # never gets there (a < 0, d > 0), or stays past the plane throughout (a > 0, d < 0)
+        return INF if d > 0.0 else 0.0
+    s = math.sqrt(disc)
+    if u > 0.0:
+        if d <= 0.0:
+            return 0.0
+        return 2.0 * d / (u + s)
+    if a > 0.0:
+        return (s - u) / a
+    return INF
