@@ -417,7 +417,14 @@ def _half_shell_cell(s, cx, cy, m, periodic, box):
 @nb.njit(cache=True, inline="always")
 def _crossing_before(i, t, horizon, pf, pi, fpar, ipar):
     """:func:`predict_crossing` of disk i (at time t) if it leaves its cell before
-    ``horizon``, else none (inf, code -1): the same faces and times (:func:`_crossing_faces`).
+    ``horizon``, else none (inf, code -1).
+
+    The same faces, divisions and comparisons as :func:`predict_crossing`, so the same
+    result bit for bit, but chosen with selects instead of branches: after a kick the signs of
+    the velocity are a coin toss for the branch predictor, and a mispredicted branch costs
+    more than the division it would save. Not :func:`_crossing_faces`, whose guard against a
+    velocity of zero (a disk at rest in the event loop) made this pass over every disk 5-7 %
+    slower under uniform heating (issue 12, measured); here every disk has just been kicked.
     """
     m = ipar[L.I_M]
     periodic = ipar[L.I_GEOM] == L.GEOM_PERIODIC
@@ -428,8 +435,19 @@ def _crossing_before(i, t, horizon, pf, pi, fpar, ipar):
     y = pf[i, L.PF_Y]
     vx = pf[i, L.PF_VX]
     vy = pf[i, L.PF_VY]
+    # the face ahead on each axis; one the grid's edge has no cell beyond (the circle's
+    # bounding square) or a velocity of zero leaves that axis out
+    kx = cx + 1 if vx > 0.0 else cx
+    ky = cy + 1 if vy > 0.0 else cy
+    okx = (vx != 0.0) & (periodic | ((kx > 0) & (kx < m)))
+    oky = (vy != 0.0) & (periodic | ((ky > 0) & (ky < m)))
     skin = fpar[L.F_SKIN]
-    tx, ty, code = _crossing_faces(cx, cy, x, y, vx, vy, m, m, periodic, periodic, w, w, o, o, skin)
+    tx = (o + kx * w + (skin if vx > 0.0 else -skin) - x) / vx
+    ty = (o + ky * w + (skin if vy > 0.0 else -skin) - y) / vy
+    tx = tx if okx else INF
+    ty = ty if oky else INF
+    code = (0 if vx > 0.0 else 1) if okx else -1
+    code = (2 if vy > 0.0 else 3) if ty < tx else code
     tx = ty if ty < tx else tx
     tc = t + max(tx, 0.0)  # round-off put the centre a hair past the face: cross now
     due = tc < horizon
