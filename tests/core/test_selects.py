@@ -85,6 +85,31 @@ def test_pair_contact_time_is_the_branching_form():
         assert _same(C.pair_contact_time(*args), old_pair_contact_time(*args)), args
 
 
+def test_the_scan_filter_drops_only_pairs_that_cannot_touch_within_the_limit():
+    """may_touch_within, one comparison, is a filter for pair_contact_time_within: every pair
+    it drops gets inf there (so a scan's result cannot change), and it drops every pair that
+    recedes without overlapping and every approaching one its old form dropped."""
+    g = np.random.default_rng(3)
+    n = 20000
+    dx, dy, dvx, dvy = (_values(g, n) for _ in range(4))
+    r2 = dx * dx + dy * dy
+    # in contact, overlapping by a hair, or apart
+    diam2 = np.where(g.random(n) < 0.4, r2 * (1.0 + 1e-15 * g.standard_normal(n)), 4.0)
+    limit = 10.0 ** g.uniform(-4.0, 2.0, n)
+    passed = 0
+    for k in range(n):
+        args = (dx[k], dy[k], dvx[k], dvy[k], diam2[k], limit[k])
+        b = dx[k] * dvx[k] + dy[k] * dvy[k]
+        c = r2[k] - diam2[k]
+        keep = C.may_touch_within(*args)
+        passed += keep
+        if not keep:
+            assert C.pair_contact_time_within(*args) == INF, args
+        want = (b < 0.0 and c <= -2.0 * b * limit[k]) or (b >= 0.0 and c <= 0.0)
+        assert keep == want, args
+    assert 0 < passed < n
+
+
 def test_wall_contact_time_is_the_branching_form():
     g = np.random.default_rng(2)
     n = 20000

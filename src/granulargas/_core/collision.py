@@ -73,11 +73,17 @@ def pair_contact_time_within(dx, dy, dvx, dvy, diam2, limit):
 @nb.njit(cache=True, inline="always")
 def may_touch_within(dx, dy, dvx, dvy, diam2, limit):
     """False for a pair that :func:`pair_contact_time_within` drops before its square root
-    (receding, or touching later than ``limit``): the same two tests, combined with ``&``
-    so that they compile to one branch, taken rarely, instead of two unpredictable ones."""
+    (receding, or touching later than ``limit``), in one comparison: a scan's filter.
+
+    Written ``(b < 0) & (c <= -2 b limit)``, the two tests were split by LLVM into two
+    branches, the first (approaching or not) a coin toss mispredicted on about every other
+    pair. With ``min(b, 0)`` they are one comparison, one branch that most pairs fail. The
+    filter then also passes a receding pair that overlaps by round-off (``c <= 0``), which
+    :func:`pair_contact_time_within` drops by its own tests, so a scan's result is unchanged
+    (uniform-heating steps: predict_all_before 669 -> 516 us at N = 10^4, issue 12)."""
     b = dx * dvx + dy * dvy
     c = dx * dx + dy * dy - diam2
-    return (b < 0.0) & (c <= -2.0 * b * limit)
+    return c <= -2.0 * min(b, 0.0) * limit
 
 
 @nb.njit(cache=True, inline="always")
