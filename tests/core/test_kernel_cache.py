@@ -62,7 +62,21 @@ def test_the_stamp_follows_every_source_file(tmp_path):
 def test_the_package_cache_carries_the_stamp_of_its_sources():
     """Importing the core stamps its cache folder (where it can be written)."""
     folder = Path(rng.fill_uniform.stats.cache_path)
-    stamp = K.sources_stamp(Path(K.__file__).parent)
+    stamp = K.sources_stamp(Path(K.__file__).parent) + "\n" + K.settings_stamp()
     if not os.access(folder, os.W_OK):
         pytest.skip(f"the cache folder {folder} cannot be written")
     assert (folder / K.STAMP_NAME).read_text() == stamp
+
+
+def test_the_settings_stamp_follows_the_settings_that_change_the_code(monkeypatch):
+    """A kernel compiled with debug information or bounds checks must not be taken from the
+    cache by a run without them, nor the other way round (Numba's own key ignores both)."""
+    from numba.core import config
+
+    first = K.settings_stamp()
+    for name, value in (("DEBUGINFO_DEFAULT", 1), ("BOUNDSCHECK", 1), ("OPT", 0)):
+        with monkeypatch.context() as m:
+            m.setattr(config, name, value)
+            assert K.settings_stamp() != first, name
+    assert K.settings_stamp() == first
+    assert "DEBUGINFO_DEFAULT=" in first

@@ -18,7 +18,9 @@ from granulargas._core import rng as _rng
 
 # Before any kernel loads its cache (Numba reads it at a kernel's first call): a kernel cached
 # with helpers of another file that has changed since would run stale (see kernel_cache). Every
-# kernel of this folder caches into the same place as rng's.
+# kernel of this folder caches into the same place as rng's. The stamp holds Numba's settings
+# that change the compiled code too (debug information, bounds checks, optimisation level).
 _kernel_cache.drop_if_stale(
-    _Path(_rng.fill_uniform.stats.cache_path), _kernel_cache.sources_stamp(_Path(__file__).parent)
+    _Path(_rng.fill_uniform.stats.cache_path),
+    _kernel_cache.sources_stamp(_Path(__file__).parent) + "\n" + _kernel_cache.settings_stamp(),
 )

@@ -8,6 +8,13 @@ and the constants of ``layout.py``. A change to a helper alone (an upgrade, an e
 would mix old and new code without a sign. So the package keeps one stamp of all its sources
 beside the cache, and drops the whole cache (the ``.nbi`` index and ``.nbc`` data files, not
 Python's ``.pyc``) when the stamp differs: the next use compiles everything afresh.
+
+The stamp also holds Numba's settings that change the compiled code without changing Numba's
+own key (:func:`settings_stamp`). Without them a kernel compiled once with debug information
+(``NUMBA_DEBUGINFO``, or ``NUMBA_ENABLE_PROFILING``, which implies it) stayed cached and ran in
+every later run: measured, the event loop at N = 10^4, phi = 0.4 ran at 1.13 M coll/s instead of
+1.48 until the cache was cleared. Likewise a run with ``NUMBA_BOUNDSCHECK=1`` would have taken
+the cached kernels without bounds checks, and one with ``NUMBA_OPT=0`` cached unoptimised ones.
 """
 
 from __future__ import annotations
@@ -32,6 +39,26 @@ def sources_stamp(folder: Path) -> str:
         h.update(path.read_bytes())
         h.update(b"\0")
     return h.hexdigest()
+
+
+#: Numba settings (``numba.core.config``) that change the compiled code but not Numba's key.
+CODEGEN_SETTINGS = (
+    "OPT",
+    "DEBUGINFO_DEFAULT",
+    "BOUNDSCHECK",
+    "ENABLE_PROFILING",
+    "LOOP_VECTORIZE",
+    "SLP_VECTORIZE",
+    "ENABLE_AVX",
+    "EXTEND_VARIABLE_LIFETIMES",
+)
+
+
+def settings_stamp() -> str:
+    """The values of :data:`CODEGEN_SETTINGS` in this process, as text."""
+    from numba.core import config
+
+    return ";".join(f"{name}={getattr(config, name, None)!r}" for name in CODEGEN_SETTINGS)
 
 
 def drop_if_stale(cache_dir: Path, stamp: str) -> bool:
