@@ -62,7 +62,9 @@ def test_the_stamp_follows_every_source_file(tmp_path):
 def test_the_package_cache_carries_the_stamp_of_its_sources():
     """Importing the core stamps its cache folder (where it can be written)."""
     folder = Path(rng.fill_uniform.stats.cache_path)
-    stamp = K.sources_stamp(Path(K.__file__).parent) + "\n" + K.settings_stamp()
+    stamp = K.package_stamp(Path(K.__file__).parent)
+    assert stamp.startswith(K.sources_stamp(Path(K.__file__).parent))
+    assert stamp.endswith(K.settings_stamp())
     if not os.access(folder, os.W_OK):
         pytest.skip(f"the cache folder {folder} cannot be written")
     assert (folder / K.STAMP_NAME).read_text() == stamp

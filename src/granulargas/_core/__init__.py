@@ -22,5 +22,5 @@ from granulargas._core import rng as _rng
 # that change the compiled code too (debug information, bounds checks, optimisation level).
 _kernel_cache.drop_if_stale(
     _Path(_rng.fill_uniform.stats.cache_path),
-    _kernel_cache.sources_stamp(_Path(__file__).parent) + "\n" + _kernel_cache.settings_stamp(),
+    _kernel_cache.package_stamp(_Path(__file__).parent),
 )

@@ -61,6 +61,12 @@ def settings_stamp() -> str:
     return ";".join(f"{name}={getattr(config, name, None)!r}" for name in CODEGEN_SETTINGS)
 
 
+def package_stamp(folder: Path) -> str:
+    """The stamp kept beside the cache: :func:`sources_stamp` of ``folder`` and
+    :func:`settings_stamp`."""
+    return sources_stamp(folder) + "\n" + settings_stamp()
+
+
 def drop_if_stale(cache_dir: Path, stamp: str) -> bool:
     """Delete Numba's cache files in ``cache_dir`` unless its stamp file holds ``stamp``.
 
